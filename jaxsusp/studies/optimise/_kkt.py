@@ -3,13 +3,22 @@
 Each problem is ``min obj(x)`` subject to ``con(x) = level`` (mode _EQ), ``<= level``
 (_LE) or nothing (_FREE), in a box of x = (log(eps2 - 1), log eps4) (docs/model.md §6),
 where (obj, con) is (criterion, Phi), or (Phi, criterion) for ``swap``. A few Newton
-steps on the KKT system with exact second derivatives (forward over forward mode),
-from the best point of a coarse grid: the active set (bounds, constraint) is read off
-each iterate, the Lagrangian's curvature along the free directions is kept positive
-for the step (never for the test), and steps are limited to a trust radius. All
-problem data are dynamic, so one compiled program serves every problem; the loop
-runs over the batch with `jax.vmap` inside its body, so it is traced once. The last
-pass only evaluates: the status belongs to the point returned.
+steps on the KKT system from the best point of a coarse grid: the active set (bounds,
+constraint) is read off each iterate, the Lagrangian's curvature along the free
+directions is kept positive for the step (never for the test), and steps are limited
+to a trust radius. All problem data are dynamic, so one compiled program serves every
+problem; the loop runs over the batch with `jax.vmap` inside its body, so it is traced
+once. The last pass only evaluates: the status belongs to the point returned.
+
+The gradients are exact (forward mode), and so are the KKT test and the point it
+accepts; the Hessian is the central difference of the exact gradients at x +- delta
+e_k (the step of the line solver, `_secant`), about 1e-8 relative, and the
+second-order tests ask for curvature above 100 times that error. The five gradient
+points of every problem go through one vmapped call, so the program holds one copy
+of the criterion and its first derivatives: forward over forward mode (exact
+Hessians) took about three times as long to trace and compile, most of a first call
+(benchmarks/first_call.py), for the same points to ~1e-14 (Newton on a Hessian 1e-8
+off still converges to the KKT point of the exact gradient).
 """
 
 from __future__ import annotations
@@ -20,27 +29,56 @@ import numpy as np
 
 from ...criteria.rms import RMS
 from ._common import CON_TOL, GRAD_TOL, _clip, _crit_and_rms, _finite, _kernel, _to_design
+from ._secant import _DELTA
 
 _N_KKT = 10
 _N_KKT_EQ = 20
 _RADIUS = 0.5
 _CURVATURE = 1e-2
 _EQ, _LE, _FREE = 0, 1, 2
+_FD_CURVATURE = 1e-6
+"""Least curvature accepted by a second-order test, relative to the Hessian's largest
+entry: 100 times the error of its central difference (`_derivs`) over the whole box."""
 
 
-def _derivs(fun, x):
-    """Value (m,), Jacobian (m, 2), Hessian (m, 2, 2) and aux of fun(x) = (value, aux)."""
+def _value_and_jac(fun, x):
+    """Value (m,), Jacobian (m, 2) and aux of fun(x) = (value, aux), in forward mode."""
 
     def with_value(y):
         v, aux = fun(y)
         return v, (v, aux)
 
-    def first(y):
-        j, (v, aux) = jax.jacfwd(with_value, has_aux=True)(y)
-        return j, (j, v, aux)
+    j, (v, aux) = jax.jacfwd(with_value, has_aux=True)(x)
+    return v, j, aux
 
-    h, (j, v, aux) = jax.jacfwd(first, has_aux=True)(x)
-    return v, j, h, aux
+
+def _stencil(x):
+    """x (n, 2) and x +- delta_k e_k: points (n, 5, 2) and the steps 2 delta_k (n, 2).
+
+    delta_k = _DELTA max(1, |x_k|), the step of the line solver (`_secant`).
+    """
+    delta = _DELTA * jnp.maximum(1.0, jnp.abs(x))
+    shifts = jnp.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=x.dtype)
+    pts = x[:, None, :] + shifts[None] * delta[:, None, :]
+    steps = jnp.stack([pts[:, 1, 0] - pts[:, 2, 0], pts[:, 3, 1] - pts[:, 4, 1]], axis=-1)
+    return pts, steps
+
+
+def _derivs(evaluate, x, lanes):
+    """Value (n, m), exact Jacobian (n, m, 2), Hessian (n, m, 2, 2) and aux at x (n, 2).
+
+    One vmapped call of the first-derivative program on the 5-point stencil of each
+    lane; the Hessian is the central difference of the exact Jacobian, symmetrised
+    (truncation error ~delta^2 f'''/6, about 1e-8 relative; rounding about 1e-12).
+    """
+    n = x.shape[0]
+    pts, steps = _stencil(x)
+    v, j, aux = evaluate(pts.reshape(5 * n, 2), jnp.repeat(lanes, 5))
+    j = j.reshape((n, 5) + j.shape[1:])
+    h = jnp.stack([j[:, 1] - j[:, 2], j[:, 3] - j[:, 4]], axis=-1) / steps[:, None, None, :]
+    h = 0.5 * (h + jnp.swapaxes(h, -1, -2))
+    centre = jax.tree_util.tree_map(lambda t: t.reshape((n, 5) + t.shape[1:])[:, 0], (v, aux))
+    return centre[0], j[:, 0], h, centre[1]
 
 
 def _pair(e1, e3, idx, r1, r2, fn):
@@ -102,17 +140,23 @@ def _newton_step(x, lam, gl, hl, sc, gc, lo, hi, fixed, fix_lo, active):
     return _clip(x - dz[:2], lo, hi), lam - dz[2]
 
 
-def _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode):
-    """True where the first- and second-order KKT conditions hold to tolerance."""
+def _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, margin):
+    """True where the first- and second-order KKT conditions hold to tolerance.
+
+    The curvature of the Lagrangian along the free directions must exceed ``margin``
+    (an upper bound on the error of the difference Hessian), not merely zero.
+    """
     fix_hi = fixed & ~fix_lo
     n_act = jnp.sum(fixed) + active
     t = jnp.where(
         active,
-        jnp.stack([-gc[1], gc[0]]),
+        jnp.stack([-gc[1], gc[0]]) / jnp.maximum(jnp.linalg.norm(gc), 1e-300),
         jnp.where(fixed[0], jnp.array([0.0, 1.0]), jnp.array([1.0, 0.0])),
     )
-    pos_def = (jnp.linalg.det(hl) > 0) & (jnp.trace(hl) > 0)
-    second = jnp.where(n_act >= 2, True, jnp.where(n_act == 1, t @ hl @ t > 0, pos_def))
+    tr, det = jnp.trace(hl), jnp.linalg.det(hl)
+    low = 0.5 * tr - jnp.sqrt(jnp.maximum(0.25 * tr**2 - det, 0.0))
+    pos_def = (det > 0) & (tr > 0) & (low > margin)
+    second = jnp.where(n_act >= 2, True, jnp.where(n_act == 1, t @ hl @ t > margin, pos_def))
     stationary = jnp.all(fixed | (jnp.abs(gl) <= GRAD_TOL))
     lo_ok = ~fix_lo | pinned | (gl >= -GRAD_TOL)
     signs = jnp.all(lo_ok & (~fix_hi | (gl <= GRAD_TOL)))
@@ -137,7 +181,8 @@ def _lane(k, x, lam, fs, derivs, level, lo, hi, mode, swap, last):
     x_new, lam_new = _newton_step(x, lam, gl, hl, sc, gc, lo, hi, fixed, fix_lo, active)
     stop = k == last
     x_new, lam_new = jnp.where(stop, x, x_new), jnp.where(stop, lam, lam_new)
-    ok = _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode)
+    margin = _FD_CURVATURE * (jnp.max(jnp.abs(ho)) + jnp.abs(lam) * jnp.max(jnp.abs(hc)))
+    ok = _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, margin)
     return x_new, lam_new, fs, ok, lam * fs / cs
 
 
@@ -150,13 +195,13 @@ def _kkt_solve(pair, level, x0, lo, hi, mode, swap, aux0, n_steps):
     """
     n = level.shape[0]
     lanes = jnp.arange(n)
-    evaluate = jax.vmap(lambda x, i: _derivs(lambda y: pair(y, i), x))
+    evaluate = jax.vmap(lambda x, i: _value_and_jac(lambda y: pair(y, i), x))
     lane = jax.vmap(_lane, in_axes=(None, 0, 0, 0, 0, 0, 0, 0, 0, 0, None))
 
     def body(k, s):
         x, lam, fs = s[:3]
         x_c = _clip(x, lo, hi)
-        v, j, h, aux = evaluate(x_c, lanes)
+        v, j, h, aux = _derivs(evaluate, x_c, lanes)
         x_new, lam_new, fs, ok, mult = lane(
             k, x_c, lam, fs, (v, j, h), level, lo, hi, mode, swap, n_steps
         )

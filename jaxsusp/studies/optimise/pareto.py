@@ -21,7 +21,7 @@ from ._common import (
     _split_criterion,
     _to_jax,
 )
-from ._kkt import _FREE, _LE, _best, _grid_kernel
+from ._kkt import _FD_CURVATURE, _FREE, _LE, _best, _grid_kernel
 from ._solve import _solve
 from .minima import MinimaLine
 
@@ -77,9 +77,9 @@ def pareto_front(
     over the box (beyond that range the constraint is inactive and f* stays at its
     minimum). Each level starts from the best feasible point of an ``n_grid`` x
     ``n_grid`` grid in (log(eps2 - 1), log eps4) and takes 10 Newton steps on the
-    KKT conditions with exact second derivatives (active bounds and constraint read
-    off each iterate, steps limited to 0.5 in the log coordinates); vmapped over
-    levels. ``refine="optax"`` first refines each start by optax L-BFGS on an
+    KKT conditions with exact first derivatives and their central differences as
+    second derivatives (active bounds and constraint read off each iterate, steps
+    limited to 0.5 in the log coordinates); vmapped over levels. ``refine="optax"`` first refines each start by optax L-BFGS on an
     augmented Lagrangian. The front is not the line of minima in general; the line
     over the same eps2 range (n points, each refined by the same Newton steps with
     eps2 held) is returned too (field ``line``), so a plot can show both.
@@ -179,6 +179,7 @@ def _line_of(first, lo, hi):
     at_lo, at_hi = x[:, 1] <= lo[1], x[:, 1] >= hi[1]
     on_bound = (at_lo & (g >= 0)) | (at_hi & (g <= 0))
     small = np.abs(g) <= GRAD_TOL * np.abs(f)
-    ok = np.isfinite(f) & np.isfinite(g) & small & (curv > 0) & ~at_lo & ~at_hi
+    least = _FD_CURVATURE * np.max(np.abs(res.hess[:, 0]), axis=(1, 2))
+    ok = np.isfinite(f) & np.isfinite(g) & small & (curv > least) & ~at_lo & ~at_hi
     e2, e4 = 1.0 + np.exp(x[:, 0]), np.exp(x[:, 1])
     return MinimaLine(e2, e4, c.U, c.Phi, c.gamma, f, g, curv, on_bound, ok)
