@@ -11,9 +11,10 @@ import of jaxsusp is excluded from the time. For each case it prints:
 - ``warm``: the least of 3 further calls in the first process (after compilation).
 
 Cases: ``rms`` (one design), ``line`` (a 200-point ride line of minima, eps1 = 0.15,
-eps3 = 0.2), ``front`` (a 64-point ride Pareto front, same pair), ``line-optax`` and
-``front-optax`` (the same with ``refine="optax"``, where the installed jaxsusp has
-it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same front with a jitted
+eps3 = 0.2), ``front`` (a 64-point ride Pareto front, same pair), ``alternatives``
+(the paper's points 2 and 3 of the design (0.15, 5.18, 0.2, 1.8)), ``line-optax``,
+``front-optax`` and ``alternatives-optax`` (the same with ``refine="optax"``, where the
+installed jaxsusp has it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same front with a jitted
 `jaxsusp.rms`, from `benchmarks/optimise.py`; its compile is in the cold time).
 Targets of issue 14: line cold <= 3 s, front cold <= 5 s; warm line <= 0.3 s, front
 <= 0.5 s.
@@ -52,6 +53,7 @@ calls = {
     "rms": lambda: jaxsusp.rms(jaxsusp.Design(0.15, 5.0, 0.2, 0.3)),
     "line": lambda: opt.minima_line(0.15, 0.2, eps2, "ride", **kw),
     "front": lambda: opt.pareto_front(0.15, 0.2, "ride", n=64, **kw),
+    "alternatives": lambda: opt.alternatives(jaxsusp.Design(0.15, 5.18, 0.2, 1.8), **kw),
 }
 f = calls[case]
 c = time.process_time()

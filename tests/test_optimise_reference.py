@@ -268,14 +268,12 @@ def test_no_newton_steps_is_not_converged(ride_front):
     # The same problems from the same grid starts: without the KKT Newton steps no
     # level may be reported as converged, and with them every one is.
     from jaxsusp.studies.optimise._common import _box, _split_criterion
-    from jaxsusp.studies.optimise._kkt import _LE, _best, _grid_kernel
+    from jaxsusp.studies.optimise._kkt import _LE, _best, _grid
     from jaxsusp.studies.optimise._solve import _solve
 
     lo, hi = _box((1.02, 20.0), (0.01, 50.0))
     fn, idx = _split_criterion("ride")
-    xs, fg, pg = (
-        np.asarray(a) for a in _grid_kernel(0.15, 0.2, idx, 0.0, 20.0, lo, hi, lo, fn, 48)[:3]
-    )
+    xs, fg, pg = (np.asarray(a) for a in _grid(0.15, 0.2, idx, 0.0, 20.0, lo, hi, lo, fn, 48)[:3])
     levels = np.asarray(ride_front.level[1:])
     starts = np.stack([_best(xs, fg, pg <= lv, xs[0]) for lv in levels])
     args = (levels, starts, np.full(7, _LE), np.zeros(7, bool), lo, hi, 0.15, 0.2, idx, 0.0, 20.0)
@@ -287,9 +285,12 @@ def test_no_newton_steps_is_not_converged(ride_front):
 
 
 def test_no_recompilation_of_the_2d_kernels(ride_front):
-    from jaxsusp.studies.optimise._kkt import _grid_kernel, _kkt_kernel
+    # One program (the criterion, Phi and their gradients at a fixed batch of points)
+    # serves the grids and every Newton pass of every front and alternative.
+    from jaxsusp.studies.optimise._kkt import _jac_kernel
 
-    before = (_kkt_kernel._cache_size(), _grid_kernel._cache_size())
+    before = _jac_kernel._cache_size()
+    assert before >= 1
     pareto_front(0.2, 0.15, "handling", n=5, eps2_bounds=(1.1, 9.0))
     alternatives(jaxsusp.Design(0.175439, 2.1, 0.689525, 0.3), "ride")
-    assert (_kkt_kernel._cache_size(), _grid_kernel._cache_size()) == before
+    assert _jac_kernel._cache_size() == before

@@ -6,19 +6,22 @@ where (obj, con) is (criterion, Phi), or (Phi, criterion) for ``swap``. A few Ne
 steps on the KKT system from the best point of a coarse grid: the active set (bounds,
 constraint) is read off each iterate, the Lagrangian's curvature along the free
 directions is kept positive for the step (never for the test), and steps are limited
-to a trust radius. All problem data are dynamic, so one compiled program serves every
-problem; the loop runs over the batch with `jax.vmap` inside its body, so it is traced
-once. The last pass only evaluates: the status belongs to the point returned.
+to a trust radius. The last pass only evaluates: the status belongs to the point
+returned.
 
 The gradients are exact (forward mode), and so are the KKT test and the point it
 accepts; the Hessian is the central difference of the exact gradients at x +- delta
 e_k (the step of the line solver, `_secant`), about 1e-8 relative, and the
-second-order tests ask for curvature above 100 times that error. The five gradient
-points of every problem go through one vmapped call, so the program holds one copy
-of the criterion and its first derivatives: forward over forward mode (exact
-Hessians) took about three times as long to trace and compile, most of a first call
-(benchmarks/first_call.py), for the same points to ~1e-14 (Newton on a Hessian 1e-8
-off still converges to the KKT point of the exact gradient).
+second-order tests ask for curvature above 100 times that error. Newton on a Hessian
+1e-8 off still converges to the KKT point of the exact gradient (the same points as
+exact Hessians, to ~1e-14).
+
+One compiled program holds the criterion: `_jac_kernel`, the criterion, Phi and
+their first derivatives at a fixed-size batch of points. The grid and the five
+stencil points of every problem in every pass go through it; the passes themselves
+(2 x 2 and 3 x 3 algebra) run in NumPy and compile nothing. Forward over forward mode
+inside a loop, the first version, took about three times as long to trace and
+compile, which was most of a first call (benchmarks/first_call.py).
 """
 
 from __future__ import annotations
@@ -27,12 +30,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ...criteria.rms import RMS
-from ._common import CON_TOL, GRAD_TOL, _clip, _crit_and_rms, _finite, _kernel, _to_design
+from ._common import _SOLVE_CHUNK, CON_TOL, GRAD_TOL, _crit_and_rms, _kernel, _padded, _to_design
 from ._secant import _DELTA
 
 _N_KKT = 10
 _N_KKT_EQ = 20
+_POINTS = 5 * _SOLVE_CHUNK
+"""Points per call of `_jac_kernel`: the stencils of one chunk of problems."""
 _RADIUS = 0.5
 _CURVATURE = 1e-2
 _EQ, _LE, _FREE = 0, 1, 2
@@ -52,31 +56,34 @@ def _value_and_jac(fun, x):
     return v, j, aux
 
 
+_SHIFTS = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+
+
 def _stencil(x):
-    """x (n, 2) and x +- delta_k e_k: points (n, 5, 2) and the steps 2 delta_k (n, 2).
+    """x (n, 2) and x +- delta_k e_k: points (n, 5, 2) and the steps 2 delta_k (n, 2); NumPy.
 
     delta_k = _DELTA max(1, |x_k|), the step of the line solver (`_secant`).
     """
-    delta = _DELTA * jnp.maximum(1.0, jnp.abs(x))
-    shifts = jnp.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=x.dtype)
-    pts = x[:, None, :] + shifts[None] * delta[:, None, :]
-    steps = jnp.stack([pts[:, 1, 0] - pts[:, 2, 0], pts[:, 3, 1] - pts[:, 4, 1]], axis=-1)
+    delta = _DELTA * np.maximum(1.0, np.abs(x))
+    pts = x[:, None, :] + _SHIFTS[None] * delta[:, None, :]
+    steps = np.stack([pts[:, 1, 0] - pts[:, 2, 0], pts[:, 3, 1] - pts[:, 4, 1]], axis=-1)
     return pts, steps
 
 
-def _derivs(evaluate, x, lanes):
+def _derivs(x, *rest):
     """Value (n, m), exact Jacobian (n, m, 2), Hessian (n, m, 2, 2) and aux at x (n, 2).
 
-    One vmapped call of the first-derivative program on the 5-point stencil of each
-    lane; the Hessian is the central difference of the exact Jacobian, symmetrised
-    (truncation error ~delta^2 f'''/6, about 1e-8 relative; rounding about 1e-12).
+    One call of the first-derivative program (`_evaluate`) on the 5-point stencil of
+    every lane; the Hessian is the central difference of the exact Jacobian,
+    symmetrised (truncation error ~delta^2 f'''/6, about 1e-8 relative; rounding about
+    1e-12). ``rest`` = (e1, e3, idx, r1, r2, fn). NumPy in and out.
     """
     n = x.shape[0]
     pts, steps = _stencil(x)
-    v, j, aux = evaluate(pts.reshape(5 * n, 2), jnp.repeat(lanes, 5))
+    v, j, aux = _evaluate(pts.reshape(5 * n, 2), *rest)
     j = j.reshape((n, 5) + j.shape[1:])
-    h = jnp.stack([j[:, 1] - j[:, 2], j[:, 3] - j[:, 4]], axis=-1) / steps[:, None, None, :]
-    h = 0.5 * (h + jnp.swapaxes(h, -1, -2))
+    h = np.stack([j[:, 1] - j[:, 2], j[:, 3] - j[:, 4]], axis=-1) / steps[:, None, None, :]
+    h = 0.5 * (h + np.swapaxes(h, -1, -2))
     centre = jax.tree_util.tree_map(lambda t: t.reshape((n, 5) + t.shape[1:])[:, 0], (v, aux))
     return centre[0], j[:, 0], h, centre[1]
 
@@ -91,28 +98,55 @@ def _pair(e1, e3, idx, r1, r2, fn):
     return pair
 
 
+# --------------------------------------------------------------------------- Newton passes
+# NumPy over the batch (leading axis n): these few small steps compile nothing.
+
+
 def _scaled(v, j, h, swap, level, mode, fs):
     """Objective and constraint (value, gradient, Hessian), scaled to order one."""
-    o, c = jnp.where(swap, v[1], v[0]), jnp.where(swap, v[0], v[1])
-    go, gc = jnp.where(swap, j[1], j[0]), jnp.where(swap, j[0], j[1])
-    ho, hc = jnp.where(swap, h[1], h[0]), jnp.where(swap, h[0], h[1])
+    s1, s2, s3 = swap, swap[:, None], swap[:, None, None]
+    o, c = np.where(s1, v[:, 1], v[:, 0]), np.where(s1, v[:, 0], v[:, 1])
+    go, gc = np.where(s2, j[:, 1], j[:, 0]), np.where(s2, j[:, 0], j[:, 1])
+    ho, hc = np.where(s3, h[:, 1], h[:, 0]), np.where(s3, h[:, 0], h[:, 1])
     use = mode != _FREE
-    cs = jnp.where(use & (level != 0), jnp.abs(level), 1.0)
-    sc = jnp.where(use, (c - level) / cs, -1.0)
-    gc, hc = jnp.where(use, gc / cs, 0.0), jnp.where(use, hc / cs, 0.0)
-    return (o / fs, go / fs, ho / fs), (sc, gc, hc), cs
+    cs = np.where(use & (level != 0), np.abs(level), 1.0)
+    sc = np.where(use, (c - level) / cs, -1.0)
+    gc = np.where(use[:, None], gc / cs[:, None], 0.0)
+    hc = np.where(use[:, None, None], hc / cs[:, None, None], 0.0)
+    return (o / fs, go / fs[:, None], ho / fs[:, None, None]), (sc, gc, hc), cs
+
+
+def _quad(t, a):
+    """t_n . a_n . t_n for t (n, 2), a (n, 2, 2)."""
+    return np.einsum("ni,nij,nj->n", t, a, t)
+
+
+def _lowest(a):
+    """The lower eigenvalue of each symmetric a (n, 2, 2), its trace and determinant."""
+    tr = a[:, 0, 0] + a[:, 1, 1]
+    det = a[:, 0, 0] * a[:, 1, 1] - a[:, 0, 1] * a[:, 1, 0]
+    return 0.5 * tr - np.sqrt(np.maximum(0.25 * tr**2 - det, 0.0)), tr, det
+
+
+def _free_axis(fixed):
+    """The unit vector of the coordinate left free where the other one is held."""
+    return np.where(fixed[:, :1], np.array([0.0, 1.0]), np.array([1.0, 0.0]))
+
+
+def _tangent(gc):
+    """The unit tangent of the constraint's level set."""
+    t = np.stack([-gc[:, 1], gc[:, 0]], axis=-1)
+    return t / np.maximum(np.linalg.norm(gc, axis=-1), 1e-300)[:, None]
 
 
 def _positive(hl, t, active, fixed):
     """hl with its curvature along the free direction(s) raised to at least _CURVATURE."""
-    tr, det = jnp.trace(hl), jnp.linalg.det(hl)
-    low = 0.5 * tr - jnp.sqrt(jnp.maximum(0.25 * tr**2 - det, 0.0))
-    free = jnp.where(fixed[0], jnp.array([0.0, 1.0]), jnp.array([1.0, 0.0]))
-    along = jnp.where(active, t, free)
-    kappa = jnp.where(active | jnp.any(fixed), along @ hl @ along, low)
-    lift = jnp.maximum(_CURVATURE - kappa, 0.0)
-    whole = ~active & ~jnp.any(fixed)
-    return hl + lift * jnp.where(whole, jnp.eye(2), jnp.outer(along, along))
+    low = _lowest(hl)[0]
+    along = np.where(active[:, None], t, _free_axis(fixed))
+    held = active | np.any(fixed, axis=-1)
+    lift = np.maximum(_CURVATURE - np.where(held, _quad(along, hl), low), 0.0)
+    shape = np.where(held[:, None, None], along[:, :, None] * along[:, None, :], np.eye(2))
+    return hl + lift[:, None, None] * shape
 
 
 def _active_set(x, lam, gl, sc, lo, hi, mode):
@@ -124,20 +158,39 @@ def _active_set(x, lam, gl, sc, lo, hi, mode):
     return fixed, fix_lo, pinned, active
 
 
+def _clip_np(x, lo, hi):
+    # As _common._clip, in NumPy.
+    return np.where(x < lo, lo, np.where(x > hi, hi, x))
+
+
+def _solve3(a, b):
+    """a (n, 3, 3) \\ b (n, 3); NaN for a singular system."""
+    try:
+        return np.linalg.solve(a, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full_like(b, np.nan)
+        for i in range(b.shape[0]):
+            try:
+                out[i] = np.linalg.solve(a[i], b[i])
+            except np.linalg.LinAlgError:
+                pass
+        return out
+
+
 def _newton_step(x, lam, gl, hl, sc, gc, lo, hi, fixed, fix_lo, active):
     """The damped Newton step on the KKT system of the active set: (x, lam)."""
-    t = jnp.stack([-gc[1], gc[0]]) / jnp.maximum(jnp.linalg.norm(gc), 1e-300)
-    hs = _positive(hl, t, active, fixed)
-    bound = jnp.where(fix_lo, lo, hi)
-    rows = jnp.where(fixed, x - bound, gl)
-    j_rows = jnp.where(fixed[:, None], jnp.eye(2), hs)
-    j_rows = jnp.concatenate([j_rows, jnp.where(fixed, 0.0, gc)[:, None]], axis=1)
-    j_last = jnp.where(active, jnp.append(gc, 0.0), jnp.array([0.0, 0.0, 1.0]))
-    jac = jnp.concatenate([j_rows, j_last[None, :]], axis=0)
-    dz = jnp.linalg.solve(jac, jnp.append(rows, jnp.where(active, sc, lam)))
-    dz = jnp.where(jnp.all(jnp.isfinite(dz)), dz, 0.0)
-    dz = dz * jnp.minimum(1.0, _RADIUS / jnp.maximum(jnp.max(jnp.abs(dz[:2])), 1e-300))
-    return _clip(x - dz[:2], lo, hi), lam - dz[2]
+    hs = _positive(hl, _tangent(gc), active, fixed)
+    rows = np.where(fixed, x - np.where(fix_lo, lo, hi), gl)
+    j_rows = np.where(fixed[:, :, None], np.eye(2), hs)
+    j_rows = np.concatenate([j_rows, np.where(fixed, 0.0, gc)[:, :, None]], axis=2)
+    j_con = np.concatenate([gc, np.zeros_like(gc[:, :1])], axis=1)
+    j_last = np.where(active[:, None], j_con, np.array([0.0, 0.0, 1.0]))
+    jac = np.concatenate([j_rows, j_last[:, None, :]], axis=1)
+    dz = _solve3(jac, np.concatenate([rows, np.where(active, sc, lam)[:, None]], axis=1))
+    dz = np.where(np.all(np.isfinite(dz), axis=-1, keepdims=True), dz, 0.0)
+    big = np.maximum(np.max(np.abs(dz[:, :2]), axis=-1), 1e-300)
+    dz = dz * np.minimum(1.0, _RADIUS / big)[:, None]
+    return _clip_np(x - dz[:, :2], lo, hi), lam - dz[:, 2]
 
 
 def _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, margin):
@@ -147,94 +200,92 @@ def _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, margin)
     (an upper bound on the error of the difference Hessian), not merely zero.
     """
     fix_hi = fixed & ~fix_lo
-    n_act = jnp.sum(fixed) + active
-    t = jnp.where(
-        active,
-        jnp.stack([-gc[1], gc[0]]) / jnp.maximum(jnp.linalg.norm(gc), 1e-300),
-        jnp.where(fixed[0], jnp.array([0.0, 1.0]), jnp.array([1.0, 0.0])),
-    )
-    tr, det = jnp.trace(hl), jnp.linalg.det(hl)
-    low = 0.5 * tr - jnp.sqrt(jnp.maximum(0.25 * tr**2 - det, 0.0))
+    n_act = np.sum(fixed, axis=-1) + active
+    t = np.where(active[:, None], _tangent(gc), _free_axis(fixed))
+    low, tr, det = _lowest(hl)
     pos_def = (det > 0) & (tr > 0) & (low > margin)
-    second = jnp.where(n_act >= 2, True, jnp.where(n_act == 1, t @ hl @ t > margin, pos_def))
-    stationary = jnp.all(fixed | (jnp.abs(gl) <= GRAD_TOL))
+    second = np.where(n_act >= 2, True, np.where(n_act == 1, _quad(t, hl) > margin, pos_def))
+    stationary = np.all(fixed | (np.abs(gl) <= GRAD_TOL), axis=-1)
     lo_ok = ~fix_lo | pinned | (gl >= -GRAD_TOL)
-    signs = jnp.all(lo_ok & (~fix_hi | (gl <= GRAD_TOL)))
-    feasible = jnp.where(active, jnp.abs(sc) <= CON_TOL, sc <= CON_TOL)
+    signs = np.all(lo_ok & (~fix_hi | (gl <= GRAD_TOL)), axis=-1)
+    feasible = np.where(active, np.abs(sc) <= CON_TOL, sc <= CON_TOL)
     multiplier_ok = (mode != _LE) | (lam >= -GRAD_TOL)
-    finite = jnp.all(jnp.isfinite(x)) & jnp.isfinite(lam)
+    finite = np.all(np.isfinite(x), axis=-1) & np.isfinite(lam)
     return finite & stationary & signs & feasible & multiplier_ok & second
 
 
-def _lane(k, x, lam, fs, derivs, level, lo, hi, mode, swap, last):
-    """One pass of one problem: the scaled KKT quantities, the step and the status."""
+def _pass(first, last, x, lam, fs, derivs, level, lo, hi, mode, swap):
+    """One pass over the batch: the scaled KKT quantities, the status at x and, unless
+    ``last``, the Newton step. Returns (x, lam, fs, converged, multiplier)."""
     v, j, h = derivs
-    first = k == 0
-    o = jnp.where(swap, v[1], v[0])
-    fs = jnp.where(first, jnp.where(jnp.isfinite(o) & (o != 0), jnp.abs(o), 1.0), fs)
+    o = np.where(swap, v[:, 1], v[:, 0])
+    if first:
+        fs = np.where(np.isfinite(o) & (o != 0), np.abs(o), 1.0)
     (so, go, ho), (sc, gc, hc), cs = _scaled(v, j, h, swap, level, mode, fs)
-    estimate = -(go @ gc) / jnp.maximum(gc @ gc, 1e-300)
-    estimate = jnp.where(mode == _LE, jnp.maximum(estimate, 0.0), estimate)
-    lam = jnp.where(first, jnp.where(mode == _FREE, 0.0, estimate), lam)
-    gl, hl = go + lam * gc, ho + lam * hc
+    if first:
+        estimate = -np.sum(go * gc, axis=-1) / np.maximum(np.sum(gc * gc, axis=-1), 1e-300)
+        estimate = np.where(mode == _LE, np.maximum(estimate, 0.0), estimate)
+        lam = np.where(mode == _FREE, 0.0, estimate)
+    gl, hl = go + lam[:, None] * gc, ho + lam[:, None, None] * hc
     fixed, fix_lo, pinned, active = _active_set(x, lam, gl, sc, lo, hi, mode)
-    x_new, lam_new = _newton_step(x, lam, gl, hl, sc, gc, lo, hi, fixed, fix_lo, active)
-    stop = k == last
-    x_new, lam_new = jnp.where(stop, x, x_new), jnp.where(stop, lam, lam_new)
-    margin = _FD_CURVATURE * (jnp.max(jnp.abs(ho)) + jnp.abs(lam) * jnp.max(jnp.abs(hc)))
-    ok = _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, margin)
-    return x_new, lam_new, fs, ok, lam * fs / cs
+    scale = np.max(np.abs(ho), axis=(1, 2)) + np.abs(lam) * np.max(np.abs(hc), axis=(1, 2))
+    ok = _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, _FD_CURVATURE * scale)
+    mult = lam * fs / cs
+    if not last:
+        x, lam = _newton_step(x, lam, gl, hl, sc, gc, lo, hi, fixed, fix_lo, active)
+    return x, lam, fs, ok, mult
 
 
-def _kkt_solve(pair, level, x0, lo, hi, mode, swap, aux0, n_steps):
-    """Solve a batch of problems (leading axis n): (x, multiplier, on_bound, converged,
-    value (n, 2) of (criterion, Phi), Jacobian (n, 2, 2), Hessian (n, 2, 2, 2), aux).
+# --------------------------------------------------------------------------- the program
 
-    ``pair(x, i)`` returns ``([criterion, Phi], aux)`` for lane i; aux0 gives aux's
-    structure (with the leading axis n). n_steps (dynamic) Newton steps are taken.
+
+@_kernel(static_argnames=("fn",))
+def _jac_kernel(x, e1, e3, idx, r1, r2, fn):
+    """(criterion, Phi) (m, 2), their exact Jacobian (m, 2, 2) and RMS at points x (m, 2).
+
+    The one compiled program of the 2-D problems (forward mode, two directions): the
+    grid and every Newton pass go through it (`_evaluate`).
     """
-    n = level.shape[0]
-    lanes = jnp.arange(n)
-    evaluate = jax.vmap(lambda x, i: _value_and_jac(lambda y: pair(y, i), x))
-    lane = jax.vmap(_lane, in_axes=(None, 0, 0, 0, 0, 0, 0, 0, 0, 0, None))
+    pair = _pair(e1, e3, idx, r1, r2, fn)
+    return jax.vmap(lambda y: _value_and_jac(pair, y))(x)
 
-    def body(k, s):
-        x, lam, fs = s[:3]
-        x_c = _clip(x, lo, hi)
-        v, j, h, aux = _derivs(evaluate, x_c, lanes)
-        x_new, lam_new, fs, ok, mult = lane(
-            k, x_c, lam, fs, (v, j, h), level, lo, hi, mode, swap, n_steps
-        )
-        return x_new, lam_new, fs, ok, mult, v, j, h, aux
 
-    z = jnp.zeros(n)
-    v0, j0, h0 = jnp.zeros((n, 2)), jnp.zeros((n, 2, 2)), jnp.zeros((n, 2, 2, 2))
-    init = (x0, z, z + 1.0, z > 0, z, v0, j0, h0, aux0)
-    x, _, _, ok, mult, v, j, h, aux = jax.lax.fori_loop(0, n_steps + 1, body, init)
+def _evaluate(x, e1, e3, idx, r1, r2, fn):
+    """`_jac_kernel` at any number of points x (m, 2), in chunks of one size; NumPy."""
+    return _padded(_jac_kernel, _POINTS, (x,), e1, e3, idx, r1, r2, fn=fn)
+
+
+def _kkt_solve(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn, n_steps):
+    """Solve a batch of problems (leading axis n, each lane its own box lo, hi): (x,
+    multiplier, on_bound, converged, value (n, 2) of (criterion, Phi), Jacobian
+    (n, 2, 2), Hessian (n, 2, 2, 2), RMS), NumPy. n_steps Newton steps are taken.
+
+    The passes run here, in NumPy, so the one compiled program (`_jac_kernel`) is
+    traced once whatever n and n_steps; the last pass only evaluates.
+    """
+    level, mode, swap = (np.asarray(a) for a in (level, mode, swap))
+    x, lam, fs = np.asarray(x0, dtype=float), np.zeros(len(level)), np.ones(len(level))
+    with np.errstate(all="ignore"):
+        for k in range(n_steps + 1):
+            x = _clip_np(x, lo, hi)
+            v, j, h, aux = _derivs(x, e1, e3, idx, r1, r2, fn)
+            batch = (level, lo, hi, mode, swap)
+            x, lam, fs, ok, mult = _pass(k == 0, k == n_steps, x, lam, fs, (v, j, h), *batch)
     on_bound = (x <= lo) | (x >= hi)
     return x, mult, on_bound, ok, v, j, h, aux
 
 
-@_kernel(static_argnames=("fn",))
-def _kkt_kernel(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, n_steps, fn):
-    """The batch of problems (level, x0, mode, swap, lo, hi), each lane its own box."""
-    base = _pair(e1, e3, idx, r1, r2, fn)
-    z = jnp.zeros(level.shape[0])
-    aux0 = RMS(z, z, z)
-    return _kkt_solve(lambda y, i: base(y), level, x0, lo, hi, mode, swap, aux0, n_steps)
-
-
-@_kernel(static_argnames=("fn", "n_grid"))
-def _grid_kernel(e1, e3, idx, r1, r2, lo, hi, x1, fn, n_grid):
-    """(criterion, Phi) on an n_grid x n_grid grid of the box, and (criterion, RMS) at x1."""
-    a = jnp.linspace(lo[0], hi[0], n_grid)
-    b = jnp.linspace(lo[1], hi[1], n_grid)
-    aa, bb = jnp.meshgrid(a, b, indexing="ij")
-    xs = jnp.stack([aa.ravel(), bb.ravel()], axis=-1)
-    xs1 = jnp.concatenate([xs, x1[None, :]])
-    v, c = jax.vmap(_pair(e1, e3, idx, r1, r2, fn))(xs1)
+def _grid(e1, e3, idx, r1, r2, lo, hi, x1, fn, n_grid):
+    """(criterion, Phi) on an n_grid x n_grid grid of the box (points (n_grid², 2)), and
+    (criterion, RMS) at x1; NumPy, by `_evaluate` (non-finite values as inf)."""
+    a = np.linspace(lo[0], hi[0], n_grid)
+    b = np.linspace(lo[1], hi[1], n_grid)
+    aa, bb = np.meshgrid(a, b, indexing="ij")
+    xs = np.stack([aa.ravel(), bb.ravel()], axis=-1)
+    v, _, c = _evaluate(np.concatenate([xs, np.asarray(x1)[None, :]]), e1, e3, idx, r1, r2, fn)
     one = jax.tree_util.tree_map(lambda t: t[-1], c)
-    return xs, _finite(v[:-1, 0]), _finite(v[:-1, 1]), v[-1, 0], one
+    fin = np.where(np.isfinite(v[:-1]), v[:-1], np.inf)
+    return xs, fin[:, 0], fin[:, 1], v[-1, 0], one
 
 
 def _near_level(xs, value, con, level, fallback, band=0.02):

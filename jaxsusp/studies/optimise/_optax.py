@@ -130,7 +130,7 @@ def _al_start(pair, level, x0, lo, hi, mode, swap):
 
 @_kernel(static_argnames=("fn",))
 def _al_kernel(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn):
-    """Starts for `_kkt._kkt_kernel` by optax L-BFGS on an augmented Lagrangian."""
+    """Starts for `_kkt._kkt_solve` by optax L-BFGS on an augmented Lagrangian."""
     pair = lambda x: _crit_and_phi(_to_design(e1, e3, x), fn, idx, r1, r2)  # noqa: E731
     one = lambda *a: _al_start(pair, *a)  # noqa: E731
     return jax.vmap(one)(level, x0, lo, hi, mode, swap)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ...criteria.rms import RMS
 from ._common import _SOLVE_CHUNK, _padded
-from ._kkt import _N_KKT, _kkt_kernel
+from ._kkt import _N_KKT, _kkt_solve
 from ._optax import _al_kernel
 
 
@@ -39,6 +39,5 @@ def _solve(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn, refine, n_ste
     if refine == "optax":
         batched = (level, x0, mode, swap, lo, hi)
         x0 = _padded(_al_kernel, _SOLVE_CHUNK, batched, *rest, fn=fn)
-    batched = (level, x0, mode, swap, lo, hi)
-    out = _padded(_kkt_kernel, _SOLVE_CHUNK, batched, *rest, int(n_steps), fn=fn)
+    out = _kkt_solve(level, x0, mode, swap, lo, hi, *rest, fn, int(n_steps))
     return _Solved(*out)

@@ -24,7 +24,7 @@ from ._common import (
     _split_criterion,
     _to_jax,
 )
-from ._kkt import _EQ, _N_KKT_EQ, _grid_kernel, _near_level
+from ._kkt import _EQ, _N_KKT_EQ, _grid, _near_level
 from ._solve import _solve
 
 
@@ -129,7 +129,7 @@ def alternatives(
     r1, r2 = check_range("r_range", r_range)
     fn, idx = _split_criterion(criterion)
     x1 = np.array([math.log(e2 - 1.0), math.log(e4)])
-    grid = _grid_kernel(e1, e3, idx, r1, r2, lo, hi, x1, fn, n_grid)
+    grid = _grid(e1, e3, idx, r1, r2, lo, hi, x1, fn, n_grid)
     xs, fg, pg, f1, c1 = jax.tree_util.tree_map(np.asarray, grid)
     # Point 2: least Phi with criterion = f1; point 3: least criterion with Phi = Phi1.
     x0 = np.stack([_near_level(xs, pg, fg, f1, x1), _near_level(xs, fg, pg, c1.Phi, x1)])

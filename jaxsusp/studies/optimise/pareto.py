@@ -21,7 +21,7 @@ from ._common import (
     _split_criterion,
     _to_jax,
 )
-from ._kkt import _FD_CURVATURE, _FREE, _LE, _best, _grid_kernel
+from ._kkt import _FD_CURVATURE, _FREE, _LE, _best, _grid
 from ._solve import _solve
 from .minima import MinimaLine
 
@@ -136,7 +136,7 @@ def pareto_front(
     r1, r2 = check_range("r_range", r_range)
     fn, idx = _split_criterion(criterion)
     rest = (e1, e3, idx, r1, r2, fn, refine)
-    grid = jax.tree_util.tree_map(np.asarray, _grid_kernel(*rest[:5], lo, hi, lo, fn, n_grid))
+    grid = jax.tree_util.tree_map(np.asarray, _grid(*rest[:5], lo, hi, lo, fn, n_grid))
     xs, fg, pg = grid[:3]
     first = _solve(*_ends_and_line(xs, fg, pg, lo, hi, n, n_grid), *rest)
     line = _line_of(first, lo, hi)
