@@ -294,3 +294,40 @@ def test_no_recompilation_of_the_2d_kernels(ride_front):
     pareto_front(0.2, 0.15, "handling", n=5, eps2_bounds=(1.1, 9.0))
     alternatives(jaxsusp.Design(0.175439, 2.1, 0.689525, 0.3), "ride")
     assert _jac_kernel._cache_size() == before
+
+
+def test_line_curvature_matches_quad(ride_front):
+    # The Hessians are central differences of the exact gradients; the curvature of the
+    # front's line of minima must still match a Richardson-extrapolated difference of
+    # the quad gradients (error ~1e-11) to 1e-7.
+    line = ride_front.line
+    prob = Problem(0.15, 0.2, "ride")
+
+    def slope(x, h):
+        up, down = x + np.array([0.0, h]), x - np.array([0.0, h])
+        return (prob.crit(up)[1][1] - prob.crit(down)[1][1]) / (2.0 * h)
+
+    for k in (1, 4, 6):
+        x = _x(line.eps2[k], line.eps4[k])
+        ref = (4.0 * slope(x, 1e-3) - slope(x, 2e-3)) / 3.0
+        assert_close(line.curvature[k], ref, rtol=1e-7, what=f"curvature at {k}")
+        assert bool(line.converged[k])
+
+
+def test_second_order_test_needs_curvature_above_the_difference_error():
+    # A free problem at a stationary interior point: converged only where the least
+    # curvature of the Hessian clears its difference error (_FD_CURVATURE of its scale),
+    # so a flat or saddle point the difference Hessian cannot resolve is never claimed.
+    from jaxsusp.studies.optimise._kkt import _FD_CURVATURE, _FREE, _pass
+
+    low = np.array([-1e-3, -1e-9, 0.0, 1e-9, 0.1 * _FD_CURVATURE, 10.0 * _FD_CURVATURE, 0.5])
+    n = low.size
+    h = np.zeros((n, 2, 2, 2))
+    h[:, 0] = np.array([[1.0, 0.0], [0.0, 0.0]]) + low[:, None, None] * np.diag([0.0, 1.0])
+    h[:, 1] = np.eye(2)
+    v = np.stack([np.full(n, 2.0), np.ones(n)], axis=-1)
+    j = np.zeros((n, 2, 2))
+    x, lo, hi = np.zeros((n, 2)), np.full((n, 2), -1.0), np.full((n, 2), 1.0)
+    batch = (np.zeros(n), lo, hi, np.full(n, _FREE), np.zeros(n, bool))
+    ok = _pass(True, True, x, np.zeros(n), np.ones(n), (v, j, h), *batch)[3]
+    assert ok.tolist() == [False, False, False, False, False, True, True]
