@@ -14,7 +14,7 @@ from concurrent.futures import ThreadPoolExecutor
 import panel as pn
 from bokeh.models import Div
 
-from . import _model
+from . import _model, _program
 from ._figures import Figures
 from ._widgets import Controls
 
@@ -25,19 +25,27 @@ _PENDING: dict = {}
 _LOCK = threading.Lock()
 
 
-def references_future(eps1: float, eps3: float):
+def references_future(eps1: float, eps3: float, start: bool = True):
     """A future of ``REFERENCES.get(eps1, eps3)``, computed once per (eps1, eps3) in a thread.
+
+    With ``start=False``, only one already started (else None).
 
     Examples
     --------
-    >>> references_future(0.15, 0.2) is references_future(0.15, 0.2)
+    >>> references_future(0.15, 0.2) is references_future(0.15, 0.2, start=False)
     True
     """
     key = (round(float(eps1), 9), round(float(eps3), 9))
     with _LOCK:
-        if key not in _PENDING:
+        if key not in _PENDING and start:
             _PENDING[key] = _POOL.submit(REFERENCES.get, *key)
-        return _PENDING[key]
+        return _PENDING.get(key)
+
+
+def _served() -> bool:
+    """Whether this runs in a served session (with Bokeh's event loop), not plain Python."""
+    doc = pn.state.curdoc
+    return doc is not None and doc.session_context is not None
 
 
 def _reported(method):
@@ -90,8 +98,14 @@ class Explorer:
         # styles on every update), and a fixed size spares the browser a re-layout.
         self.numbers = Div(text="", width=360, height=250)
         self.status = pn.pane.Markdown("", sizing_mode="stretch_width")
-        self._shown_refs = None
+        self._shown_refs = None  # the (eps1, eps3) whose references are drawn
         self._poller = None
+        self._pending = None  # (design, phys, update_url) waiting for the first compilation
+        # Served, the references start once the page shows (their tracing would slow
+        # the first page); a session that finds them done shows them at once.
+        self._loaded = not _served()
+        if not self._loaded:
+            pn.state.onload(self._on_load)
         for w in (c.eps1, c.eps2, c.eps3, c.eps4):
             w.param.watch(self._on_eps, "value")
         for w in (*c.car.values(), c.V_20, c.C):
@@ -118,6 +132,18 @@ class Explorer:
     def set_design(self, design, phys=None, update_url=True):
         """Show ``design`` (and the hardware ``phys`` in the physical mode) everywhere."""
         t0 = time.perf_counter()
+        if not _program.ready() and _served():
+            # The first start compiles the program in a thread: show the page now and
+            # the numbers when it is done (`_poll`).
+            self._pending = (design, phys, update_url)
+            self._syncing = True
+            try:
+                self.controls.show_design(design)
+            finally:
+                self._syncing = False
+            self.status.object = "compiling the design program (first start only)…"
+            self._ensure_poller()
+            return
         try:
             snap = _model.snapshot(design)
         except ValueError as err:
@@ -166,32 +192,41 @@ class Explorer:
         return "<div class='numbers'>" + "<br>".join(rows) + "</div>"
 
     def _show_references(self):
+        """Draw the references of the design's (eps1, eps3), or say they come; True once drawn."""
         e = _model.fields_of(self.design)
         key = (e["eps1"], e["eps3"])
         if self._shown_refs == key:
-            return
-        fut = references_future(*key)
-        if fut.done():
+            return True
+        fut = references_future(*key, start=self._loaded)
+        if fut is not None and fut.done():
             self._shown_refs = key
             self.figures.show_references(fut.result())
             self.status.object = ""
-            return
-        self.figures.show_references(None)
+            return True
+        if self._shown_refs is not None:
+            self._shown_refs = None
+            self.figures.show_references(None)
         self.status.object = f"computing the line of minima and Pareto front for ε1 = {_g(key[0])}, ε3 = {_g(key[1])} (once)…"
+        self._ensure_poller()
+        return False
+
+    def _ensure_poller(self):
         if self._poller is None:
-            try:
-                self._poller = pn.state.add_periodic_callback(self._poll, period=200)
-            except Exception:  # no event loop (plain Python): wait instead
-                fut.result()
-                self._show_references()
+            self._poller = pn.state.add_periodic_callback(self._poll, period=100)
+
+    def _on_load(self):
+        self._loaded = True
 
     @_reported
     def _poll(self):
-        e = _model.fields_of(self.design)
-        if references_future(e["eps1"], e["eps3"]).done():
+        if self._pending is not None:
+            if not _program.ready():
+                return
+            pending, self._pending = self._pending, None
+            self.set_design(*pending)
+        if self._pending is None and self._show_references():
             self._poller.stop()
             self._poller = None
-            self._show_references()
 
     def _update_url(self):
         loc = pn.state.location

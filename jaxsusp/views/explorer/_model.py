@@ -11,25 +11,15 @@ import math
 from collections.abc import Mapping
 from typing import NamedTuple
 
-import jax
 import numpy as np
 
-from ...criteria import rms
-from ...model import (
-    Design,
-    QuarterCar,
-    hardware,
-    natural_frequencies,
-    orifice_resistance,
-    step_response,
-    transmissibility,
-)
+from ...model import Design, QuarterCar, hardware, orifice_resistance
+from ...model.polynomials import check_design
 from ...studies import optimise
+from . import _program
+from ._program import R as R
+from ._program import T as T
 
-R = np.geomspace(0.05, 20.0, 400)
-"""Frequency ratios r = omega / omega_s (–) of the frequency plot."""
-T = np.linspace(0.0, 30.0, 400)
-"""Dimensionless times omega_s t (–) of the step plot."""
 DEFAULT = Design(0.15, 5.18, 0.2, 1.8)
 """The design shown first: the paper's ride point 1 (its Table 3)."""
 N_LINE = 32
@@ -87,20 +77,8 @@ def as_design(eps1, eps2, eps3, eps4) -> Design:
     for name in FIELDS:
         if not math.isfinite(getattr(d, name)):
             raise ValueError(f"{name} must be a finite number; got {getattr(d, name)!r}")
-    rms(d)  # the library's eager check raises ValueError naming the field and its range
+    check_design(d)  # `rms`'s own check: a ValueError naming the field and its range
     return d
-
-
-@jax.jit
-def _curves_and_numbers(design):
-    # One program for everything a redraw needs: it compiles in about 60 % of the time
-    # of the four separate programs (the start-up of `jaxsusp explore`).
-    return (
-        transmissibility(design, R),
-        step_response(design, T),
-        rms(design),
-        natural_frequencies(design),
-    )
 
 
 def snapshot(design: Design) -> Snapshot:
@@ -108,23 +86,26 @@ def snapshot(design: Design) -> Snapshot:
 
     Examples
     --------
+    >>> from jaxsusp import rms
     >>> s = snapshot(DEFAULT)
     >>> round(s.U, 4) == round(float(rms(DEFAULT).U), 4)
     True
     """
-    tr, st, c, poles = jax.device_get(_curves_and_numbers(design))
-    poles = np.asarray(poles)
+    check_design(design)
+    eps = (np.float64(v) for v in fields_of(design).values())
+    out = dict(zip(_program.OUTPUTS, (np.asarray(x) for x in _program.program()(*eps))))
+    poles = out["poles"]
     osc = poles[poles.imag > 1e-12]
     w = np.abs(osc)
     return Snapshot(
         design,
         R,
-        {k: np.asarray(getattr(tr, k)) for k in ("mu", "u", "tau", "eta")},
+        {k: out[k] for k in ("mu", "u", "tau", "eta")},
         T,
-        {k: np.asarray(getattr(st, k)) for k in ("z_s", "holding_force")},
-        float(c.U),
-        float(c.Phi),
-        float(c.gamma),
+        {k: out[k] for k in ("z_s", "holding_force")},
+        float(out["U"]),
+        float(out["Phi"]),
+        float(out["gamma"]),
         w,
         -osc.real / w,
     )

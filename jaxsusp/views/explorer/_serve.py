@@ -5,22 +5,22 @@ from __future__ import annotations
 import sys
 import time
 
-from . import _model
-from ._app import app, references_future
+from . import _program
+from ._app import app
 
 
 def warm_up():
-    """Compile (or load from the on-disk cache) what the first page needs.
+    """Start loading (or compiling, in a thread) the program that draws a design.
 
-    Also starts the default design's line of minima and Pareto front in the background.
+    Returns at once when the program is stored on disk; otherwise after lowering it,
+    while XLA compiles it in a background thread. The line of minima and the Pareto
+    front of the first design start once its page has loaded.
 
     Examples
     --------
     >>> warm_up()
     """
-    _model.snapshot(_model.DEFAULT)
-    d = _model.fields_of(_model.DEFAULT)
-    references_future(d["eps1"], d["eps3"])
+    _program.start()
 
 
 def serve(port: int = 5006, open_browser: bool = True, *, address: str = "localhost"):
@@ -39,7 +39,7 @@ def serve(port: int = 5006, open_browser: bool = True, *, address: str = "localh
     --------
     >>> from jaxsusp.views.explorer import serve
     >>> serve(5006, open_browser=False)  # doctest: +SKIP
-    jaxsusp explore: ready in 2.1 s
+    jaxsusp explore: the design program loaded in 0.1 s
     """
     import panel as pn
 
@@ -48,8 +48,11 @@ def serve(port: int = 5006, open_browser: bool = True, *, address: str = "localh
     t0 = time.perf_counter()
     enable_compilation_cache()
     warm_up()
+    how = "loaded" if _program.ready() else "lowered (compiling in the background)"
     print(
-        f"jaxsusp explore: ready in {time.perf_counter() - t0:.1f} s", file=sys.stderr, flush=True
+        f"jaxsusp explore: the design program {how} in {time.perf_counter() - t0:.1f} s",
+        file=sys.stderr,
+        flush=True,
     )
     pn.serve(
         {"/": app},
