@@ -19,8 +19,9 @@ installed jaxsusp has it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same 
 Targets of issue 14: line cold <= 3 s, front cold <= 5 s; warm line <= 0.3 s, front
 <= 0.5 s.
 
-``--baseline DIR`` times another copy of the package (DIR holds its ``jaxsusp/``,
-e.g. ``git archive <commit> jaxsusp | tar -x -C DIR``) case by case in the same run.
+``--baseline DIR [DIR ...]`` times other copies of the package (each DIR holds its
+``jaxsusp/``, e.g. ``git archive <commit> jaxsusp | tar -x -C DIR``) case by case in
+the same run, each labelled by its directory's name.
 
 Run: python benchmarks/first_call.py [--cases line front] [--repeat 1] [--baseline DIR]
 """
@@ -114,9 +115,10 @@ def main():
     ap.add_argument("--repeat", type=int, default=1, help="fresh cold runs per case (min kept)")
     ap.add_argument(
         "--baseline",
-        default=None,
-        help="a directory holding another jaxsusp package (e.g. the version before a "
-        "change, from git archive), timed beside the installed one, case by case",
+        nargs="+",
+        default=[],
+        help="directories each holding another jaxsusp package (e.g. the version before "
+        "a change, from git archive), timed beside this checkout's, case by case",
     )
     args = ap.parse_args()
     with open("/proc/loadavg") as f:
@@ -125,7 +127,8 @@ def main():
     print(
         f"{'case':14s} {'version':9s} {'cold s':>8s} {'cold cpu':>9s} {'cache s':>8s} {'warm s':>8s}  conv"
     )
-    versions = [("this tree", None)] + ([("baseline", args.baseline)] if args.baseline else [])
+    named = [(os.path.basename(os.path.normpath(d))[:9], d) for d in args.baseline]
+    versions = [("this tree", None)] + named
     for case in args.cases:
         for name, path in versions:
             r = measure(case, args.repeat, path)
