@@ -66,6 +66,16 @@ def _reported(method):
     return wrapper
 
 
+_ALERT = {
+    "background": "#f8d7da",
+    "color": "#58151c",
+    "border": "1px solid #f1aeb5",
+    "border-radius": "6px",
+    "padding": "0 12px",
+}
+"""The style of the error message (Bootstrap's danger alert colours)."""
+
+
 def _g(x, digits=7):
     return f"{x:.{digits}g}"
 
@@ -91,13 +101,12 @@ class Explorer:
         self.last_redraw_s = float("nan")
         self.controls = c = Controls(self.design)
         self.figures = Figures()
-        self.error = pn.pane.Alert(
-            "", alert_type="danger", visible=False, sizing_mode="stretch_width"
-        )
+        # HTML panes, not Markdown ones: the Markdown parser costs the first session 0.5 s.
+        self.error = pn.pane.HTML("", visible=False, sizing_mode="stretch_width", styles=_ALERT)
         # A bare Bokeh Div: a text change is one property message (an HTML pane rebuilds its
         # styles on every update), and a fixed size spares the browser a re-layout.
         self.numbers = Div(text="", width=360, height=250)
-        self.status = pn.pane.Markdown("", sizing_mode="stretch_width")
+        self.status = pn.pane.HTML("", sizing_mode="stretch_width")
         self._shown_refs = None  # the (eps1, eps3) whose references are drawn
         self._poller = None
         self._pending = None  # (design, phys, update_url) waiting for the first compilation

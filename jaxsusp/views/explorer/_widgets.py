@@ -65,7 +65,7 @@ class Controls:
         self.to_p2 = pn.widgets.Button(label="point 2: equal U, least Φ")
         self.to_p3 = pn.widgets.Button(label="point 3: equal Φ, least U")
         self.physical_box = pn.Column(
-            pn.pane.Markdown("**Car** (`QuarterCar` fields) **and hardware**"),
+            pn.pane.HTML("<b>Car</b> (<code>QuarterCar</code> fields) <b>and hardware</b>"),
             pn.GridBox(*self.car.values(), ncols=2),
             self.V_20,
             self.C,
@@ -118,7 +118,7 @@ class Controls:
     def sidebar(self, *extra):
         """The controls in one column, followed by ``extra`` panes."""
         return pn.Column(
-            pn.pane.Markdown("## jaxsusp explorer\nAir suspension, docs/model.md §3-§6"),
+            pn.pane.HTML("<h2>jaxsusp explorer</h2>Air suspension, docs/model.md §3-§6"),
             self.mode,
             self.eps1,
             self.eps3,
