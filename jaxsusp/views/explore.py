@@ -9,6 +9,11 @@ from __future__ import annotations
 import argparse
 import sys
 
+START_EARLY = False
+"""Set by the ``explore`` command just before it imports the app: the explorer package
+then starts its compiled program (``_program.start``) before it imports Panel, so that
+a first start, with nothing on disk, compiles while Panel loads and the server starts."""
+
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``explore [--port N] [--no-browser]`` on an argparse ``subparsers`` object.
@@ -38,6 +43,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _cmd_explore(args) -> int:
+    global START_EARLY
+    from .. import enable_compilation_cache
+
+    enable_compilation_cache()  # before the program starts: it is stored beside the cache
+    START_EARLY = True
     from .explorer import serve
 
     serve(args.port, open_browser=not args.no_browser)

@@ -39,18 +39,18 @@ def serve(port: int = 5006, open_browser: bool = True, *, address: str = "localh
     --------
     >>> from jaxsusp.views.explorer import serve
     >>> serve(5006, open_browser=False)  # doctest: +SKIP
-    jaxsusp explore: the design program loaded in 0.1 s
+    jaxsusp explore: the design program loaded (0.0 s here)
     """
     import panel as pn
 
     from ... import enable_compilation_cache
 
-    t0 = time.perf_counter()
     enable_compilation_cache()
-    warm_up()
-    how = "loaded" if _program.ready() else "lowered (compiling in the background)"
+    t0 = time.perf_counter()
+    warm_up()  # at once if `jaxsusp explore` started it before Panel loaded
+    how = "loaded" if _program.ready() else "compiling in the background"
     print(
-        f"jaxsusp explore: the design program {how} in {time.perf_counter() - t0:.1f} s",
+        f"jaxsusp explore: the design program {how} ({time.perf_counter() - t0:.1f} s here)",
         file=sys.stderr,
         flush=True,
     )
