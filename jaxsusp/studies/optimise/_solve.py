@@ -24,7 +24,7 @@ class _Solved(NamedTuple):
     jac: np.ndarray
     """(n, 2, 2): their gradients in x."""
     hess: np.ndarray
-    """(n, 2, 2, 2): their Hessians in x."""
+    """(n, 2, 2, 2): their Hessians in x (central differences of the exact gradients)."""
     rms: RMS
 
 

@@ -51,7 +51,8 @@ class ParetoFront(NamedTuple):
     on_bound: jax.Array
     """(n, 2): eps2 and eps4 pressed against their bounds."""
     converged: jax.Array
-    """KKT conditions hold to tolerance (stationarity 1e-8, constraint 1e-10, signs)."""
+    """KKT conditions hold to tolerance (stationarity 1e-8, constraint 1e-10, signs,
+    curvature along the free directions above the error of its difference Hessian)."""
     line: MinimaLine
     """The line of minima over the same eps2 range (n points), for comparison."""
 
