@@ -70,22 +70,31 @@ def _stencil(x):
     return pts, steps
 
 
-def _derivs(x, *rest):
+def _derivs(x, pinned, *rest):
     """Value (n, m), exact Jacobian (n, m, 2), Hessian (n, m, 2, 2) and aux at x (n, 2).
 
     One call of the first-derivative program (`_evaluate`) on the 5-point stencil of
     every lane; the Hessian is the central difference of the exact Jacobian,
     symmetrised (truncation error ~delta^2 f'''/6, about 1e-8 relative; rounding about
-    1e-12). ``rest`` = (e1, e3, idx, r1, r2, fn). NumPy in and out.
+    1e-12). A coordinate ``pinned`` (n, 2) by its bounds is not stepped: its cross
+    terms come from the other coordinate's steps, and its own second derivative, which
+    no step or test uses, is 0. ``rest`` = (e1, e3, idx, r1, r2, fn). NumPy.
     """
     n = x.shape[0]
     pts, steps = _stencil(x)
-    v, j, aux = _evaluate(pts.reshape(5 * n, 2), *rest)
-    j = j.reshape((n, 5) + j.shape[1:])
+    use = np.concatenate([np.ones((n, 1), bool), np.repeat(~pinned, 2, axis=1)], axis=1)
+    out = _evaluate(pts[use], *rest)
+
+    def full(t):
+        f = np.zeros((n, 5) + t.shape[1:], t.dtype)
+        f[use] = t
+        return f
+
+    v, j, aux = jax.tree_util.tree_map(full, out)
     h = np.stack([j[:, 1] - j[:, 2], j[:, 3] - j[:, 4]], axis=-1) / steps[:, None, None, :]
+    h = np.where(pinned[:, None, None, :], np.swapaxes(h, -1, -2), h)
     h = 0.5 * (h + np.swapaxes(h, -1, -2))
-    centre = jax.tree_util.tree_map(lambda t: t.reshape((n, 5) + t.shape[1:])[:, 0], (v, aux))
-    return centre[0], j[:, 0], h, centre[1]
+    return v[:, 0], j[:, 0], h, jax.tree_util.tree_map(lambda t: t[:, 0], aux)
 
 
 def _pair(e1, e3, idx, r1, r2, fn):
@@ -265,11 +274,11 @@ def _kkt_solve(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn, n_steps):
     """
     level, mode, swap = (np.asarray(a) for a in (level, mode, swap))
     x, lam, fs = np.asarray(x0, dtype=float), np.zeros(len(level)), np.ones(len(level))
+    batch, pinned = (level, lo, hi, mode, swap), lo >= hi
     with np.errstate(all="ignore"):
         for k in range(n_steps + 1):
             x = _clip_np(x, lo, hi)
-            v, j, h, aux = _derivs(x, e1, e3, idx, r1, r2, fn)
-            batch = (level, lo, hi, mode, swap)
+            v, j, h, aux = _derivs(x, pinned, e1, e3, idx, r1, r2, fn)
             x, lam, fs, ok, mult = _pass(k == 0, k == n_steps, x, lam, fs, (v, j, h), *batch)
     on_bound = (x <= lo) | (x >= hi)
     return x, mult, on_bound, ok, v, j, h, aux

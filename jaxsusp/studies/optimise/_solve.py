@@ -24,7 +24,8 @@ class _Solved(NamedTuple):
     jac: np.ndarray
     """(n, 2, 2): their gradients in x."""
     hess: np.ndarray
-    """(n, 2, 2, 2): their Hessians in x (central differences of the exact gradients)."""
+    """(n, 2, 2, 2): their Hessians in x (central differences of the exact gradients;
+    0 for the second derivative in a coordinate pinned by its bounds)."""
     rms: RMS
 
 
