@@ -10,6 +10,7 @@ from tolerance import assert_close
 
 import jaxsusp
 from jaxsusp import ConventionalDesign, Design
+from jaxsusp._jit import lazy_jit
 
 REFERENCE_TRIPLES = [
     ((0.15, 5.18, 0.2, 1.8), (2.38462164, 2.65229249, 2.73774419)),
@@ -208,3 +209,51 @@ def test_invalid_inside_jit_is_nan():
         jnp.array([3.0, 0.5])
     )
     assert np.isfinite(g[0])
+
+
+def _batch(rows):
+    rows = np.asarray(rows)
+    return Design(*(jnp.asarray(rows[:, i]) for i in range(4)))
+
+
+@pytest.mark.parametrize("r_range", RANGES)
+def test_wide_batch_against_quad(r_range):
+    """Batches of _WIDE_BATCH designs or more take the wide layout (certified roots, real
+    pairs): the quad designs inside such a batch, against quad; every row against the
+    compact layout with eigenvalue roots (1e-10: the narrow high range loses a few digits
+    to cancellation in both); and `rms` is that layout, bit for bit."""
+    import sys
+
+    rms_mod = sys.modules["jaxsusp.criteria.rms"]
+    fill = _random_designs(jaxsusp.model.polynomials._WIDE_BATCH, seed=11)
+    batch = _batch(np.concatenate([np.array(DESIGNS), fill]))
+    r1, r2 = (jnp.asarray(float(r)) for r in r_range)
+    wide = lazy_jit()(rms_mod._integrals_wide)(batch, r1, r2)  # rms' compiler options
+    got = jaxsusp.rms(batch, r_range)
+    width = r_range[1] - r_range[0]
+    for a, b in zip(got, wide):
+        np.testing.assert_array_equal(np.asarray(a), np.sqrt(np.asarray(b) / width))
+    for i, d in enumerate(DESIGNS):
+        ref = rms_ref(transfer_polys(*d), *r_range)
+        assert_close([got.U[i], got.Phi[i], got.gamma[i]], ref, rtol=1e-9, what=f"wide {d}")
+    compact = rms_mod._rms(batch, r1, r2, roots="eig")
+    for a, b in zip(got, compact):
+        assert_close(a, b, rtol=1e-10, what="wide against compact layout")
+
+
+def test_wide_batch_gradients_match_compact():
+    """Gradients through the wide layout (implicit root JVP, real pairs) equal the
+    compact layout's, which test_grad_against_finite_differences checks against quad."""
+    import sys
+
+    rms_mod = sys.modules["jaxsusp.criteria.rms"]
+    rows = _random_designs(jaxsusp.model.polynomials._WIDE_BATCH + 4, seed=12)
+
+    def total(x, roots):
+        c = rms_mod._rms(Design(x[:, 0], x[:, 1], x[:, 2], x[:, 3]), 0.0, 20.0, roots=roots)
+        return jnp.sum(c.U + 2.0 * c.Phi + 3.0 * c.gamma)
+
+    x = jnp.asarray(rows)
+    g_wide = jax.grad(total)(x, "auto")
+    g_eig = jax.grad(total)(x, "eig")
+    assert_close(g_wide, g_eig, rtol=1e-9, atol=1e-12, what="wide-layout gradient")

@@ -315,6 +315,7 @@ def test_log_ratio_integrals_against_numpy(t, w, r1, width):
     poles = -np.asarray(t) + 1j * np.asarray(w)
     r2 = r1 + width
     want = -1j * np.log((1j * r2 - poles) / (1j * r1 - poles))
-    got = np.asarray(_log_ratio_integrals(jnp.asarray(poles), jnp.asarray(r1), jnp.asarray(r2)))
+    re, im = _log_ratio_integrals(jnp.asarray(t), jnp.asarray(w), jnp.asarray(r1), jnp.asarray(r2))
+    got = np.asarray(re) + 1j * np.asarray(im)
     assert_close(got.real, want.real, rtol=0, atol=1e-13, what="Re L (the argument)")
     assert_close(got.imag, want.imag, rtol=0, atol=1e-13, what="Im L (the log modulus)")

@@ -14,10 +14,17 @@ i r - s_k stays in the right half-plane, so the principal log has no cut to cros
 
 This is exact for any finite range, and for r2 = inf when d = 0. The modal
 residues rho_k stay of order one even for lightly damped poles, so nothing large
-cancels; the only error is rounding in the roots, which `poly_roots` certifies to
-1e-10 abs(Re s_k) (a Bairstow factorisation; companion-matrix eigenvalues only for
-the designs it cannot certify). Logs and arguments are taken in real arithmetic
-(vectorised atan2 and log1p) so a batch runs without scalar library calls.
+cancels; the only error is rounding in the roots.
+
+Two layouts compute the same sums. A batch of ``_WIDE_BATCH`` (4096) designs or more
+takes the wide one (`_integrals_wide`): roots certified to 1e-10 abs(Re s_k) by
+`poly_roots`' Bairstow factorisation (companion-matrix eigenvalues only for the
+designs it cannot certify), then real arithmetic on one array per pole, which the
+CPU compiler vectorises over the batch. A single design or a smaller batch, and the
+optimisers' kernels, take the compact one (`_integrals_one`, complex arrays over
+the poles, eigenvalue roots polished by Newton steps): far less to trace and
+compile, for work that takes microseconds either way. Logs and arguments are taken
+in real arithmetic (vectorised atan2 and log1p), never by scalar library calls.
 """
 
 from __future__ import annotations
@@ -29,9 +36,11 @@ import jax
 import jax.numpy as jnp
 
 from .._cache import first_call_notice
+from .._jit import lazy_jit
 from .._validate import check_range, is_traced
 from ..model.polynomials import (
     _ITERATIONS,
+    _WIDE_BATCH,
     _broadcast_design,
     _poly_roots,
     check_design,
@@ -101,8 +110,8 @@ def _atan2_upper(y, x):
     return jnp.where(steep, 0.5 * jnp.pi - a, jnp.where(x > 0, a, a + jnp.pi))
 
 
-def _log_ratio_integrals(poles, r1, r2):
-    """L_k = ∫_{r1}^{r2} dr / (i r - s_k) = -i log((i r2 - s_k) / (i r1 - s_k)).
+def _log_ratio_integrals(t, w, r1, r2):
+    """(Re, Im) of L_k = ∫_{r1}^{r2} dr / (i r - s_k) = -i log((i r2 - s_k) / (i r1 - s_k)).
 
     With s_k = -t + i w (t > 0) and d_j = r_j - w, i r - s_k = t + i (r - w) lies in the
     right half-plane, so L_k = [arg(t + i d2) - arg(t + i d1)] - i log|(t + i d2)/(t + i d1)|
@@ -111,18 +120,17 @@ def _log_ratio_integrals(poles, r1, r2):
     r2 = inf the divergent -i log(r2) is dropped: it cancels in every combination
     L_k + conj(L_j) used below.
     """
-    t, w = -poles.real, poles.imag
     finite = jnp.isfinite(r2)
     r2 = jnp.where(finite, r2, r1 + 1.0)
     d1, d2 = r1 - w, r2 - w
     m1 = t * t + d1 * d1
     arg = _atan2_upper(jnp.where(finite, t * (r2 - r1), t), jnp.where(finite, t * t + d1 * d2, d1))
     log = 0.5 * jnp.log1p(jnp.where(finite, (r2 - r1) * (d1 + d2) / m1, 1.0 / m1 - 1.0))
-    return jax.lax.complex(arg, -log)
+    return arg, -log
 
 
-def _squared_integral(rho, d, gram, big_l, r1, r2):
-    """∫ |d + sum_k rho_k / (i r - s_k)|² dr from the modal residues rho_k.
+def _compact_form(rho, d, gram, big_l, r1, r2):
+    """∫ |d + sum_k rho_k / (i r - s_k)|² dr from the modal residues rho_k (complex (n,)).
 
     |F|² = d² + 2 d Re sum_k rho_k / (i r - s_k) + sum_kj rho_k conj(rho_j) / ((i r - s_k)(-i r - conj s_j)),
     and 1 / ((i r - s_k)(-i r - conj s_j)) = [1/(i r - s_k) + 1/(-i r - conj s_j)] G_kj with
@@ -134,48 +142,132 @@ def _squared_integral(rho, d, gram, big_l, r1, r2):
     v = jnp.sum(gram * jnp.conj(rho)[None, :], axis=-1)
     rho_l = rho * big_l
     total = 2.0 * jnp.sum(rho_l * v).real + 2.0 * d * jnp.sum(rho_l).real
+    return total + _constant_part(d, r1, r2)
+
+
+def _constant_part(d, r1, r2):
+    """∫ d² dr over the range (0 where d = 0, so that r2 = inf is allowed then)."""
     width = jnp.where(jnp.isfinite(r2), r2 - r1, jnp.inf)
-    return total + jnp.where(d == 0, 0.0, d * d * width)
+    return jnp.where(d == 0, 0.0, d * d * width)
 
 
-def _integrals_one(design, r1, r2, *, roots="iterate"):
-    """The three integrals for one scalar design; NaN if the design or range is invalid.
-
-    ``roots="eig"`` takes the companion-matrix root path (for benchmarks).
-    """
+def _checked(design, r1, r2):
+    """(sanitised design, validity, safe r1, safe r2) and the polynomials Q, numerators."""
     design, ok = sanitise(design)
     ok = ok & (r1 >= 0) & (r2 > r1) & ~jnp.isnan(r2)
-    r1 = jnp.where(ok, r1, 0.0)
-    r2 = jnp.where(ok, r2, 1.0)
+    r1, r2 = jnp.where(ok, r1, 0.0), jnp.where(ok, r2, 1.0)
     q, nums = polynomials(design)
+    for a in nums.values():
+        if a.shape[0] > q.shape[0]:
+            raise AssertionError("improper transfer function")
+    return ok, r1, r2, q, nums
+
+
+def _direct_term(a, q):
+    """d of A/Q = d + sum_k rho_k / (s - s_k): the quotient when the degrees match, else 0."""
+    return a[-1] / q[-1] if a.shape[0] == q.shape[0] else jnp.zeros(())
+
+
+def _integrals_one(design, r1, r2, *, roots="auto"):
+    """The three integrals for one scalar design; NaN if the design or range is invalid.
+
+    Compact (complex arrays over the poles): small to trace and compile, for single
+    designs, small batches and the optimisers (which vmap it). ``roots`` as in
+    `_roots_with_status`; ``"auto"`` takes eigenvalues for batches under
+    ``_WIDE_BATCH`` designs and the certified factorisation above.
+    """
+    ok, r1, r2, q, nums = _checked(design, r1, r2)
     z = _poly_roots(q, roots, _ITERATIONS)
     dq = polyval(polyder(q.astype(z.dtype)), z)
-    big_l = _log_ratio_integrals(z, r1, r2)
+    big_l = jax.lax.complex(*_log_ratio_integrals(-z.real, z.imag, r1, r2))
     gram = -1.0 / (z[:, None] + jnp.conj(z)[None, :])
-    deg_q = q.shape[0] - 1
     out = []
     for name in ("u", "eta", "tau"):
-        a = nums[name]
-        if a.shape[0] > deg_q + 1:
-            raise AssertionError("improper transfer function")
-        # A/Q = d + sum_k rho_k / (s - s_k); d is the quotient when the degrees match.
-        d = a[deg_q] / q[-1] if a.shape[0] == deg_q + 1 else jnp.zeros(())
-        rho = polyval(a.astype(z.dtype), z) / dq
-        val = _squared_integral(rho, d, gram, big_l, r1, r2)
+        rho = polyval(nums[name].astype(z.dtype), z) / dq
+        val = _compact_form(rho, _direct_term(nums[name], q), gram, big_l, r1, r2)
         out.append(jnp.where(ok, val, jnp.nan))
     return SquaredIntegrals(*out)
 
 
-@functools.partial(jax.jit, static_argnames="roots")
-def _integrals(design, r1, r2, *, roots="iterate"):
+# The wide layout, for large batches: complex numbers are (re, im) pairs of real arrays
+# with the pole index leading and the batch after it; per-pole work is elementwise, and
+# the sums over pairs of poles run over Python lists of single-pole slices, so the CPU
+# compiler sees same-shape elementwise work only. Broadcasting the pole axis against
+# itself instead (as the compact layout does) makes it recompute the fused producers
+# for every pair: 5-7x slower on a 256 x 256 grid (benchmarks/rms_throughput.py).
+
+
+def _cmul(x, y):
+    return x[0] * y[0] - x[1] * y[1], x[0] * y[1] + x[1] * y[0]
+
+
+def _horner_at(c, z):
+    """Real ascending coefficients c (m + 1, B) at the complex pair z (n, B)."""
+    re, im = jnp.zeros_like(z[0]) + c[-1], jnp.zeros_like(z[0])
+    for k in range(c.shape[0] - 2, -1, -1):
+        re, im = re * z[0] - im * z[1] + c[k], re * z[1] + im * z[0]
+    return re, im
+
+
+def _hermitian_form(z, big_l):
+    """{(k, j): M_kj} for k <= j, M_kj = G_kj (L_k + conj L_j), G_kj = -1 / (s_k + conj s_j).
+
+    M is Hermitian, so the upper triangle (diagonal included) serves, the off-diagonal
+    entries doubled; each entry is a pair of (B,) arrays.
+    """
+    n = z[0].shape[0]
+    form = {}
+    for k in range(n):
+        for j in range(k, n):
+            sr, sd = z[0][k] + z[0][j], z[1][k] - z[1][j]
+            w = (1.0 if k == j else 2.0) / (sr * sr + sd * sd)
+            lsum = (big_l[0][k] + big_l[0][j], big_l[1][k] - big_l[1][j])
+            form[k, j] = _cmul((-sr * w, sd * w), lsum)
+    return form
+
+
+def _wide_form(rho, d, form, big_l, r1, r2):
+    """`_compact_form` in the wide layout: the double sum as the Hermitian form
+    sum_kj rho_k conj(rho_j) M_kj (`_hermitian_form`, shared by the three criteria)."""
+    pr, pi = rho
+    total = 2.0 * d * jnp.sum(pr * big_l[0] - pi * big_l[1], axis=0)
+    for (k, j), (mr, mi) in form.items():
+        p_re, p_im = pr[k] * pr[j] + pi[k] * pi[j], pi[k] * pr[j] - pr[k] * pi[j]
+        total = total + (p_re * mr - p_im * mi)
+    return total + _constant_part(d, r1, r2)
+
+
+def _integrals_wide(design, r1, r2):
+    """`_integrals_one` for a flat batch (fields (B,)) in the wide layout, certified roots."""
+    ok, r1, r2, q, nums = _checked(design, r1, r2)  # q: (m + 1, B), coefficients first
+    z = _poly_roots(q.T, "iterate", _ITERATIONS).T
+    z = (z.real, z.imag)
+    powers = jnp.arange(1.0, q.shape[0])[:, None]
+    dr, di = _horner_at(q[1:] * powers, z)
+    inv_dq = (dr / (dr * dr + di * di), -di / (dr * dr + di * di))
+    big_l = _log_ratio_integrals(-z[0], z[1], r1, r2)
+    form = _hermitian_form(z, big_l)
+    out = []
+    for name in ("u", "eta", "tau"):
+        rho = _cmul(_horner_at(nums[name], z), inv_dq)
+        val = _wide_form(rho, _direct_term(nums[name], q), form, big_l, r1, r2)
+        out.append(jnp.where(ok, val, jnp.nan))
+    return SquaredIntegrals(*out)
+
+
+@lazy_jit(static_argnames="roots")
+def _integrals(design, r1, r2, *, roots="auto"):
     flat, shape = _broadcast_design(design)
-    one = functools.partial(_integrals_one, roots=roots)
-    out = jax.vmap(one, in_axes=(0, None, None))(flat, r1, r2)
+    if flat.eps1.shape[0] >= _WIDE_BATCH and roots in ("auto", "iterate"):
+        out = _integrals_wide(flat, r1, r2)
+    else:
+        one = functools.partial(_integrals_one, roots=roots)
+        out = jax.vmap(one, in_axes=(0, None, None))(flat, r1, r2)
     return jax.tree_util.tree_map(lambda x: x.reshape(shape), out)
 
 
-@functools.partial(jax.jit, static_argnames="roots")
-def _rms(design, r1, r2, *, roots="iterate"):
+@lazy_jit(static_argnames="roots")
+def _rms(design, r1, r2, *, roots="auto"):
     i = _integrals(design, r1, r2, roots=roots)
     width = r2 - r1
     return RMS(

@@ -1,0 +1,66 @@
+"""`jax.jit` built at its first call, with compiler options for the backend it runs on.
+
+XLA's CPU compiler spends most of its time on jaxsusp's small, deep programs in its
+MLIR fusion emitters; without them a program compiles in about two thirds of the time
+and runs at the same speed (benchmarks/rms_throughput.py, benchmarks/first_call.py).
+The options are CPU flags, so they are chosen when the backend is known: at the
+first call, not at import. Other backends keep their defaults.
+"""
+
+from __future__ import annotations
+
+import jax
+from jax._src import core as _core
+
+CPU_FAST_COMPILE = {"xla_cpu_use_fusion_emitters": False}
+"""CPU options for programs that run often or on large batches (the criteria)."""
+
+
+class LazyJit:
+    """`jax.jit(fun, static_argnames=..., compiler_options=...)`, built at the first call."""
+
+    def __init__(self, fun, static_argnames=(), cpu_options=None):
+        self.__wrapped__ = fun
+        self.__doc__ = fun.__doc__
+        self.__name__ = getattr(fun, "__name__", "jitted")
+        self._static = static_argnames
+        self._cpu_options = CPU_FAST_COMPILE if cpu_options is None else cpu_options
+        self._jitted = None
+
+    def _build(self):
+        if self._jitted is None:
+            opts = self._cpu_options if jax.default_backend() == "cpu" else None
+            self._jitted = jax.jit(
+                self.__wrapped__, static_argnames=self._static, compiler_options=opts
+            )
+            self._nested = jax.jit(self.__wrapped__, static_argnames=self._static)
+        return self._jitted
+
+    def __call__(self, *args, **kwargs):
+        top = self._build()
+        # Compiler options belong to the outermost jit; inside a trace (the user's jit,
+        # vmap or grad, or another jaxsusp program) the plain jit is inlined there.
+        return (top if _core.trace_state_clean() else self._nested)(*args, **kwargs)
+
+    def lower(self, *args, **kwargs):
+        """As `jax.jit(...).lower`."""
+        return self._build().lower(*args, **kwargs)
+
+    def _cache_size(self):
+        return 0 if self._jitted is None else self._jitted._cache_size()
+
+
+def lazy_jit(*, static_argnames=(), cpu_options=None):
+    """Decorator: a `LazyJit` with these static arguments and CPU compiler options.
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp
+    >>> from jaxsusp._jit import lazy_jit
+    >>> @lazy_jit()
+    ... def double(x):
+    ...     return 2.0 * x
+    >>> float(double(jnp.asarray(1.5)))
+    3.0
+    """
+    return lambda fun: LazyJit(fun, static_argnames, cpu_options)

@@ -1,0 +1,320 @@
+"""Roots of the transfer-function polynomials (docs/model.md §5): `poly_roots`.
+
+Bairstow factors from the limit-frequency starts, certified by Weierstrass discs; the
+companion-matrix eigenvalues only where the certificate fails. Re-exported by
+`jaxsusp.model.polynomials`, which holds the polynomials themselves.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+from jax.custom_batching import custom_vmap
+
+
+def polyder(c: jax.Array) -> jax.Array:
+    """Ascending coefficients of the derivative (along the last axis)."""
+    return c[..., 1:] * jnp.arange(1, c.shape[-1], dtype=c.dtype)
+
+
+# Roots: Bairstow factors from the limit-frequency starts, certified by Weierstrass discs;
+# the companion-matrix eigenvalues only where the certificate fails (see `poly_roots`).
+
+_ITERATIONS = 6  # Bairstow steps for the wheel-hop factor (5 suffice over the box)
+_TOL = 1e-10  # certified root error allowed, relative to abs(Re s_k), a resonance half-width
+_CUBIC_STEPS = 10  # Newton steps on the remaining cubic (overdamped starts are far)
+_FALLBACK_SLOTS = 512  # uncertified designs per batch handled by a compacted eigenvalue call
+_WIDE_BATCH = 4096  # "auto": smaller batches take the eigenvalues (less to compile, fast enough)
+
+
+def _horner(c, z):
+    """Ascending coefficients c (..., n+1) evaluated at z (..., m): shape (..., m)."""
+    out = jnp.zeros_like(z) + c[..., -1:]
+    for k in range(c.shape[-1] - 2, -1, -1):
+        out = out * z + c[..., k : k + 1]
+    return out
+
+
+def _eig_roots(c):
+    """Companion-matrix eigenvalues of ascending c (B, n+1), polished by two Newton steps."""
+    b, n = c.shape[0], c.shape[-1] - 1
+    comp = jnp.zeros((b, n, n), dtype=c.dtype)
+    comp = comp.at[:, 0, :].set(-(c[:, :-1] / c[:, -1:])[:, ::-1])
+    comp = comp.at[:, jnp.arange(1, n), jnp.arange(n - 1)].set(1.0)
+    z = jnp.linalg.eigvals(comp)
+    cc, dc = c.astype(z.dtype), polyder(c).astype(z.dtype)
+    for _ in range(2):
+        z = z - _horner(cc, z) / _horner(dc, z)
+    return z
+
+
+def _divide(a, u, v):
+    """b with a = (s² + u s + v)(b_0 s^(m-2) + ... + b_(m-2)) + b_(m-1) (s + u) + b_m."""
+    b = []
+    for k, ak in enumerate(a):
+        bk = ak - u * b[k - 1] if k >= 1 else ak
+        b.append(bk - v * b[k - 2] if k >= 2 else bk)
+    return b
+
+
+def _bairstow(a, u, v, iterations):
+    """Bairstow's Newton iteration for a real quadratic factor s² + u s + v of descending a."""
+    m = len(a) - 1
+
+    def step(_, uv):
+        u, v = uv
+        b = _divide(a, u, v)
+        c = _divide(b[:-1], u, v)
+        det = c[m - 2] * c[m - 2] - c[m - 3] * c[m - 1]
+        du = (b[m - 1] * c[m - 2] - b[m] * c[m - 3]) / det
+        dv = (b[m] * c[m - 2] - b[m - 1] * c[m - 1]) / det
+        return u + du, v + dv
+
+    u, v = jax.lax.fori_loop(0, iterations, step, (u, v))
+    return u, v, _divide(a, u, v)[: m - 1]
+
+
+def _quadratic_roots(u, v):
+    """Both roots of s² + u s + v: a conjugate pair, or two reals without cancellation."""
+    disc = u * u - 4.0 * v
+    root, pair = jnp.sqrt(jnp.abs(disc)), disc < 0
+    q = -0.5 * (u + jnp.where(u >= 0, root, -root))
+    re = jnp.where(pair, -0.5 * u, q)
+    im = jnp.where(pair, 0.5 * root, 0.0)
+    other = jnp.where(pair, jax.lax.complex(re, -im), jax.lax.complex(v / q, 0.0 * v))
+    return [jax.lax.complex(re, im), other]
+
+
+def _squared_limits(c_lo, c_mid, c_hi):
+    """Both roots T_lo <= T_hi of c_hi T² - c_mid T + c_lo (cf. `poles._pair`), no cancellation."""
+    disc = jnp.sqrt(jnp.maximum(c_mid * c_mid - 4.0 * c_lo * c_hi, 0.0))
+    hi = (c_mid + disc) / (2.0 * c_hi)
+    return c_lo / (c_hi * hi), hi
+
+
+def _mode_start(t_open, t_closed, kappa):
+    """Start (2 zeta w, w²) of a mode: near it Q is a standard linear solid (s² + w_open²) +
+    kappa s (s² + w_closed²), closed-like past X = (kappa w_closed)² = 1, most damped there."""
+    x = kappa * kappa * t_closed
+    t = (t_open + x * t_closed) / (1.0 + x)
+    zeta = 0.5 * (jnp.sqrt(t_closed / t_open) - 1.0) * jnp.sqrt(x) / (1.0 + x)
+    return 2.0 * zeta * jnp.sqrt(t), t
+
+
+def _cubic_real_root(a1, a2, a3, steps=_CUBIC_STEPS):
+    """A real root of s³ + a1 s² + a2 s + a3: Cardano's formula for one real root; for three
+    (an overdamped body mode), Newton from below them all, -a1/3 - 2 sqrt(q), where the
+    cubic is concave and increasing, so the steps rise to the lowest root without overshoot."""
+    q = (a1 * a1 - 3.0 * a2) / 9.0
+    r = (a1 * (2.0 * a1 * a1 - 9.0 * a2) + 27.0 * a3) / 54.0
+    disc = r * r - q * q * q
+    y = jnp.abs(r) + jnp.sqrt(jnp.maximum(disc, 0.0))
+    t = jnp.exp(jnp.log(y) / 3.0)
+    t = t - (t * t * t - y) / (3.0 * t * t)  # cbrt(y) to full precision
+    t = jnp.where(r > 0, -t, t)
+    x = t + jnp.where(t == 0, 0.0, q / t) - a1 / 3.0
+    x = jnp.where(disc < 0, -a1 / 3.0 - 2.0 * jnp.sqrt(jnp.maximum(q, 0.0)), x)
+    for _ in range(steps):
+        x = x - (((x + a1) * x + a2) * x + a3) / ((3.0 * x + 2.0 * a1) * x + a2)
+    return x
+
+
+def _factor_quintic(c, iterations):
+    """Roots of ascending quintics c (B, 6): the wheel-hop factor, then the remaining cubic."""
+    a = [c[:, 5 - k] / c[:, 5] for k in range(6)]
+    # Even part of Q = open-orifice limit, odd part = closed (docs/model.md §5).
+    t_open = _squared_limits(c[:, 0], c[:, 2], c[:, 4])[1]
+    t_closed = _squared_limits(c[:, 1], c[:, 3], c[:, 5])[1]
+    kappa = c[:, 5] / c[:, 4]  # eps4 / eps2, the orifice time constant at the wheel mode
+    u, v, cubic = _bairstow(a, *_mode_start(t_open, t_closed, kappa), iterations)
+    x = _cubic_real_root(*cubic[1:])
+    # The body mode s² + b1 s + b2 = cubic / (s - x): backward deflation when x is large.
+    b1, b2 = cubic[1] + x, cubic[2] + x * (cubic[1] + x)
+    b2_back = -cubic[3] / x
+    back = x * x > jnp.abs(b2_back)
+    b1 = jnp.where(back, (b2_back - cubic[2]) / x, b1)
+    body = _quadratic_roots(b1, jnp.where(back, b2_back, b2))
+    return [jax.lax.complex(x, 0.0 * x)] + body + _quadratic_roots(u, v)
+
+
+def _factor_quartic(c, iterations):
+    """Roots of ascending quartics c (B, 5): the conventional car, wheel factor first."""
+    a = [c[:, 4 - k] / c[:, 4] for k in range(5)]
+    t_body, t_wheel = _squared_limits(c[:, 0], c[:, 2], c[:, 4])
+    # Light damping: (s² + a1 s + t_body)(s² + a2 s + t_wheel) matches the odd coefficients.
+    a2 = (c[:, 3] * t_wheel - c[:, 1]) / (c[:, 4] * (t_wheel - t_body))
+    # Heavy damping splits the wheel mode into two real poles far from this start: more steps.
+    u, v, body = _bairstow(a, jnp.abs(a2), t_wheel, 4 * iterations)
+    return _quadratic_roots(body[1] / body[0], body[2] / body[0]) + _quadratic_roots(u, v)
+
+
+def _weierstrass(c, z):
+    """W_k = p(z_k) / (c_n prod_(j != k) (z_k - z_j)), radii n (abs(p(z_k)) + rounding) / ...,
+    and whether the discs are disjoint: then each holds one root (Braess and Hadeler).
+
+    Real arithmetic on one (B,) array per root and part: same-shape elementwise work,
+    which the CPU compiler fuses without recomputation (unlike (B, n, n) differences).
+    """
+    n, eps = z.shape[-1], jnp.finfo(c.dtype).eps
+    cs = [c[:, i] for i in range(n + 1)]
+    zs = [(z[:, k].real, z[:, k].imag) for k in range(n)]
+    ws, radii = [], []
+    for k, (x, y) in enumerate(zs):
+        pr, pi = cs[-1], jnp.zeros_like(x)
+        bound = jnp.abs(cs[-1])
+        size = jnp.sqrt(x * x + y * y)
+        for a in cs[-2::-1]:
+            pr, pi = pr * x - pi * y + a, pr * y + pi * x
+            bound = bound * size + jnp.abs(a)
+        dr, di = cs[-1], jnp.zeros_like(x)
+        for j, (u, v) in enumerate(zs):
+            if j != k:
+                dr, di = dr * (x - u) - di * (y - v), dr * (y - v) + di * (x - u)
+        m2 = dr * dr + di * di
+        radii.append(n * (jnp.sqrt(pr * pr + pi * pi) + bound * eps) / jnp.sqrt(m2))
+        wr, wi = (pr * dr + pi * di) / m2, (pi * dr - pr * di) / m2
+        # Real roots stay exactly real (the product's order leaves a rounding-level Im part).
+        ws.append(jax.lax.complex(wr, jnp.where(y == 0, 0.0, wi)))
+    apart = jnp.ones(c.shape[:1], dtype=bool)
+    for k in range(n):
+        for j in range(k + 1, n):
+            gap = jnp.hypot(zs[k][0] - zs[j][0], zs[k][1] - zs[j][1])
+            apart = apart & (radii[k] + radii[j] < gap)
+    return jnp.stack(ws, axis=-1), jnp.stack(radii, axis=-1), apart
+
+
+def _certify(c, z, tol):
+    """Two Weierstrass steps: the first polishes what deflation left, the second certifies
+    (disjoint discs of radius <= tol abs(Re z_k), each holding one root and its final step)."""
+    z = z - _weierstrass(c, z)[0]
+    w, radius, apart = _weierstrass(c, z)
+    ok = apart & jnp.all(radius <= tol * jnp.abs(z.real), axis=-1)
+    return z - w, ok & jnp.all(jnp.isfinite(z), axis=-1)
+
+
+def _with_fallback(c, z, ok):
+    """Companion-matrix roots for the uncertified rows of z, computed only for those rows,
+    gathered in a batch of `_FALLBACK_SLOTS` or B / 32 rows (else all B), whichever fits."""
+    b = c.shape[0]
+    tiers = sorted({min(b, _FALLBACK_SLOTS), min(b, max(_FALLBACK_SLOTS, b // 32))})
+
+    def some(k):
+        def gathered():
+            idx = jnp.nonzero(~ok, size=k, fill_value=b)[0]
+            return z.at[idx].set(_eig_roots(c.at[idx].get(mode="clip")), mode="drop")
+
+        return gathered
+
+    branches = [lambda: z] + [some(k) for k in tiers]
+    branches += [lambda: jnp.where(ok[:, None], z, _eig_roots(c))] * (b > tiers[-1])
+    bad = jnp.sum(~ok)
+    return jax.lax.switch((bad > 0) + sum((bad > k).astype(int) for k in tiers), branches)
+
+
+@functools.cache
+def _batched(method, iterations):
+    """(roots, converged) for c (B, n+1) by one method; vmap hands it the whole batch."""
+
+    @custom_vmap
+    def roots(c):
+        n = c.shape[-1] - 1
+        use = method
+        if method == "auto":  # decided on the whole batch, as vmap hands it here
+            use = "iterate" if c.shape[0] >= _WIDE_BATCH else "eig"
+        if use == "eig" or n not in (4, 5):
+            return _eig_roots(c), jnp.zeros(c.shape[:1], dtype=bool)
+        factor = _factor_quintic if n == 5 else _factor_quartic
+        z, ok = _certify(c, jnp.stack(factor(c, iterations), axis=-1), _TOL)
+        return _with_fallback(c, z, ok), ok
+
+    @roots.def_vmap
+    def _rule(axis_size, in_batched, c):
+        # c is (axis_size, B, n+1): solve the axis_size * B polynomials as one batch.
+        if not in_batched[0]:
+            return roots(c), (False, False)
+        z, ok = roots(c.reshape(-1, c.shape[-1]))
+        return (z.reshape(c.shape[:-1] + z.shape[-1:]), ok.reshape(c.shape[:-1])), (True, True)
+
+    return roots
+
+
+def _roots_with_status(c, method="iterate", iterations=_ITERATIONS):
+    """(roots, converged) for real c (..., n+1); ``method="eig"`` is the old path for
+    every polynomial (kept for benchmarks), ``iterations=0`` forces the fallback."""
+    c = jnp.asarray(c)
+    z, ok = _batched(method, iterations)(c.reshape(-1, c.shape[-1]))
+    return z.reshape(c.shape[:-1] + z.shape[-1:]), ok.reshape(c.shape[:-1])
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(1, 2))
+def _poly_roots(c, method, iterations):
+    return _roots_with_status(c, method, iterations)[0]
+
+
+@_poly_roots.defjvp
+def _poly_roots_jvp(method, iterations, primals, tangents):
+    (c,), (dc,) = primals, tangents
+    z = _poly_roots(c, method, iterations)
+    dp = _horner(polyder(c).astype(z.dtype), z)
+    return z, -_horner(dc.astype(z.dtype), z) / dp
+
+
+def poly_roots(c: jax.Array) -> jax.Array:
+    """Complex roots of real polynomials with ascending coefficients (leading one non-zero).
+
+    Degrees 5 (the air-spring Q) and 4 (conventional) are factored into real quadratics
+    by Bairstow's method from the limit-frequency starts of docs/model.md §5, and every
+    root is certified to 1e-10 abs(Re s) by Weierstrass discs. The rest (and other
+    degrees) take companion-matrix eigenvalues with two Newton steps; under `jax.vmap`
+    only those members of the batch reach the eigenvalue routine (`poly_roots_status`).
+    The JVP is the implicit one, ds = -(sum_j dc_j s^j) / p'(s), exact for simple roots.
+
+    Parameters
+    ----------
+    c
+        real coefficients, ascending powers, shape (..., n + 1) with n >= 1.
+
+    Returns
+    -------
+    jax.Array
+        complex roots, shape (..., n), in no particular order.
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp
+    >>> from jaxsusp.model.polynomials import poly_roots
+    >>> z = poly_roots(jnp.array([2.0, 3.0, 1.0]))  # (s + 1)(s + 2)
+    >>> sorted(round(float(x.real), 12) for x in z)
+    [-2.0, -1.0]
+    """
+    return _poly_roots(jnp.asarray(c), "iterate", _ITERATIONS)
+
+
+def poly_roots_status(c: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Roots as `poly_roots`, and whether the fast factorisation certified them.
+
+    Parameters
+    ----------
+    c
+        real coefficients, ascending powers, shape (..., n + 1).
+
+    Returns
+    -------
+    roots : jax.Array
+        complex, shape (..., n); never an uncertified iterate.
+    converged : jax.Array
+        bool, shape (...): True where the factorisation passed the certificate, False
+        where the eigenvalue fallback gave the roots (always, for degrees not 4 or 5).
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp, jaxsusp
+    >>> P = jaxsusp.model.polynomials
+    >>> bool(P.poly_roots_status(P.polynomials(jaxsusp.Design(0.15, 3.0, 0.2, 1.0))[0])[1])
+    True
+    >>> bool(P.poly_roots_status(jnp.array([1.0, 4.0, 6.0, 4.0, 1.0]))[1])  # (s + 1)^4
+    False
+    """
+    return _roots_with_status(jnp.asarray(c))
