@@ -12,8 +12,9 @@ the web server starts meanwhile.
 The program's name carries the key: an executable that XLA's own cache hands back
 cannot be serialized again (its functions are missing when it is loaded), so each key
 compiles afresh once. Each stored program is checked when written (it must give the
-compiled program's numbers bit for bit) and when read (it must run); one that fails
-is not used.
+compiled program's numbers bit for bit, here and in a fresh child process, which
+catches a kernel that a fresh process lacks) and when read (it must run); one that
+fails is not used.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import hashlib
 import os
 import pickle
 import platform
+import subprocess
 import sys
 import threading
 from concurrent.futures import Future
@@ -116,22 +118,72 @@ def _run(program) -> list[np.ndarray]:
     return [np.asarray(x) for x in program(*map(np.float64, _CHECK))]
 
 
+def _fingerprint(outputs) -> str:
+    return hashlib.sha256(b"".join(np.ascontiguousarray(x).tobytes() for x in outputs)).hexdigest()
+
+
+_LOAD = """
+import jax, jax.numpy as jnp
+from jax.experimental import serialize_executable
+jax.config.update("jax_enable_x64", True)
+# A deserialized program does not set up what lowering does: jaxlib's LAPACK kernels
+# (the eigenvalues) find their routines only once initialised, which lowering a LAPACK
+# call does first (jaxlib.lapack.prepare_lapack_call); lowering one is the public way.
+try:
+    from jaxlib import lapack
+    lapack._lapack.initialize()
+except (ImportError, AttributeError):
+    jax.jit(jnp.linalg.eigvals).lower(jax.ShapeDtypeStruct((2, 2), jnp.float64))
+program = serialize_executable.deserialize_and_load(*pickle.loads(blob))
+"""
+"""How a stored program is loaded: here, and in the child process that checks a new one."""
+
+_CHILD = f"""
+import hashlib, pickle, sys
+import numpy as np
+blob = open(sys.argv[1], "rb").read()
+{_LOAD}
+outputs = [np.asarray(x) for x in program(*map(np.float64, {_CHECK!r}))]
+print(hashlib.sha256(b"".join(np.ascontiguousarray(x).tobytes() for x in outputs)).hexdigest())
+"""
+
+
+def _deserialize(blob: bytes):
+    scope = {"pickle": pickle, "blob": blob}
+    exec(_LOAD, scope)  # noqa: S102 - our own constant code, shared with the checking child
+    return scope["program"]
+
+
 def _load(path: Path | None):
     """The stored program at ``path`` if it loads and runs, else None."""
-    from jax.experimental import serialize_executable
-
     if path is None or not path.exists():
         return None
     try:
-        program = serialize_executable.deserialize_and_load(*pickle.loads(path.read_bytes()))
+        program = _deserialize(path.read_bytes())
         _run(program)
     except Exception:  # noqa: BLE001 - a stale or damaged file: compile again
         return None
     return program
 
 
+def _runs_in_a_new_process(path: Path, fingerprint: str) -> bool:
+    """Whether a fresh Python loads the program at ``path`` and gets ``fingerprint``.
+
+    A program that would crash a later start (a kernel that a fresh process lacks)
+    is found here, once, in a child process, and never stored.
+    """
+    env = {**os.environ, "TF_CPP_MIN_LOG_LEVEL": "3"}
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", _CHILD, str(path)], capture_output=True, env=env, timeout=300
+        )
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return done.returncode == 0 and done.stdout.decode().strip().endswith(fingerprint)
+
+
 def _compile_and_store(lowered, path: Path | None):
-    """Compile ``lowered``; store it at ``path`` if it round-trips bit for bit."""
+    """Compile ``lowered``; store it at ``path`` if it gives the same bits, also elsewhere."""
     from jax.experimental import serialize_executable
 
     compiled = lowered.compile()
@@ -139,22 +191,23 @@ def _compile_and_store(lowered, path: Path | None):
         return compiled
     try:
         blob = pickle.dumps(serialize_executable.serialize(compiled))
-        again = serialize_executable.deserialize_and_load(*pickle.loads(blob))
-        same = all(
-            np.array_equal(a, b, equal_nan=True) for a, b in zip(_run(compiled), _run(again))
-        )
+        want = _fingerprint(_run(compiled))
+        same = _fingerprint(_run(_deserialize(blob))) == want
     except Exception:  # noqa: BLE001 - not serializable: run it, store nothing
         same = False
     if same:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            for old in path.parent.glob("snapshot-*.pkl"):
-                old.unlink(missing_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
             tmp.write_bytes(blob)
-            os.replace(tmp, path)
+            if _runs_in_a_new_process(tmp, want):
+                for old in path.parent.glob("snapshot-*.pkl"):
+                    old.unlink(missing_ok=True)
+                os.replace(tmp, path)
         except OSError:  # a read-only cache: run without storing
             pass
+        finally:
+            tmp.unlink(missing_ok=True)
     return compiled
 
 
