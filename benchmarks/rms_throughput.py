@@ -3,10 +3,12 @@
 Times U, Phi and gamma on a 256 x 256 (eps2, eps4) grid at eps1 = 0.15, eps3 = 0.2,
 after compilation, with no XLA flag set, for
 
-- ``new``: the default path (certified Bairstow factorisation of Q, eigenvalues only
-  for the designs it cannot certify; the count is printed);
-- ``old``: the same integrals with every root from companion-matrix eigenvalues
-  (the private switch ``roots="eig"``), in the same run;
+- ``new``: the default path, which a batch this large takes: the wide layout (real
+  pairs, one array per pole) with the certified Bairstow factorisation of Q,
+  eigenvalues only for the designs it cannot certify (the count is printed);
+- ``old``: the compact layout (complex arrays over the poles, vmapped per design) with
+  every root from companion-matrix eigenvalues (the private switch ``roots="eig"``),
+  which is what a single design or a batch under 4096 designs takes, in the same run;
 - ``numpy``: a NumPy-vectorised trapezoid rule on 4001 points of r in [0, 20], timed
   on a block of grid rows (designs/s).
 
