@@ -78,7 +78,7 @@ def one_run(browser, pythonpath, cache_dir):
     env.update(PYTHONPATH=pythonpath, JAXSUSP_CACHE_DIR=cache_dir, TF_CPP_MIN_LOG_LEVEL="3")
     cmd = [sys.executable, "-m", "jaxsusp.cli", "explore", "--no-browser", "--port", str(port)]
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
-    log = tempfile.TemporaryFile()
+    log = tempfile.NamedTemporaryFile(prefix="explorer-server-", suffix=".log")
     t0 = time.perf_counter()
     proc = subprocess.Popen(
         cmd, env=env, stdout=log, stderr=subprocess.STDOUT, cwd=tempfile.gettempdir()
@@ -87,8 +87,8 @@ def one_run(browser, pythonpath, cache_dir):
 
         def answered():
             if proc.poll() is not None:
-                log.seek(0)
-                raise RuntimeError(log.read().decode(errors="replace")[-2000:])
+                with open(log.name, errors="replace") as f:
+                    raise RuntimeError(f"server exited {proc.returncode}: {f.read()[-2000:]}")
             try:
                 page.goto(f"http://localhost:{port}/", timeout=LIMIT_S * 1e3)
                 return time.perf_counter() - t0
@@ -118,11 +118,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2, help="warm-cache runs per version")
     ap.add_argument("--baseline", metavar="DIR", help="another copy's parent directory")
+    ap.add_argument("--tree", metavar="DIR", default=ROOT, help="the copy timed as 'this tree'")
     ap.add_argument("--no-empty", action="store_true", help="skip reporting the empty-cache run")
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
-    versions = [("this tree", ROOT)] + ([("baseline", args.baseline)] if args.baseline else [])
+    versions = [("this tree", args.tree)] + ([("baseline", args.baseline)] if args.baseline else [])
     caches = {name: tempfile.mkdtemp(prefix="jaxsusp-explorer-cache-") for name, _ in versions}
     runs = {(name, kind): [] for name, _ in versions for kind in ("empty", "warm")}
     print(f"uptime: {os.getloadavg()} load on {os.cpu_count()} CPUs")

@@ -74,7 +74,29 @@ def test_the_program_key_follows_the_source(tmp_path, monkeypatch):
 
     (tmp_path / "a.py").write_text("x = 1\n")
     monkeypatch.setattr(_program, "_PACKAGE", tmp_path)
-    before = _program.digest()
-    assert _program.digest() == before
+    digest = _program.digest.__wrapped__  # uncached: once per process otherwise
+    before = digest()
+    assert digest() == before
     (tmp_path / "a.py").write_text("x = 2\n")
-    assert _program.digest() != before
+    assert digest() != before
+
+
+def test_references_are_kept_on_disk_and_read_back(tmp_path):
+    import numpy as np
+
+    from jaxsusp.views.explorer import _model
+
+    refs = _model.References(store=tmp_path)
+    assert refs.stored(0.15, 0.2) is None
+    line, front = refs.get(0.15, 0.2)
+    want = jaxsusp.minima_line(0.15, 0.2, np.geomspace(1.05, 20.0, _model.N_LINE), "ride")
+    ok = np.asarray(want.converged)
+    np.testing.assert_array_equal(line["U"], np.asarray(want.U)[ok])
+    np.testing.assert_array_equal(line["Phi"], np.asarray(want.Phi)[ok])
+    again = _model.References(store=tmp_path).stored(0.15, 0.2)  # a later run
+    for a, b in zip((line, front), again, strict=True):
+        for q in ("Phi", "U"):
+            np.testing.assert_array_equal(a[q], b[q])
+    (kept,) = tmp_path.glob("refs-*.npz")
+    kept.write_bytes(b"damaged")
+    assert _model.References(store=tmp_path).stored(0.15, 0.2) is None

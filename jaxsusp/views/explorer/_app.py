@@ -9,7 +9,7 @@ import sys
 import threading
 import time
 import traceback
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import panel as pn
 from bokeh.models import Div
@@ -28,7 +28,8 @@ _LOCK = threading.Lock()
 def references_future(eps1: float, eps3: float, start: bool = True):
     """A future of ``REFERENCES.get(eps1, eps3)``, computed once per (eps1, eps3) in a thread.
 
-    With ``start=False``, only one already started (else None).
+    Ones kept on disk by an earlier run are done at once; with ``start=False``, only
+    those and one already started are returned (else None).
 
     Examples
     --------
@@ -37,8 +38,13 @@ def references_future(eps1: float, eps3: float, start: bool = True):
     """
     key = (round(float(eps1), 9), round(float(eps3), 9))
     with _LOCK:
-        if key not in _PENDING and start:
-            _PENDING[key] = _POOL.submit(REFERENCES.get, *key)
+        if key not in _PENDING:
+            kept = REFERENCES.stored(*key)  # on disk from an earlier run: no thread
+            if kept is not None:
+                _PENDING[key] = Future()
+                _PENDING[key].set_result(kept)
+            elif start:
+                _PENDING[key] = _POOL.submit(REFERENCES.get, *key)
         return _PENDING.get(key)
 
 

@@ -8,7 +8,9 @@ the design moves behind the buttons, and the parsing of URL query parameters.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -111,16 +113,49 @@ def snapshot(design: Design) -> Snapshot:
     )
 
 
-class References:
-    """The ride line of minima and Pareto front per (eps1, eps3), each computed once."""
+def _refs_key(eps1, eps3) -> tuple[float, float]:
+    return round(float(eps1), 9), round(float(eps3), 9)
 
-    def __init__(self):
+
+class References:
+    """The ride line of minima and Pareto front per (eps1, eps3), each computed once.
+
+    Parameters
+    ----------
+    store : str or Path, optional
+        A folder that keeps them between runs, as ``refs-<key>-<eps1>-<eps3>.npz`` under
+        the key of the program (`_program.digest`: every jaxsusp source file); default:
+        the explorer's folder beside JAX's compilation cache, if one is set.
+    """
+
+    def __init__(self, store=None):
         self._cache = {}
+        self._store = store
+
+    def _path(self, key) -> Path | None:
+        folder = Path(self._store) if self._store is not None else _program.store_dir()
+        if folder is None:
+            return None
+        return folder / f"refs-{_program.digest()}-{key[0]!r}-{key[1]!r}.npz"
+
+    def stored(self, eps1: float, eps3: float):
+        """`get`'s result if already computed here or kept on disk, else None (never computes)."""
+        key = _refs_key(eps1, eps3)
+        path = self._path(key) if key not in self._cache else None
+        if path is not None and path.exists():
+            try:
+                with np.load(path) as z:
+                    self._cache[key] = tuple(
+                        {"Phi": z[f"{n}_Phi"], "U": z[f"{n}_U"]} for n in ("line", "front")
+                    )
+            except (OSError, ValueError, KeyError):  # damaged: compute again
+                pass
+        return self._cache.get(key)
 
     def get(self, eps1: float, eps3: float):
         """``(line, front)`` as dicts of NumPy arrays ``Phi``, ``U`` (converged points only)."""
-        key = (round(float(eps1), 9), round(float(eps3), 9))
-        if key not in self._cache:
+        key = _refs_key(eps1, eps3)
+        if self.stored(*key) is None:
             e2 = np.geomspace(1.05, 20.0, N_LINE)
             line = optimise.minima_line(key[0], key[1], e2, "ride")
             front = optimise.pareto_front(key[0], key[1], "ride", n=N_LINE)
@@ -131,7 +166,25 @@ class References:
                 }
                 for x in (line, front)
             )
+            self._keep(key)
         return self._cache[key]
+
+    def _keep(self, key):
+        path = self._path(key)
+        if path is None:
+            return
+        arrays = {f"{n}_{q}": r[q] for n, r in zip(("line", "front"), self._cache[key]) for q in r}
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            for old in path.parent.glob("refs-*.npz"):
+                if not old.name.startswith(f"refs-{_program.digest()}-"):
+                    old.unlink(missing_ok=True)
+            with open(tmp, "wb") as f:
+                np.savez(f, **arrays)
+            os.replace(tmp, path)
+        except OSError:  # a read-only cache: keep them in memory only
+            tmp.unlink(missing_ok=True)
 
 
 def to_line_of_minima(design: Design) -> Design:

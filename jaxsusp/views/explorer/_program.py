@@ -19,6 +19,7 @@ fails is not used.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import pickle
@@ -69,6 +70,7 @@ def _cpu() -> str:
         return platform.processor()
 
 
+@functools.cache
 def digest() -> str:
     """The key of the stored program: every jaxsusp source file, the versions and the CPU.
 
@@ -94,10 +96,16 @@ def digest() -> str:
     return h.hexdigest()[:32]
 
 
-def _stored(cache_dir, key: str) -> Path | None:
+def store_dir(cache_dir=None) -> Path | None:
+    """The explorer's folder in ``cache_dir`` (default: JAX's compilation cache, if set)."""
     if cache_dir is None:
         cache_dir = jax.config.jax_compilation_cache_dir
-    return None if not cache_dir else Path(cache_dir) / "explorer" / f"snapshot-{key}.pkl"
+    return None if not cache_dir else Path(cache_dir) / "explorer"
+
+
+def _stored(cache_dir, key: str) -> Path | None:
+    folder = store_dir(cache_dir)
+    return None if folder is None else folder / f"snapshot-{key}.pkl"
 
 
 _CHECK = (0.15, 5.18, 0.2, 1.8)  # a design every stored program is run on
@@ -182,32 +190,38 @@ def _runs_in_a_new_process(path: Path, fingerprint: str) -> bool:
     return done.returncode == 0 and done.stdout.decode().strip().endswith(fingerprint)
 
 
-def _compile_and_store(lowered, path: Path | None):
-    """Compile ``lowered``; store it at ``path`` if it gives the same bits, also elsewhere."""
+def _store(compiled, path: Path | None) -> None:
+    """Store ``compiled`` at ``path`` if it gives the same bits here and in a fresh process."""
     from jax.experimental import serialize_executable
 
-    compiled = lowered.compile()
     if path is None:
-        return compiled
+        return
     try:
         blob = pickle.dumps(serialize_executable.serialize(compiled))
         want = _fingerprint(_run(compiled))
         same = _fingerprint(_run(_deserialize(blob))) == want
     except Exception:  # noqa: BLE001 - not serializable: run it, store nothing
-        same = False
-    if same:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp.write_bytes(blob)
-            if _runs_in_a_new_process(tmp, want):
-                for old in path.parent.glob("snapshot-*.pkl"):
-                    old.unlink(missing_ok=True)
-                os.replace(tmp, path)
-        except OSError:  # a read-only cache: run without storing
-            pass
-        finally:
-            tmp.unlink(missing_ok=True)
+        return
+    if not same:
+        return
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_bytes(blob)
+        if _runs_in_a_new_process(tmp, want):
+            for old in path.parent.glob("snapshot-*.pkl"):
+                old.unlink(missing_ok=True)
+            os.replace(tmp, path)
+    except OSError:  # a read-only cache: run without storing
+        pass
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _compile_and_store(lowered, path: Path | None):
+    """Compile ``lowered`` and `_store` it."""
+    compiled = lowered.compile()
+    _store(compiled, path)
     return compiled
 
 
@@ -249,9 +263,12 @@ def start(cache_dir=None) -> Future:
 
     def work():
         try:
-            fut.set_result(_compile_and_store(lowered, path))
+            compiled = lowered.compile()
         except Exception as err:  # noqa: BLE001 - raised again by `program`
             fut.set_exception(err)
+            return
+        fut.set_result(compiled)  # the page can show the numbers; then store it
+        _store(compiled, path)
 
     threading.Thread(target=work, name="jaxsusp-explorer-compile", daemon=True).start()
     return fut
