@@ -14,7 +14,9 @@ system Chromium driven by Playwright (launched beforehand, so not in the time), 
 - ``move``: seconds from a click on the eps2 slider, right after, to new numbers
   (the app is usable, not only shown; the redraw target is < 0.3 s once warm).
 
-Each version gets a fresh compilation cache (``JAXSUSP_CACHE_DIR`` = a new temporary
+After each run the server is left until it is idle (a user's session lasts long enough
+for it to store its program and references), then stopped. Each version gets a fresh
+compilation cache (``JAXSUSP_CACHE_DIR`` = a new temporary
 directory): its first run starts from the empty cache and fills it, the ``--repeat``
 runs after it load it (``warm``). ``--baseline DIR`` times another copy of the
 package (DIR holds its ``jaxsusp/``, e.g. ``git archive HEAD jaxsusp | tar -x -C
@@ -63,6 +65,17 @@ def _cpu_s(pid):
         return float("nan")
 
 
+def _settle(pid, limit_s=180.0):
+    """Wait until the server is idle (as a user's session would let it store its program)."""
+    t0, last = time.perf_counter(), _cpu_s(pid)
+    while time.perf_counter() - t0 < limit_s:
+        time.sleep(2.0)
+        now = _cpu_s(pid)
+        if now - last < 0.1:
+            return
+        last = now
+
+
 def _wait(cond, what, t0):
     while (value := cond()) is None:
         if time.perf_counter() - t0 > LIMIT_S:
@@ -103,7 +116,9 @@ def one_run(browser, pythonpath, cache_dir):
         t1 = time.perf_counter()
         track.click(position={"x": box["width"] * 0.3, "y": box["height"] / 2})
         _wait(lambda: (v := _number(page, "U")) is not None and v != u or None, "move", t1)
-        return http, numbers, time.perf_counter() - t1, cpu
+        move = time.perf_counter() - t1
+        _settle(proc.pid)
+        return http, numbers, move, cpu
     finally:
         page.close()
         proc.terminate()

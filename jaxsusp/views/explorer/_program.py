@@ -190,30 +190,33 @@ def _runs_in_a_new_process(path: Path, fingerprint: str) -> bool:
     return done.returncode == 0 and done.stdout.decode().strip().endswith(fingerprint)
 
 
-def _store(compiled, path: Path | None) -> None:
+def _store(compiled, path: Path | None) -> bool:
     """Store ``compiled`` at ``path`` if it gives the same bits here and in a fresh process."""
     from jax.experimental import serialize_executable
 
     if path is None:
-        return
+        return False
     try:
         blob = pickle.dumps(serialize_executable.serialize(compiled))
         want = _fingerprint(_run(compiled))
         same = _fingerprint(_run(_deserialize(blob))) == want
     except Exception:  # noqa: BLE001 - not serializable: run it, store nothing
-        return
+        return False
     if not same:
-        return
+        return False
     tmp = path.with_suffix(f".{os.getpid()}.tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp.write_bytes(blob)
-        if _runs_in_a_new_process(tmp, want):
-            for old in path.parent.glob("snapshot-*.pkl"):
+        if not _runs_in_a_new_process(tmp, want):
+            return False
+        for old in path.parent.glob("snapshot-*.*"):
+            if old.suffix in (".pkl", ".tried"):
                 old.unlink(missing_ok=True)
-            os.replace(tmp, path)
+        os.replace(tmp, path)
+        return True
     except OSError:  # a read-only cache: run without storing
-        pass
+        return False
     finally:
         tmp.unlink(missing_ok=True)
 
@@ -268,7 +271,17 @@ def start(cache_dir=None) -> Future:
             fut.set_exception(err)
             return
         fut.set_result(compiled)  # the page can show the numbers; then store it
-        _store(compiled, path)
+        if path is None or _store(compiled, path):
+            return
+        # XLA's cache had it (an earlier start stopped before storing it): compile once
+        # afresh, under a name of its own, for the later starts; never twice per key.
+        tried = path.with_suffix(".tried")
+        if not tried.exists():
+            try:
+                tried.touch()
+                _store(_lower(f"{key}_{os.getpid()}").compile(), path)
+            except Exception:  # noqa: BLE001 - the next starts use XLA's cache
+                pass
 
     threading.Thread(target=work, name="jaxsusp-explorer-compile", daemon=True).start()
     return fut
