@@ -282,6 +282,12 @@ def test_no_newton_steps_is_not_converged(ride_front):
     full = _solve(*args, fn, "newton")
     assert bool(np.all(full.converged))
     assert_close(full.value[:, 0], ride_front.value[1:], rtol=1e-12, what="same front")
+    # A level stops once it satisfies its KKT conditions and its step is below 1e-10:
+    # 30 steps allowed give the same points, multipliers and flags as the default 10.
+    more = _solve(*args, fn, "newton", n_steps=30)
+    assert bool(np.all(more.converged)) and np.array_equal(more.on_bound, full.on_bound)
+    assert_close(more.x, full.x, rtol=0.0, atol=1e-9, what="points with 30 steps")
+    assert_close(more.multiplier, full.multiplier, rtol=1e-9, what="multipliers")
 
 
 def test_no_recompilation_of_the_2d_kernels(ride_front):

@@ -7,7 +7,8 @@ steps on the KKT system from the best point of a coarse grid: the active set (bo
 constraint) is read off each iterate, the Lagrangian's curvature along the free
 directions is kept positive for the step (never for the test), and steps are limited
 to a trust radius. The last pass only evaluates: the status belongs to the point
-returned.
+returned. A problem whose KKT conditions hold and whose step is below _STILL stops
+there (its point and status are returned), so the passes left evaluate fewer points.
 
 The gradients are exact (forward mode), and so are the KKT test and the point it
 accepts; the Hessian is the central difference of the exact gradients at x +- delta
@@ -40,6 +41,9 @@ _POINTS = 5 * _SOLVE_CHUNK
 _RADIUS = 0.5
 _CURVATURE = 1e-2
 _EQ, _LE, _FREE = 0, 1, 2
+_STILL = 1e-10
+"""A problem whose KKT conditions hold is finished once a step moves x (log
+coordinates) and the multiplier (relative) by less than this."""
 _FD_CURVATURE = 1e-6
 """Least curvature accepted by a second-order test, relative to the Hessian's largest
 entry: 100 times the error of its central difference (`_derivs`) over the whole box."""
@@ -267,21 +271,49 @@ def _evaluate(x, e1, e3, idx, r1, r2, fn):
 def _kkt_solve(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn, n_steps):
     """Solve a batch of problems (leading axis n, each lane its own box lo, hi): (x,
     multiplier, on_bound, converged, value (n, 2) of (criterion, Phi), Jacobian
-    (n, 2, 2), Hessian (n, 2, 2, 2), RMS), NumPy. n_steps Newton steps are taken.
+    (n, 2, 2), Hessian (n, 2, 2, 2), RMS), NumPy. Up to n_steps Newton steps.
 
     The passes run here, in NumPy, so the one compiled program (`_jac_kernel`) is
-    traced once whatever n and n_steps; the last pass only evaluates.
+    traced once whatever n and n_steps; the last pass only evaluates. A problem is
+    finished early at a pass whose point satisfies its KKT conditions and whose step
+    moves x and the multiplier by less than _STILL (the steps left would move them
+    less still): that point and its status are returned, as the last pass would.
     """
     level, mode, swap = (np.asarray(a) for a in (level, mode, swap))
-    x, lam, fs = np.asarray(x0, dtype=float), np.zeros(len(level)), np.ones(len(level))
-    batch, pinned = (level, lo, hi, mode, swap), lo >= hi
+    n = len(level)
+    x, lam, fs = np.asarray(x0, dtype=float).copy(), np.zeros(n), np.ones(n)
+    lo, hi = np.broadcast_to(lo, (n, 2)), np.broadcast_to(hi, (n, 2))
+    pinned, live, out = lo >= hi, np.arange(n), None
     with np.errstate(all="ignore"):
         for k in range(n_steps + 1):
-            x = _clip_np(x, lo, hi)
-            v, j, h, aux = _derivs(x, pinned, e1, e3, idx, r1, r2, fn)
-            x, lam, fs, ok, mult = _pass(k == 0, k == n_steps, x, lam, fs, (v, j, h), *batch)
-    on_bound = (x <= lo) | (x >= hi)
-    return x, mult, on_bound, ok, v, j, h, aux
+            x_k = _clip_np(x[live], lo[live], hi[live])
+            v, j, h, aux = _derivs(x_k, pinned[live], e1, e3, idx, r1, r2, fn)
+            batch = (level, lo, hi, mode, swap)
+            state = (x_k, lam[live], fs[live], (v, j, h)) + tuple(a[live] for a in batch)
+            x_new, lam_new, fs[live], ok, mult = _pass(k == 0, k == n_steps, *state)
+            still = (np.max(np.abs(x_new - x_k), axis=-1) <= _STILL) & (
+                np.abs(lam_new - lam[live]) <= _STILL * np.maximum(1.0, np.abs(lam[live]))
+            )
+            out = _store(out, n, live, (x_k, mult, ok, v, j, h, aux))
+            x[live], lam[live] = x_new, lam_new
+            live = live[~(ok & still)]
+            if live.size == 0:
+                break
+    x, mult, ok, v, j, h, aux = out
+    return x, mult, (x <= lo) | (x >= hi), ok, v, j, h, aux
+
+
+def _store(out, n, live, values):
+    """``values`` (leading axis len(live)) written into the rows ``live`` of ``out``
+    (arrays with the leading axis n, made on the first call)."""
+    if out is None:
+        out = jax.tree_util.tree_map(lambda t: np.zeros((n,) + t.shape[1:], t.dtype), values)
+
+    def put(o, t):
+        o[live] = t
+        return o
+
+    return jax.tree_util.tree_map(put, out, values)
 
 
 def _grid(e1, e3, idx, r1, r2, lo, hi, x1, fn, n_grid):

@@ -32,7 +32,7 @@ class _Solved(NamedTuple):
 def _solve(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn, refine, n_steps=_N_KKT):
     """Newton-KKT on a batch of problems (optax L-BFGS first for ``refine="optax"``).
 
-    lo and hi are the box of each problem, shape (n, 2) or (2,); n_steps Newton steps.
+    lo and hi are the box of each problem, shape (n, 2) or (2,); at most n_steps Newton steps.
     """
     n = np.shape(level)[0]
     lo, hi = np.broadcast_to(lo, (n, 2)), np.broadcast_to(hi, (n, 2))

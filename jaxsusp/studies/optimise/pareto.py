@@ -77,11 +77,13 @@ def pareto_front(
     (docs/model.md §6) for ``n`` levels L spanning ``[min Phi, Phi at min f]``
     over the box (beyond that range the constraint is inactive and f* stays at its
     minimum). Each level starts from the best feasible point of an ``n_grid`` x
-    ``n_grid`` grid in (log(eps2 - 1), log eps4) and takes 10 Newton steps on the
-    KKT conditions with exact first derivatives and their central differences as
+    ``n_grid`` grid in (log(eps2 - 1), log eps4) and takes up to 10 Newton steps on
+    the KKT conditions with exact first derivatives and their central differences as
     second derivatives (active bounds and constraint read off each iterate, steps
-    limited to 0.5 in the log coordinates); vmapped over levels. ``refine="optax"`` first refines each start by optax L-BFGS on an
-    augmented Lagrangian. The front is not the line of minima in general; the line
+    limited to 0.5 in the log coordinates; a level stops once its KKT conditions
+    hold and a step moves it by less than 1e-10), all levels in one batch.
+    ``refine="optax"`` first refines each start by optax L-BFGS on an augmented
+    Lagrangian. The front is not the line of minima in general; the line
     over the same eps2 range (n points, each refined by the same Newton steps with
     eps2 held) is returned too (field ``line``), so a plot can show both.
 
