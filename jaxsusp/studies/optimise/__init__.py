@@ -7,8 +7,8 @@ Lines of minima (`minima_line`), Pareto fronts of a criterion against wheel trav
 (`conventional_optimum`) and the closed-form ride optimum over all frequencies
 (`ride_eps4_limit`). Lines of minima take a few safeguarded secant steps on the
 exact first derivative from a coarse grid; the 2-D problems a few Newton steps on
-their KKT conditions with exact second derivatives. Each kernel is one small compiled program
-(``refine="optax"`` keeps the first version's optax L-BFGS refinement, a larger
+their KKT conditions on exact gradients, with their central differences as
+Hessians. Each kernel is one small compiled program (``refine="optax"`` keeps the first version's optax L-BFGS refinement, a larger
 program). Every refined point carries a status: ``converged`` is
 True only for an interior point that satisfies its optimality conditions to
 tolerance, and ``on_bound`` marks an optimum pressed against a bound; neither is
@@ -18,8 +18,8 @@ Coordinates: the optimisers work in ``a = log(eps2 - 1)`` and ``b = log(eps4)``,
 and the optimality condition of a line of minima is stated in log eps4:
 ``|d f / d log eps4| <= 1e-8 f``. Criteria are ``"ride"`` (U), ``"handling"``
 (gamma), ``"travel"`` (Phi), or a callable ``f(design) -> scalar`` on one scalar
-`Design`, which must be JAX traceable and twice differentiable (e.g. a road-comfort
-criterion).
+`Design`, which must be JAX traceable and differentiable (twice for
+``refine="optax"`` lines; e.g. a road-comfort criterion).
 """
 
 from ._common import CON_TOL as CON_TOL
