@@ -8,9 +8,9 @@ Lines of minima (`minima_line`), Pareto fronts of a criterion against wheel trav
 (`ride_eps4_limit`). Lines of minima take a few safeguarded secant steps on the
 exact first derivative from a coarse grid; the 2-D problems a few Newton steps on
 their KKT conditions on exact gradients, with their central differences as
-Hessians. Each kernel is one small compiled program (``refine="optax"`` keeps the first version's optax L-BFGS refinement, a larger
-program). Every refined point carries a status: ``converged`` is
-True only for an interior point that satisfies its optimality conditions to
+Hessians. Each kernel is one small compiled program (``refine="optax"`` keeps the
+first version's optax L-BFGS refinement, a larger program). Every refined point
+carries a status: ``converged`` is True only for an interior point that satisfies its optimality conditions to
 tolerance, and ``on_bound`` marks an optimum pressed against a bound; neither is
 ever reported silently as an optimum.
 
