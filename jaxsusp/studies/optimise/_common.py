@@ -12,6 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..._jit import lazy_jit
 from ..._validate import check_greater, check_positive
 from ...criteria.rms import RMS, _integrals_one
 from ...model.design import Design
@@ -140,30 +141,9 @@ def _box(eps2_bounds, eps4_bounds):
 # --------------------------------------------------------------------------- batching
 
 
-class _Kernel:
-    """`jax.jit` of a kernel, built at its first call with the backend's compile options."""
-
-    def __init__(self, fun, static_argnames=()):
-        self.__wrapped__ = fun
-        self.__doc__ = fun.__doc__
-        self._static = static_argnames
-        self._jitted = None
-
-    def __call__(self, *args, **kwargs):
-        if self._jitted is None:
-            opts = _CPU_COMPILE_OPTIONS if jax.default_backend() == "cpu" else None
-            self._jitted = jax.jit(
-                self.__wrapped__, static_argnames=self._static, compiler_options=opts
-            )
-        return self._jitted(*args, **kwargs)
-
-    def _cache_size(self):
-        return 0 if self._jitted is None else self._jitted._cache_size()
-
-
 def _kernel(*, static_argnames=()):
-    """Decorator: a `_Kernel` with these static arguments."""
-    return lambda fun: _Kernel(fun, static_argnames)
+    """Decorator: `jax.jit` built at the first call, with `_CPU_COMPILE_OPTIONS` on CPU."""
+    return lazy_jit(static_argnames=static_argnames, cpu_options=_CPU_COMPILE_OPTIONS)
 
 
 def _bucket(n, size):
