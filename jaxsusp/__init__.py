@@ -33,7 +33,6 @@ _warn_if_deadlocking_jaxlib()
 
 from . import integrals as integrals  # compatibility aliases of 0.1.0's flat modules
 from . import linear as linear
-from . import nonlinear as nonlinear
 from . import optimise as optimise
 from . import params as params
 from . import road as road
@@ -85,8 +84,9 @@ from .studies.sweeps import sweep as sweep
 __version__ = "0.1.0"
 
 
-_LAZY = ("plots", "figures", "explorer")
-"""Modules that import matplotlib or Panel: loaded on first use (``jaxsusp.plots``), not at import."""
+_LAZY = ("plots", "figures", "explorer", "nonlinear")
+"""Modules that import matplotlib, Panel or diffrax: loaded on first use (``jaxsusp.plots``),
+not at import."""
 
 
 def __getattr__(name):
@@ -95,3 +95,7 @@ def __getattr__(name):
 
         return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
