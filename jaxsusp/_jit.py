@@ -15,6 +15,10 @@ from jax._src import core as _core
 CPU_FAST_COMPILE = {"xla_cpu_use_fusion_emitters": False}
 """CPU options for programs that run often or on large batches (the criteria)."""
 
+CPU_QUICK_COMPILE = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 0}
+"""CPU options for small, deep programs whose compile time dominates their run time
+(the optimisers' kernels, the explorer's snapshot): about 2-4x less to compile."""
+
 
 class LazyJit:
     """`jax.jit(fun, static_argnames=..., compiler_options=...)`, built at the first call."""

@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..._jit import lazy_jit
+from ..._jit import CPU_QUICK_COMPILE, lazy_jit
 from ..._validate import check_greater, check_positive
 from ...criteria.rms import RMS, _integrals_one
 from ...model.design import Design
@@ -36,7 +36,7 @@ _SOLVE_CHUNK = 16
 # XLA's CPU compiler spends most of its time on these small, deep programs in LLVM and
 # in the MLIR fusion emitters; without them a kernel compiles about 4x faster and runs
 # at much the same speed (benchmarks/first_call.py). Other backends keep their defaults.
-_CPU_COMPILE_OPTIONS = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 0}
+_CPU_COMPILE_OPTIONS = CPU_QUICK_COMPILE
 
 
 # --------------------------------------------------------------------------- criteria

@@ -35,6 +35,7 @@ import jax.numpy as jnp
 import jaxlib
 import numpy as np
 
+from ..._jit import CPU_QUICK_COMPILE
 from ...criteria import rms
 from ...model import Design, natural_frequencies, step_response, transmissibility
 
@@ -119,7 +120,9 @@ def _lower(tag: str):
 
     program.__name__ = program.__qualname__ = f"jaxsusp_explorer_{tag}"
     s = jax.ShapeDtypeStruct((), jnp.float64)
-    return jax.jit(program).lower(s, s, s, s)
+    # One design's work runs in under a millisecond: compile time is what counts.
+    opts = CPU_QUICK_COMPILE if jax.default_backend() == "cpu" else None
+    return jax.jit(program, compiler_options=opts).lower(s, s, s, s)
 
 
 def _run(program) -> list[np.ndarray]:
