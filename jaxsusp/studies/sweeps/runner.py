@@ -66,15 +66,14 @@ def default_chunk_size(spec: SweepSpec) -> int:
 @functools.cache
 def _linear_kernel():
     """The compiled evaluator of one piece of a chunk: (U, Phi, gamma) of flat eps arrays."""
-    import jax
-
+    from ..._jit import LazyJit
     from ...criteria.rms import _rms
     from ...model.design import Design
 
     def piece(e1, e2, e3, e4, r1, r2):
         return tuple(_rms(Design(e1, e2, e3, e4), r1, r2))
 
-    return jax.jit(piece)
+    return LazyJit(piece)  # rms' own compiler options: the same bits as a direct call
 
 
 def columns(spec: SweepSpec, idx: np.ndarray, padded: int) -> dict[str, np.ndarray]:
