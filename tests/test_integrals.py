@@ -1,5 +1,7 @@
 """Exact RMS criteria against scipy.integrate.quad, closed forms and docs/model.md §6 values."""
 
+import sys
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -216,19 +218,22 @@ def _batch(rows):
     return Design(*(jnp.asarray(rows[:, i]) for i in range(4)))
 
 
+# Batches of _WIDE_BATCH designs or more take the wide layout (certified roots, real pairs).
+_WIDE_ROWS = np.concatenate(
+    [np.array(DESIGNS), _random_designs(jaxsusp.model.polynomials._WIDE_BATCH, seed=11)]
+)
+_wide_integrals = lazy_jit()(sys.modules["jaxsusp.criteria.rms"]._integrals_wide)  # rms' options
+
+
 @pytest.mark.parametrize("r_range", RANGES)
 def test_wide_batch_against_quad(r_range):
-    """Batches of _WIDE_BATCH designs or more take the wide layout (certified roots, real
-    pairs): the quad designs inside such a batch, against quad; every row against the
-    compact layout with eigenvalue roots (1e-10: the narrow high range loses a few digits
-    to cancellation in both); and `rms` is that layout, bit for bit."""
-    import sys
-
+    """The quad designs inside a wide batch, against quad; every row against the compact
+    layout with eigenvalue roots (1e-10: the narrow high range loses a few digits to
+    cancellation in both); and `rms` is the wide layout, bit for bit."""
     rms_mod = sys.modules["jaxsusp.criteria.rms"]
-    fill = _random_designs(jaxsusp.model.polynomials._WIDE_BATCH, seed=11)
-    batch = _batch(np.concatenate([np.array(DESIGNS), fill]))
+    batch = _batch(_WIDE_ROWS)
     r1, r2 = (jnp.asarray(float(r)) for r in r_range)
-    wide = lazy_jit()(rms_mod._integrals_wide)(batch, r1, r2)  # rms' compiler options
+    wide = _wide_integrals(batch, r1, r2)
     got = jaxsusp.rms(batch, r_range)
     width = r_range[1] - r_range[0]
     for a, b in zip(got, wide):
@@ -241,19 +246,18 @@ def test_wide_batch_against_quad(r_range):
         assert_close(a, b, rtol=1e-10, what="wide against compact layout")
 
 
-def test_wide_batch_gradients_match_compact():
-    """Gradients through the wide layout (implicit root JVP, real pairs) equal the
-    compact layout's, which test_grad_against_finite_differences checks against quad."""
-    import sys
+def test_wide_batch_gradients_against_differences():
+    """Derivatives through the wide layout (implicit root JVP, real pairs), along a random
+    direction for every design at once, against central differences of its values
+    (`jax.grad` is the transpose of the same linear map)."""
+    x = jnp.asarray(_WIDE_ROWS)
+    v = jnp.asarray(np.random.default_rng(12).uniform(-1.0, 1.0, x.shape)) * x
 
-    rms_mod = sys.modules["jaxsusp.criteria.rms"]
-    rows = _random_designs(jaxsusp.model.polynomials._WIDE_BATCH + 4, seed=12)
+    def crit(x):
+        c = jaxsusp.rms(Design(x[:, 0], x[:, 1], x[:, 2], x[:, 3]))
+        return c.U + 2.0 * c.Phi + 3.0 * c.gamma
 
-    def total(x, roots):
-        c = rms_mod._rms(Design(x[:, 0], x[:, 1], x[:, 2], x[:, 3]), 0.0, 20.0, roots=roots)
-        return jnp.sum(c.U + 2.0 * c.Phi + 3.0 * c.gamma)
-
-    x = jnp.asarray(rows)
-    g_wide = jax.grad(total)(x, "auto")
-    g_eig = jax.grad(total)(x, "eig")
-    assert_close(g_wide, g_eig, rtol=1e-9, atol=1e-12, what="wide-layout gradient")
+    _, dv = jax.jvp(crit, (x,), (v,))
+    h = 1e-5
+    fd = (np.asarray(crit(x + h * v)) - np.asarray(crit(x - h * v))) / (2 * h)
+    assert_close(dv, fd, rtol=1e-6, atol=1e-9, what="wide directional derivative")
