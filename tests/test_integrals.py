@@ -261,3 +261,24 @@ def test_wide_batch_gradients_against_differences():
     h = 1e-5
     fd = (np.asarray(crit(x + h * v)) - np.asarray(crit(x - h * v))) / (2 * h)
     assert_close(dv, fd, rtol=1e-6, atol=1e-9, what="wide directional derivative")
+
+
+def test_wide_batch_conventional_and_invalid_designs():
+    """The wide layout on a batch of conventional designs (degree-4 Q, the tau
+    numerator as long as Q) against the compact layout and the closed forms' quad
+    reference, and an invalid design inside a wide batch gives NaN, never a number."""
+    rms_mod = sys.modules["jaxsusp.criteria.rms"]
+    n = jaxsusp.model.polynomials._WIDE_BATCH
+    xi = jnp.geomspace(0.02, 2.0, n)
+    d = ConventionalDesign(jnp.full(n, 0.2), jnp.full(n, 0.3), xi)
+    got = jaxsusp.rms(d, (0.0, 20.0))
+    compact = rms_mod._rms(d, 0.0, 20.0, roots="eig")
+    for a, b in zip(got, compact):
+        assert_close(a, b, rtol=1e-10, what="conventional wide against compact")
+    k = n // 3
+    ref = rms_ref(conventional_polys(0.2, 0.3, float(xi[k])), 0.0, 20.0)
+    assert_close([got.U[k], got.Phi[k], got.gamma[k]], ref, rtol=1e-9, what="conventional wide")
+    e2 = jnp.full(n, 3.0).at[7].set(0.5)  # eps2 <= 1 at row 7
+    bad = jax.jit(lambda e2: jaxsusp.rms(Design(0.15, e2, 0.2, jnp.full(n, 1.0))))(e2)
+    assert all(bool(jnp.isnan(x[7])) for x in bad)
+    assert all(bool(jnp.all(jnp.isfinite(jnp.delete(x, 7)))) for x in bad)

@@ -152,7 +152,7 @@ def _constant_part(d, r1, r2):
 
 
 def _checked(design, r1, r2):
-    """(sanitised design, validity, safe r1, safe r2) and the polynomials Q, numerators."""
+    """(validity, safe r1, safe r2, Q, numerators) of the sanitised design (`polynomials`)."""
     design, ok = sanitise(design)
     ok = ok & (r1 >= 0) & (r2 > r1) & ~jnp.isnan(r2)
     r1, r2 = jnp.where(ok, r1, 0.0), jnp.where(ok, r2, 1.0)
@@ -343,7 +343,9 @@ def rms(design, r_range=(0.0, 20.0)) -> RMS:
     or range gives NaN in every field, never a plausible number.
 
     Works under `jax.jit`, `jax.vmap` and `jax.grad` (gradients are exact: the
-    poles are differentiated implicitly).
+    poles are differentiated implicitly). Pass a batch as array fields rather than
+    vmapping `rms` over designs: a batch of 4096 designs or more then takes the
+    wide layout of the module docstring, about twice as fast per design.
 
     Examples
     --------
