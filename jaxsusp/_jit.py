@@ -21,23 +21,34 @@ CPU_QUICK_COMPILE = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimiza
 
 
 class LazyJit:
-    """`jax.jit(fun, static_argnames=..., compiler_options=...)`, built at the first call."""
+    """`jax.jit(fun, static_argnames=..., compiler_options=...)`, built at the first call.
 
-    def __init__(self, fun, static_argnames=(), cpu_options=None):
+    With ``filter=True`` it is `equinox.filter_jit` instead (every non-array argument
+    static), for the diffrax programs, whose arguments hold solvers and settings.
+    """
+
+    def __init__(self, fun, static_argnames=(), cpu_options=None, filter=False):
         self.__wrapped__ = fun
         self.__doc__ = fun.__doc__
         self.__name__ = getattr(fun, "__name__", "jitted")
         self._static = static_argnames
         self._cpu_options = CPU_FAST_COMPILE if cpu_options is None else cpu_options
+        self._filter = filter
         self._jitted = None
 
     def _build(self):
         if self._jitted is None:
             opts = self._cpu_options if jax.default_backend() == "cpu" else None
-            self._jitted = jax.jit(
-                self.__wrapped__, static_argnames=self._static, compiler_options=opts
-            )
-            self._nested = jax.jit(self.__wrapped__, static_argnames=self._static)
+            if self._filter:
+                import equinox as eqx
+
+                self._jitted = eqx.filter_jit(self.__wrapped__, compiler_options=opts)
+                self._nested = eqx.filter_jit(self.__wrapped__)
+            else:
+                self._jitted = jax.jit(
+                    self.__wrapped__, static_argnames=self._static, compiler_options=opts
+                )
+                self._nested = jax.jit(self.__wrapped__, static_argnames=self._static)
         return self._jitted
 
     def __call__(self, *args, **kwargs):
@@ -68,3 +79,19 @@ def lazy_jit(*, static_argnames=(), cpu_options=None):
     3.0
     """
     return lambda fun: LazyJit(fun, static_argnames, cpu_options)
+
+
+def lazy_filter_jit(*, cpu_options=None):
+    """Decorator: `equinox.filter_jit` built at the first call, with CPU compiler options.
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp
+    >>> from jaxsusp._jit import lazy_filter_jit
+    >>> @lazy_filter_jit()
+    ... def scale(x, factor):
+    ...     return factor * x
+    >>> float(scale(jnp.asarray(1.5), 2.0))
+    3.0
+    """
+    return lambda fun: LazyJit(fun, cpu_options=cpu_options, filter=True)

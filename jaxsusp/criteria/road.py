@@ -43,6 +43,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import _xarray
+from .._jit import lazy_jit
 from .._validate import check_positive
 from ..model.car import QuarterCar
 from ..model.design import Design
@@ -242,7 +243,7 @@ def _response_one(design, car, g_v):
     return RoadResponse(*(jnp.where(ok, v, jnp.nan) for v in vals))
 
 
-@jax.jit
+@lazy_jit()
 def _road_response(design, car, g_v):
     leaves = [jnp.asarray(x, dtype=float) for x in (*_fields(design), g_v)]
     shape = jnp.broadcast_shapes(*(x.shape for x in leaves))

@@ -7,6 +7,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from .._jit import lazy_jit
 from .._validate import check_greater, check_positive
 from .polynomials import _broadcast_design, check_design, poly_roots, polynomials, sanitise
 
@@ -28,7 +29,7 @@ def _roots_one(design):
     return jnp.where(ok, z, jnp.nan + 0j)
 
 
-@jax.jit
+@lazy_jit()
 def _natural_frequencies(design):
     flat, shape = _broadcast_design(design)
     z = jax.vmap(_roots_one)(flat)

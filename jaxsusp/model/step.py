@@ -7,6 +7,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from .._jit import lazy_jit
 from .._validate import is_traced
 from .polynomials import (
     _broadcast_design,
@@ -60,7 +61,7 @@ def _step_one(design, t):
     )
 
 
-@jax.jit
+@lazy_jit()
 def _step_response(design, t):
     flat, shape = _broadcast_design(design)
     out = jax.vmap(_step_one, in_axes=(0, None))(flat, t.reshape(-1))

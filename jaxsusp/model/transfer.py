@@ -7,6 +7,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from .._jit import lazy_jit
 from .._validate import is_traced
 from .polynomials import _broadcast_design, check_design, polynomials, polyval, sanitise
 
@@ -48,7 +49,7 @@ def _transmissibility_one(design, r):
     )
 
 
-@jax.jit
+@lazy_jit()
 def _transmissibility(design, r):
     flat, shape = _broadcast_design(design)
     out = jax.vmap(_transmissibility_one, in_axes=(0, None))(flat, r)

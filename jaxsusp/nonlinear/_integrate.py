@@ -14,11 +14,11 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._jit import lazy_filter_jit
 from ._batch import _broadcast_vmap, _run_chunked
 from ._steady import _SUCCESS, _one_period, _response, _start_y0
 
@@ -81,18 +81,18 @@ def _one(car, orifice, Z, f, cfg):
     return _periods(car, orifice, Z, f, c, cfg["max_periods"], cfg)
 
 
-@eqx.filter_jit
+@lazy_filter_jit()
 def _all_in_one(car, orifice, Z, f, cfg):
     """All cases in one compiled while loop (the path used under tracing)."""
     return _broadcast_vmap(lambda c, o, z, ff: _one(c, o, z, ff, cfg), car, orifice, Z, f)
 
 
-@eqx.filter_jit
+@lazy_filter_jit()
 def _start_flat(params, cfg):
     return jax.vmap(lambda p: _start(*p, cfg))(params)
 
 
-@eqx.filter_jit
+@lazy_filter_jit()
 def _advance_flat(params, state, cfg):
     n = _PERIODS_PER_CALL
     return jax.vmap(lambda p, c: _periods(*p, c, n, cfg))(params, state)

@@ -13,6 +13,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import _xarray
+from .._jit import lazy_jit
 from .._validate import check_positive
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
@@ -71,7 +72,7 @@ def _ratios(X_s, X_u, cls, **extra):
     return cls(**out, **extra)
 
 
-@jax.jit
+@lazy_jit()
 def _linear_fr(car, R_F, f):
     X_s, X_u, _, _ = _linear_phasors(car, R_F, 2 * jnp.pi * f)
     out = _ratios(X_s, X_u, LinearFrequencyResponse)
@@ -142,7 +143,7 @@ def _describing_one(car, orifice, amplitude, frequency, iterations=30):
     return jnp.exp(jax.lax.fori_loop(0, iterations, it, jnp.log(R0)))
 
 
-@jax.jit
+@lazy_jit()
 def _describing(car, orifice, amplitude, frequency):
     R = _broadcast_vmap(_describing_one, car, orifice, amplitude, frequency)
     good = _orifice_valid(orifice) & (amplitude > 0) & (frequency > 0)

@@ -20,12 +20,12 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
 
+from .._jit import lazy_filter_jit
 from .._validate import check_positive
 from ..model.car import QuarterCar
 from ..model.hardware import B_STAR
@@ -122,7 +122,7 @@ def _sensitivity_one(car, b, a, Z, f, y, theta, cfg):
     return out[5:] + J[5:, :5] @ corr, J[5:, :5] @ dy + J[5:, 5]
 
 
-@eqx.filter_jit
+@lazy_filter_jit()
 def _sensitivity(car, b, a, Z, f, y, theta, cfg):
     return jax.vmap(lambda ff, yy: _sensitivity_one(car, b, a, Z, ff, yy, theta, cfg))(f, y)
 

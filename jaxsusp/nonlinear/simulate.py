@@ -5,11 +5,11 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._jit import lazy_filter_jit
 from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
@@ -102,7 +102,7 @@ def _times_valid(ts, t1):
     )
 
 
-@eqx.filter_jit
+@lazy_filter_jit()
 def _simulate(car, orifice, road, t1, ts, cfg):
     return _broadcast_vmap(
         lambda c, o, r, t: _simulate_one(c, o, r, t, ts, cfg), car, orifice, road, t1

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import NamedTuple
 
@@ -11,6 +10,7 @@ import jax.numpy as jnp
 
 from .. import _xarray
 from .._cache import first_call_notice
+from .._jit import lazy_jit
 from ..criteria.road import RoadResponse, _check_criterion, _response_one, road_velocity_psd
 from ..model.car import QuarterCar
 from ..model.design import Design
@@ -30,7 +30,7 @@ class ComfortOptimum(NamedTuple):
     to_xarray = _xarray.to_xarray
 
 
-@functools.partial(jax.jit, static_argnames=("field_index", "n_newton"))
+@lazy_jit(static_argnames=("field_index", "n_newton"))
 def _optimum(car, g_v, grid, field_index, n_newton):
     e1, e2, e3 = car.eps1, car.eps2, car.eps3
 

@@ -30,6 +30,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._jit import LazyJit
 from ..criteria.road import ROAD_CLASSES, RoadResponse, random_road_response
 from ..model.car import QuarterCar
 from ..model.hardware import MAX_VOLUME_RATIO, orifice_resistance, volume_check
@@ -98,10 +99,10 @@ def _kernels(road_class, objective, levelled):
     def raw(args, u):
         return _raw_kernel(*args, u, road_class=road_class, objective=objective, levelled=levelled)
 
-    values = jax.jit(jax.vmap(raw, in_axes=(None, 0)))
+    values = LazyJit(jax.vmap(raw, in_axes=(None, 0)))
     # One batch size (u and its 4 neighbours) and one program for values and gradients.
     both = jax.jacfwd(lambda args, u: (raw(args, u),) * 2, argnums=1, has_aux=True)
-    return values, jax.jit(jax.vmap(both, in_axes=(None, 0)))
+    return values, LazyJit(jax.vmap(both, in_axes=(None, 0)))
 
 
 class _Problem(NamedTuple):

@@ -250,6 +250,7 @@ def _kernel(orifice: str, levelled: bool):
     import jax
     import jax.numpy as jnp
 
+    from ..._jit import LazyJit
     from ...criteria.rms import _rms
     from ...model.design import Design
     from ...model.hardware import physical_designs
@@ -263,7 +264,7 @@ def _kernel(orifice: str, levelled: bool):
         e1, e2, e3, e4, h, ratio = jax.vmap(one, in_axes=(None, 0, 0, 0))(car, V, o, m)
         return (*_rms(Design(e1, e2, e3, e4), r1, r2), e1, e2, e3, e4, h, ratio)
 
-    return jax.jit(piece)
+    return LazyJit(piece)  # rms' compiler options, as the linear chunks
 
 
 def launch_si(spec: SweepSpec, idx: np.ndarray, padded: int):
