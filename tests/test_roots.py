@@ -169,6 +169,6 @@ def test_second_derivatives_match_eig_path():
         return rms_mod._integrals_one(d, 0.0, 20.0, roots=roots).u2
 
     x = jnp.array([0.15, 3.0, 0.2, 1.3])
-    h_new = jax.hessian(u2)(x, "iterate")
-    h_eig = jax.hessian(u2)(x, "eig")
+    hessian = jax.jit(jax.hessian(u2), static_argnums=1)  # one program, not op by op
+    h_new, h_eig = hessian(x, "iterate"), hessian(x, "eig")
     assert_close(h_new, h_eig, rtol=1e-8, atol=1e-10 * float(jnp.max(jnp.abs(h_eig))))

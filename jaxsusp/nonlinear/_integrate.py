@@ -21,6 +21,7 @@ import numpy as np
 from .._jit import lazy_filter_jit
 from ._batch import _broadcast_vmap, _run_chunked
 from ._steady import _SUCCESS, _one_period, _response, _start_y0
+from .field import _runtime
 
 _PERIODS_PER_CALL = 2
 
@@ -106,7 +107,7 @@ def _active(c, cfg):
 def _integrate(car, orifice, Z, f, cfg, traced):
     """Final `_Periodic` states of every case, chunked (or in one loop when traced)."""
     if traced:
-        return _all_in_one(car, orifice, Z, f, cfg)
+        return _all_in_one(car, orifice, Z, f, _runtime(cfg))
     return _run_chunked(
-        (car, orifice, Z, f), _start_flat, _advance_flat, lambda c: _active(c, cfg), cfg
+        (car, orifice, Z, f), _start_flat, _advance_flat, lambda c: _active(c, cfg), _runtime(cfg)
     )

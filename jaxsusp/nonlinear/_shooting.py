@@ -32,6 +32,7 @@ import numpy as np
 from .._jit import lazy_filter_jit
 from ._batch import _broadcast_vmap, _run_chunked
 from ._steady import _SUCCESS, _one_period, _response, _start_y0
+from .field import _runtime
 
 # A Broyden iteration whose residual fell by less than this factor asks for a
 # fresh monodromy matrix in the next iteration.
@@ -168,11 +169,11 @@ def _active(c, cfg):
 def _shoot(car, orifice, Z, f, cfg, traced):
     """Final `_Shoot` states of every case, chunked (or in one loop when traced)."""
     if traced:
-        return _all_in_one(car, orifice, Z, f, cfg)
+        return _all_in_one(car, orifice, Z, f, _runtime(cfg))
     return _run_chunked(
         (car, orifice, Z, f),
         _start_flat,
         (_advance_newton, _advance_broyden),
         lambda c: _active(c, cfg),
-        cfg,
+        _runtime(cfg),
     )

@@ -170,6 +170,20 @@ def _cfg(solver, rtol, atol, max_steps):
     )
 
 
+# Numeric settings that the compiled programs take as runtime values, not as constants.
+_RUNTIME = {"rtol": float, "atol": float, "tol": float, "max_periods": int}
+
+
+def _runtime(cfg):
+    """``cfg`` for a compiled program: its tolerances and period cap as arrays.
+
+    They are then inputs of the program instead of constants folded into it, so a
+    call with other tolerances reuses the compiled program. The solver, ``max_steps``
+    (it sizes the solver's buffers), ``start`` and ``contacts`` stay static.
+    """
+    return {k: (jnp.asarray(v, _RUNTIME[k]) if k in _RUNTIME else v) for k, v in cfg.items()}
+
+
 def _air_mass(car, z_s, z_u, P_1, P_2):
     """m_1 + m_2, kg, with m_i = (P_0 / (R T_0)) (P_i / P_0)^(1/n) V_i (docs/model.md §7)."""
     rho0 = car.P_0 / (car.R * car.T_0)

@@ -30,7 +30,7 @@ from .._validate import check_positive
 from ..model.car import QuarterCar
 from ..model.hardware import B_STAR
 from . import _shooting
-from .field import _cfg, _scales, _vector_field
+from .field import _cfg, _runtime, _scales, _vector_field
 from .linearised import _linear_phasors
 from .orifice import Orifice, _phi_a
 from .roads import Harmonic
@@ -131,7 +131,7 @@ def _value_and_grad(car, b, a, Z, f, theta, criterion, cfg):
     """J(theta), dJ/dtheta and whether every periodic solve converged."""
     C = float(np.exp(theta))
     c = _shooting._shoot(car, Orifice(C, b, a), Z, f, cfg, False)
-    H, dH = _sensitivity(car, b, a, Z, f, c.y, jnp.asarray(theta), cfg)
+    H, dH = _sensitivity(car, b, a, Z, f, c.y, jnp.asarray(theta), _runtime(cfg))
     q, dq = _ratio(H, criterion), _ratio(dH, criterion, derivative=True)
     w = _weights(car, f, criterion)
     m = jnp.abs(q)

@@ -14,7 +14,16 @@ from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
 from .contacts import Contacts
-from .field import _air_mass, _cfg, _cfg_valid, _nan_unless, _physical, _scales, _solve
+from .field import (
+    _air_mass,
+    _cfg,
+    _cfg_valid,
+    _nan_unless,
+    _physical,
+    _runtime,
+    _scales,
+    _solve,
+)
 from .orifice import Orifice, _orifice_valid
 from .roads import _as_road, step
 
@@ -205,7 +214,7 @@ def simulate(
         if not isinstance(contacts, Contacts):
             raise TypeError(f"contacts must be a Contacts; got {contacts!r}")
         cfg["contacts"] = contacts
-    return _simulate(car, orifice, road, jnp.asarray(t1, float), ts, cfg)
+    return _simulate(car, orifice, road, jnp.asarray(t1, float), ts, _runtime(cfg))
 
 
 class StepResponse(NamedTuple):
