@@ -92,6 +92,17 @@ def _aug_field(t, Y, args):
     return jnp.concatenate([dy, dS.reshape(-1)])
 
 
+def _aug_phase_field(s, Y, args):
+    """`_aug_field` in the phase ``s = t / T`` of the period ``T = args[-1]``.
+
+    The solve then runs over the constant interval [0, 1]: diffrax checks its
+    ``(t1 - t0) dt0 >= 0`` at trace time, and the program holds no host callback,
+    so JAX's persistent compilation cache can store it.
+    """
+    period = args[-1]
+    return period * _aug_field(period * s, Y, args[:-1])
+
+
 def _sensitivity_one(car, b, a, Z, f, y, theta, cfg):
     """Harmonics H (4,) at the fixed point and dH/dtheta by the implicit function theorem.
 
@@ -100,13 +111,13 @@ def _sensitivity_one(car, b, a, Z, f, y, theta, cfg):
     is not C¹ where the laminar branch meets the subsonic one, and tangents
     carried through steps chosen for the states alone lose about 1e-4 there.
     """
-    omega, period = 2.0 * jnp.pi * f, 1.0 / f
+    omega = 2.0 * jnp.pi * f
     sc = _scales(car, jnp.abs(Z))
     S0 = jnp.eye(9, 6).at[5, 5].set(0.0)  # d(state, quadratures)/d(y0, theta) at t = 0
     Y0 = jnp.concatenate([y, jnp.zeros(4), S0.reshape(-1)])
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(_aug_field), cfg["solver"], 0.0, period, period / 64, Y0,
-        args=(car, b, a, Harmonic(Z, f), sc, omega, theta),
+        diffrax.ODETerm(_aug_phase_field), cfg["solver"], 0.0, 1.0, 1.0 / 64, Y0,
+        args=(car, b, a, Harmonic(Z, f), sc, omega, theta, 1.0 / f),
         saveat=diffrax.SaveAt(t1=True),
         stepsize_controller=diffrax.PIDController(rtol=cfg["rtol"], atol=cfg["atol"]),
         max_steps=cfg["max_steps"], throw=False,
