@@ -16,6 +16,11 @@ eps3 = 0.2), ``front`` (a 64-point ride Pareto front, same pair), ``alternatives
 ``front-optax`` and ``alternatives-optax`` (the same with ``refine="optax"``, where the
 installed jaxsusp has it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same front with a jitted
 `jaxsusp.rms`, from `benchmarks/optimise.py`; its compile is in the cold time).
+
+Nonlinear cases (the paper's car): ``simulate`` (a 10 mm step, two orifices, 2 s, 201
+saves), ``frequency_response`` (2 amplitudes x 6 frequencies, rtol = atol = 1e-9),
+``fr-new-tol`` (after one such call, the first call with rtol = atol = 1e-8: whether a
+new tolerance compiles again) and ``optimum_orifice`` (3 frequencies, 2 iterations).
 Targets of issue 14: line cold <= 3 s, front cold <= 5 s; warm line <= 0.3 s, front
 <= 0.5 s.
 
@@ -56,6 +61,26 @@ calls = {
     "front": lambda: opt.pareto_front(0.15, 0.2, "ride", n=64, **kw),
     "alternatives": lambda: opt.alternatives(jaxsusp.Design(0.15, 5.18, 0.2, 1.8), **kw),
 }
+car = jaxsusp.QuarterCar.paper_table1()
+if case in ("simulate", "frequency_response", "fr-new-tol", "optimum_orifice"):
+    from jaxsusp import nonlinear as nl
+
+    def fr(tol):
+        o = nl.Orifice(np.array([[5e-9], [8e-8]]))
+        return nl.frequency_response(car, o, 2e-3, np.linspace(0.5, 8, 6), rtol=tol, atol=tol)
+
+    calls.update({
+        "simulate": lambda: nl.simulate(
+            car, nl.Orifice(np.array([5e-9, 8e-8])), nl.step(0.01, 0.02), 2.0, n_save=201
+        ).z_s,
+        "frequency_response": lambda: fr(1e-9).z_s,
+        "fr-new-tol": lambda: fr(1e-8).z_s,
+        "optimum_orifice": lambda: nl.optimum_orifice(
+            car, 1e-3, [0.8, 1.5, 3.0], max_iterations=2
+        ).C,
+    })
+    if case == "fr-new-tol":
+        fr(1e-9)  # compiled with one tolerance; the timed call uses another
 f = calls[case]
 c = time.process_time()
 t = time.perf_counter()
