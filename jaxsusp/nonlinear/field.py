@@ -178,10 +178,15 @@ def _runtime(cfg):
     """``cfg`` for a compiled program: its tolerances and period cap as arrays.
 
     They are then inputs of the program instead of constants folded into it, so a
-    call with other tolerances reuses the compiled program. The solver, ``max_steps``
-    (it sizes the solver's buffers), ``start`` and ``contacts`` stay static.
+    call with other tolerances reuses the compiled program. So are the travels,
+    stiffness and length of the end stops in ``contacts``. The solver, ``max_steps``
+    (it sizes the solver's buffers), ``start`` and whether there are contacts and a
+    unilateral tyre stay static.
     """
-    return {k: (jnp.asarray(v, _RUNTIME[k]) if k in _RUNTIME else v) for k, v in cfg.items()}
+    out = {k: (jnp.asarray(v, _RUNTIME[k]) if k in _RUNTIME else v) for k, v in cfg.items()}
+    if out.get("contacts") is not None:
+        out["contacts"] = jax.tree_util.tree_map(lambda v: jnp.asarray(v, float), out["contacts"])
+    return out
 
 
 def _air_mass(car, z_s, z_u, P_1, P_2):
