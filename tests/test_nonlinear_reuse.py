@@ -1,0 +1,92 @@
+"""The nonlinear programs take their numeric settings as runtime inputs.
+
+A call with new tolerances, a new period cap or new end-stop settings runs the
+programs the first call compiled: no backend compilation of a nonlinear program
+happens in the second call (counted with JAX's compile events). The settings of
+the second calls are unusual values, so no other test can have compiled them
+as constants. The values themselves are checked against SciPy elsewhere
+(tests/test_nonlinear.py, tests/test_nonlinear_contacts.py); here the two calls
+must agree to the looser of their tolerances. And the sensitivity program of
+`optimum_orifice` holds no host callback, which would keep JAX's persistent
+compilation cache from storing it.
+"""
+
+import contextlib
+import re
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax import monitoring
+from tolerance import assert_close
+
+import jaxsusp
+from jaxsusp import nonlinear as nl
+from jaxsusp.nonlinear import optimum as op
+from jaxsusp.nonlinear.field import _cfg, _runtime
+
+CAR = jaxsusp.QuarterCar()
+_NONLINEAR = ("_simulate", "_start_flat", "_advance_newton", "_advance_broyden", "_advance_flat")
+
+
+@contextlib.contextmanager
+def _compiles():
+    """Collect the names of the programs XLA compiles inside the block."""
+    names = []
+
+    def listen(event, duration, **kw):
+        if event == "/jax/core/compile/backend_compile_duration":
+            names.append(str(kw.get("fun_name")))
+
+    monitoring.register_event_duration_secs_listener(listen)
+    try:
+        yield names
+    finally:
+        monitoring.unregister_event_duration_listener(listen)
+
+
+def _nonlinear(names):
+    return [n for n in names if any(p in n for p in _NONLINEAR)]
+
+
+def test_new_tolerances_and_period_cap_reuse_the_periodic_programs():
+    o, f = nl.Orifice(np.array([[8e-9], [40e-9]])), np.array([1.3, 4.1])
+    first = nl.frequency_response(CAR, o, 2e-3, f, tol=1e-7, rtol=1e-9, atol=1e-9)
+    with _compiles() as names:
+        second = nl.frequency_response(
+            CAR, o, 2e-3, f, tol=3.7e-8, rtol=2.9e-10, atol=3.1e-10, max_periods=37
+        )
+    assert _nonlinear(names) == [], names
+    assert bool(np.all(first.converged)) and bool(np.all(second.converged))
+    assert_close(second.z_s, first.z_s, rtol=1e-6, what="z_s at two tolerances")
+    with _compiles() as names:
+        nl.frequency_response(CAR, o, 2e-3, f, method="integrate", tol=1e-4, max_periods=41)
+        nl.frequency_response(CAR, o, 2e-3, f, method="integrate", tol=2.3e-5, max_periods=43)
+    assert sum("_advance_flat" in n for n in names) <= 1, names  # compiled once, then reused
+
+
+def test_new_tolerances_and_stop_settings_reuse_the_simulation_program():
+    road, ts = nl.step(0.06, 0.02), np.linspace(0.0, 0.6, 61)
+    stops = nl.Contacts(bump_travel=0.02)
+    a = nl.simulate(CAR, nl.Orifice(80e-9), road, 0.6, ts, rtol=1e-9, atol=1e-9, contacts=stops)
+    other = nl.Contacts(bump_travel=0.0173, rebound_travel=0.09, k_stop=3.1e5, stop_length=0.013)
+    with _compiles() as names:
+        b = nl.simulate(
+            CAR, nl.Orifice(80e-9), road, 0.6, ts, rtol=3.3e-10, atol=2.7e-10, contacts=other
+        )
+    assert _nonlinear(names) == [], names
+    assert bool(a.ok) and bool(b.ok)
+    # the second stop acts (it is compliant, so it is passed) and changes the travel
+    travel = np.asarray(b.z_s - b.z_u)
+    assert -travel.min() > 0.0173 and not np.allclose(travel, np.asarray(a.z_s - a.z_u))
+
+
+def test_sensitivity_program_holds_no_host_callback():
+    cfg = _cfg(None, 1e-9, 1e-9, 20_000)
+    cfg.update(tol=1e-7, max_periods=16, start="describing")
+    f, y = jnp.array([1.0, 2.0]), jnp.zeros((2, 5))
+    theta = jnp.asarray(np.log(15e-9))
+    low = op._sensitivity.lower(CAR, 0.3, 0.999, jnp.asarray(2e-3), f, y, theta, _runtime(cfg))
+    targets = set(re.findall(r"custom_call @(\w+)", low.as_text()))
+    assert targets and not any("callback" in t for t in targets), targets
+    assert jax.default_backend() != "cpu" or "lapack_dgetrf_ffi" in targets  # the text was read
