@@ -8,7 +8,7 @@ from reference import conventional_polys, transfer_polys
 from tolerance import assert_close
 
 import jaxsusp
-from jaxsusp._jit import CPU_QUICK_COMPILE
+from jaxsusp._jit import CPU_QUICK_COMPILE, LazyJit
 from jaxsusp.model import polynomials as P
 
 EDGES = [
@@ -171,7 +171,6 @@ def test_second_derivatives_match_eig_path():
 
     x = jnp.array([0.15, 3.0, 0.2, 1.3])
     # One program, not op by op, compiled as the optimisers' kernels are (CPU_QUICK_COMPILE).
-    opts = CPU_QUICK_COMPILE if jax.default_backend() == "cpu" else None
-    hessian = jax.jit(jax.hessian(u2), static_argnums=1, compiler_options=opts)
+    hessian = LazyJit(jax.hessian(u2), static_argnames="roots", cpu_options=CPU_QUICK_COMPILE)
     h_new, h_eig = hessian(x, "iterate"), hessian(x, "eig")
     assert_close(h_new, h_eig, rtol=1e-8, atol=1e-10 * float(jnp.max(jnp.abs(h_eig))))

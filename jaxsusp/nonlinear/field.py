@@ -106,10 +106,22 @@ def _event(t, y, args, **kwargs):
     return ~_physical(car, sc, y)["valid"]
 
 
-def _phase_field(s, y, args):
-    """`_vector_field` in the phase ``s = t / T`` of the period ``T = args[-1]``."""
-    period = args[-1]
-    return period * _vector_field(period * s, y, args[:-1])
+def _in_phase(field):
+    """``field(t, y, args)`` in the phase ``s = t / T`` of the period ``T = args[-1]``.
+
+    A solve of one period then runs over the constant interval [0, 1]: diffrax
+    checks ``(t1 - t0) dt0 >= 0`` at trace time, so the program holds no host
+    callback and JAX's persistent compilation cache can store it.
+    """
+
+    def phase_field(s, y, args):
+        period = args[-1]
+        return period * field(period * s, y, args[:-1])
+
+    return phase_field
+
+
+_phase_field = _in_phase(_vector_field)
 
 
 def _solve(car, orifice, road, sc, omega, y0, t0, t1, saveat, dt0, cfg, adjoint=None, period=None):

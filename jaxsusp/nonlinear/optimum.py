@@ -30,7 +30,7 @@ from .._validate import check_positive
 from ..model.car import QuarterCar
 from ..model.hardware import B_STAR
 from . import _shooting
-from .field import _cfg, _runtime, _scales, _vector_field
+from .field import _cfg, _in_phase, _runtime, _scales, _vector_field
 from .linearised import _linear_phasors
 from .orifice import Orifice, _phi_a
 from .roads import Harmonic
@@ -92,15 +92,7 @@ def _aug_field(t, Y, args):
     return jnp.concatenate([dy, dS.reshape(-1)])
 
 
-def _aug_phase_field(s, Y, args):
-    """`_aug_field` in the phase ``s = t / T`` of the period ``T = args[-1]``.
-
-    The solve then runs over the constant interval [0, 1]: diffrax checks its
-    ``(t1 - t0) dt0 >= 0`` at trace time, and the program holds no host callback,
-    so JAX's persistent compilation cache can store it.
-    """
-    period = args[-1]
-    return period * _aug_field(period * s, Y, args[:-1])
+_aug_phase_field = _in_phase(_aug_field)  # one period over [0, 1]: no host callback
 
 
 def _sensitivity_one(car, b, a, Z, f, y, theta, cfg):
