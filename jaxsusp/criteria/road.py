@@ -299,7 +299,7 @@ def road_response(design: Design, car: QuarterCar, road_class: str, speed) -> Ro
     >>> round(float(r.acc_wk_rms), 3)
     1.239
     """
-    check_design(design)
+    design = check_design(design)
     if not isinstance(design, Design):
         raise TypeError(f"design must be a Design, got {type(design).__name__}")
     g_v = road_velocity_psd(road_class, speed)

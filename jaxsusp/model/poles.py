@@ -56,7 +56,7 @@ def natural_frequencies(design) -> jax.Array:
     >>> bool((p.real < 0).all())
     True
     """
-    check_design(design)
+    design = check_design(design)
     return _natural_frequencies(design)
 
 

@@ -10,6 +10,7 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .._validate import check_greater, check_positive, is_traced
 
@@ -64,10 +65,27 @@ def sanitise(design):
     return jax.tree_util.tree_map(lambda x, y: jnp.where(ok, x, y), design, safe), ok
 
 
-def check_design(design) -> None:
-    """Raise ValueError naming the first out-of-range field (skipped under tracing)."""
+def canonical_design(design):
+    """A concrete design with float64 NumPy fields of one broadcast shape (traced: as is).
+
+    Python floats enter JAX programs as weakly typed scalars and arrays as strongly
+    typed ones, and fields of different shapes as different signatures: each mix
+    would compile its own copy of the same program. In one canonical form, the same
+    batch shape always reuses one program, whatever mix of floats and arrays built it.
+    """
     if is_traced(design):
-        return
+        return design
+    values = [np.asarray(x, dtype=np.float64) for x in fields(design)]
+    return type(design)(*np.broadcast_arrays(*values))
+
+
+def check_design(design):
+    """Raise ValueError naming the first out-of-range field (skipped under tracing).
+
+    Returns the design in `canonical_design`'s form, for the compiled programs.
+    """
+    if is_traced(design):
+        return design
     if isinstance(design, Design):
         check_positive("eps1", design.eps1)
         check_greater("eps2", design.eps2, 1.0)
@@ -79,6 +97,7 @@ def check_design(design) -> None:
         check_positive("xi", design.xi)
     else:
         raise TypeError(f"expected a Design or ConventionalDesign, got {type(design).__name__}")
+    return canonical_design(design)
 
 
 def polynomials(design) -> tuple[jax.Array, dict[str, jax.Array]]:

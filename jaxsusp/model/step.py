@@ -6,6 +6,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .._jit import lazy_jit
 from .._validate import is_traced
@@ -100,8 +101,10 @@ def step_response(design, t) -> StepResponse:
     >>> [round(float(v), 6) for v in y.z_s]
     [0.0, 1.0]
     """
-    check_design(design)
+    design = check_design(design)
+    if not is_traced(t):  # checked in NumPy: no small program compiles per new shape of t
+        t = np.asarray(t, dtype=np.float64)
+        if not np.all(np.isfinite(t) & (t >= 0)):
+            raise ValueError("t must be finite and >= 0 (allowed range [0, inf))")
     t = jnp.asarray(t, dtype=float)
-    if not is_traced(t) and not bool(jnp.all(jnp.isfinite(t) & (t >= 0))):
-        raise ValueError("t must be finite and >= 0 (allowed range [0, inf))")
     return _step_response(design, t)

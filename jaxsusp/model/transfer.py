@@ -6,6 +6,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .._jit import lazy_jit
 from .._validate import is_traced
@@ -87,9 +88,10 @@ def transmissibility(design, r) -> Transmissibility:
     >>> float(t.mu[0])
     1.0
     """
-    check_design(design)
-    r = jnp.asarray(r, dtype=float)
-    if not is_traced(r):
-        if not bool(jnp.all(jnp.isfinite(r) & (r >= 0))):
+    design = check_design(design)
+    if not is_traced(r):  # checked in NumPy: no small program compiles per new shape of r
+        r = np.asarray(r, dtype=np.float64)
+        if not np.all(np.isfinite(r) & (r >= 0)):
             raise ValueError("r must be finite and >= 0 (allowed range [0, inf))")
+    r = jnp.asarray(r, dtype=float)
     return _transmissibility(design, r)
