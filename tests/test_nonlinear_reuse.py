@@ -90,3 +90,36 @@ def test_sensitivity_program_holds_no_host_callback():
     targets = set(re.findall(r"custom_call @(\w+)", low.as_text()))
     assert targets and not any("callback" in t for t in targets), targets
     assert jax.default_backend() != "cpu" or "lapack_dgetrf_ffi" in targets  # the text was read
+
+
+def test_chunks_reuse_a_compiled_bucket_within_four_times_the_lanes():
+    from jaxsusp.nonlinear._batch import _chunks
+
+    def sizes(n, ran=frozenset()):
+        out = _chunks(np.arange(n), ran)
+        assert sorted(np.concatenate([idx[:m] for idx, m in out])) == list(range(n))
+        return [len(idx) for idx, _ in out]
+
+    assert sizes(5) == [4, 4]  # nothing compiled yet: the best fit
+    assert sizes(5, {16}) == [16]  # 16 lanes for 5 cases rather than compile 4 lanes
+    assert sizes(2, {16}) == [16]  # a chunk of up to 4 cases may take 16 lanes
+    assert sizes(2, {64}) == [4]  # but not 64 (more than 4 x 4)
+    assert sizes(10, {64}) == [16]  # nor 64 lanes for 10 cases
+    assert sizes(16, {64}) == [64]
+    assert sizes(70, {16}) == [64, 16]
+    assert sizes(18) == [16, 16]  # a bucket chosen for the first chunk serves the rest
+
+
+def test_a_small_frequency_response_compiles_each_iteration_at_one_width():
+    """A first call of 18 cases runs every iteration at one bucket size (16 lanes, not
+    16 and then 4), with the same bits as the cases solved one at a time."""
+    o = nl.Orifice(np.array([[11e-9], [23e-9], [61e-9]]))
+    f = np.array([0.9, 1.7, 2.6, 3.3, 4.4, 6.1])
+    with _compiles() as names:
+        got = nl.frequency_response(CAR, o, 1.7e-3, f, max_periods=33)
+    for prog in ("_advance_newton", "_advance_broyden"):
+        assert sum(prog in n for n in names) <= 1, names
+    for i in range(3):
+        for j in range(6):
+            one = nl.frequency_response(CAR, nl.Orifice(o.C[i, 0]), 1.7e-3, f[j], max_periods=33)
+            assert float(one.z_s) == float(got.z_s[i, j]), (i, j)

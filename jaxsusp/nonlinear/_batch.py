@@ -32,14 +32,30 @@ def _broadcast_vmap(fn, *trees):
     return jax.tree_util.tree_map(lambda x: x.reshape(shape + x.shape[1:]), out)
 
 
-def _chunks(order):
-    """Split the case indices `order` into chunks padded (by repeating a case) to a bucket size."""
-    out, i, m = [], 0, len(order)
+# Bucket sizes each advance program has run at in this process (so it is compiled there).
+_RAN: dict = {}
+
+# A compiled bucket up to this many times the lanes a chunk needs is used instead of
+# compiling a smaller one: a compile costs seconds, a few wider iterations milliseconds.
+_REUSE_WIDTH = 4
+
+
+def _chunks(order, ran=frozenset()):
+    """Split the case indices `order` into chunks padded (by repeating a case) to a bucket size.
+
+    A chunk takes the smallest bucket in ``ran`` (sizes already compiled) that holds its
+    cases, when that wastes at most `_REUSE_WIDTH` times their lanes; otherwise the
+    bucket that fits best. Results do not depend on the bucket (see `_BUCKETS`).
+    """
+    out, i, m, ran = [], 0, len(order), set(ran)
     while i < m:
         r = m - i
         up = next((b for b in _BUCKETS if b >= r), _BUCKETS[-1])
         fits = [b for b in _BUCKETS if b <= r]
         size = up if up - r <= r or not fits else max(fits)
+        near = [b for b in sorted(ran) if r <= b <= _REUSE_WIDTH * max(r, _BUCKETS[0])]
+        size = near[0] if near and size not in ran else size
+        ran.add(size)
         idx = order[i : i + size]
         out.append((np.concatenate([idx, np.full(size - len(idx), idx[0])]), len(idx)))
         i += len(idx)
@@ -106,9 +122,11 @@ def _run_chunked(trees, start, advance, active, cfg):
         for j, adv in enumerate(advances):
             run = np.flatnonzero(kind == j)
             order = run[np.argsort(-np.asarray(c.steps)[run], kind="stable")]
-            for idx, m in _chunks(order):
+            ran = _RAN.setdefault(adv, set())
+            for idx, m in _chunks(order, ran):
                 sub = jax.tree_util.tree_unflatten(s_def, [jnp.asarray(x[idx]) for x in s_leaves])
                 calls.append((idx[:m], m, adv(params(idx), sub, cfg)))
+                ran.add(len(idx))
         for idx, m, out in calls:  # dispatch every chunk first, then collect
             for x, o in zip(s_leaves, jax.tree_util.tree_leaves(out)):
                 x[idx] = np.asarray(o)[:m]

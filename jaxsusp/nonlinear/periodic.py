@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import functools
+
 import jax.numpy as jnp
 
 from .._cache import first_call_notice
+from .._jit import CPU_QUICK_COMPILE, LazyJit, lazy_jit
 from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
 from . import _integrate, _shooting
 from ._steady import FrequencyResponse
-from .field import _cfg, _cfg_valid
+from .field import _array, _cfg, _cfg_valid
 from .orifice import Orifice, _orifice_valid
 
 _STARTS = ("describing", "linear", "rest")
@@ -18,6 +21,24 @@ _METHODS = {
     "shooting": (_shooting._shoot, _shooting._result, 1e-5, 1e-8, 12),
     "integrate": (_integrate._integrate, _integrate._result, 1e-5, 1e-10, 400),
 }
+
+
+@lazy_jit(cpu_options=CPU_QUICK_COMPILE)
+def _good(orifice, Z, f, rtol, atol, tol, max_periods):
+    """Per case: the orifice, amplitude, frequency and settings are in range."""
+    good = _orifice_valid(orifice) & (Z > 0) & (f > 0) & jnp.isfinite(Z) & jnp.isfinite(f)
+    cfg_ok = _cfg_valid(dict(rtol=rtol, atol=atol))
+    return good & cfg_ok & (jnp.asarray(tol) > 0) & (jnp.asarray(max_periods) >= 2)
+
+
+@functools.cache
+def _finish(result):
+    """``result(state, good)`` as one small compiled program (not one per operation)."""
+
+    def finish(c, good):
+        return result(c, jnp.broadcast_to(good, c.k.shape))
+
+    return LazyJit(finish, cpu_options=CPU_QUICK_COMPILE)
 
 
 def _check_max_periods(max_periods):
@@ -134,13 +155,11 @@ def frequency_response(
     max_periods = _check_max_periods(max_periods)
     cfg = _cfg(solver, rtol, atol, max_steps)
     cfg.update(tol=tol if is_traced(tol) else float(tol), max_periods=max_periods, start=start)
-    Z = jnp.asarray(amplitude, float)
-    f = jnp.asarray(frequencies, float)
+    Z, f = _array(amplitude), _array(frequencies)
     traced = is_traced(car, orifice, Z, f, tol, max_periods, rtol, atol)
-    good = _orifice_valid(orifice) & (Z > 0) & (f > 0) & jnp.isfinite(Z) & jnp.isfinite(f)
-    good = good & _cfg_valid(cfg) & (jnp.asarray(tol) > 0) & (jnp.asarray(max_periods) >= 2)
+    good = _good(orifice, Z, f, cfg["rtol"], cfg["atol"], tol, max_periods)
     if traced:  # invalid cases run on harmless values, then read NaN
         Z, f = jnp.where(good, Z, 1e-3), jnp.where(good, f, 1.0)
         cfg["tol"] = jnp.where(jnp.asarray(tol) > 0, tol, 1e-4) if is_traced(tol) else cfg["tol"]
     c = driver(car, orifice, Z, f, cfg, traced)
-    return result(c, jnp.broadcast_to(good, c.k.shape))
+    return _finish(result)(c, good)
