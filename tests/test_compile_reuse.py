@@ -1,0 +1,70 @@
+"""The linear entry points compile one program per batch shape, whatever built the design.
+
+Python floats enter JAX as weakly typed scalars and arrays as strongly typed ones; a
+design of scalar and array fields has another signature than the same design
+broadcast. `check_design` puts every concrete design in one form, so a second call
+with another mix of the same batch shape compiles nothing (counted with JAX's compile
+events), and gives the same bits. The values themselves are checked against quad and
+closed forms elsewhere (tests/test_integrals.py, tests/test_linear.py).
+"""
+
+import contextlib
+
+import jax.numpy as jnp
+import numpy as np
+from jax import monitoring
+
+import jaxsusp
+from jaxsusp import Design
+
+
+@contextlib.contextmanager
+def _compiles():
+    names = []
+
+    def listen(event, duration, **kw):
+        if event == "/jax/core/compile/backend_compile_duration":
+            names.append(str(kw.get("fun_name")))
+
+    monitoring.register_event_duration_secs_listener(listen)
+    try:
+        yield names
+    finally:
+        monitoring.unregister_event_duration_listener(listen)
+
+
+def _same(a, b):
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+
+
+def test_floats_and_arrays_of_one_design_share_one_program():
+    # Unusual values and a batch of 3, so that no other test compiled these shapes first.
+    first = Design(0.137, jnp.array([2.3, 4.1, 7.7]), 0.21, 1.37)
+    r, t = np.linspace(0.0, 9.0, 37), np.linspace(0.0, 30.0, 29)
+    ref = (jaxsusp.rms(first), jaxsusp.transmissibility(first, r), jaxsusp.step_response(first, t))
+    ref_poles = jaxsusp.natural_frequencies(first)
+    mixes = [
+        Design(np.full(3, 0.137), np.array([2.3, 4.1, 7.7]), np.float64(0.21), jnp.asarray(1.37)),
+        Design(*(jnp.broadcast_to(jnp.asarray(v), (3,)) for v in (0.137, 0.0, 0.21, 1.37))),
+    ]
+    mixes[1] = Design(mixes[1].eps1, jnp.array([2.3, 4.1, 7.7]), mixes[1].eps3, mixes[1].eps4)
+    for d in mixes:
+        with _compiles() as names:
+            got = (jaxsusp.rms(d), jaxsusp.transmissibility(d, r), jaxsusp.step_response(d, t))
+            poles = jaxsusp.natural_frequencies(d)
+        assert names == [], names
+        for a, b in zip(got, ref):
+            _same(a, b)
+        _same(poles, ref_poles)
+
+
+def test_a_new_time_or_frequency_grid_compiles_only_its_program():
+    d = Design(0.15, 3.0, 0.2, 1.0)
+    jaxsusp.transmissibility(d, np.linspace(0.0, 5.0, 11))
+    jaxsusp.step_response(d, np.linspace(0.0, 5.0, 11))
+    grid = jnp.linspace(0.0, 5.0, 23)
+    with _compiles() as names:
+        jaxsusp.transmissibility(d, grid)
+        jaxsusp.step_response(d, grid)
+    assert sorted(names) == ["jit(_step_response)", "jit(_transmissibility)"], names
