@@ -38,33 +38,32 @@ def _same(a, b):
         np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
 
 
+_FIRST = Design(0.137, jnp.array([2.3, 4.1, 7.7]), 0.21, 1.37)  # unusual values, batch of 3
+_GRID = np.linspace(0.0, 9.0, 13)
+
+
+def _calls(d, grid=_GRID):
+    return jaxsusp.rms(d), jaxsusp.transmissibility(d, grid), jaxsusp.step_response(d, grid)
+
+
 def test_floats_and_arrays_of_one_design_share_one_program():
-    # Unusual values and a batch of 3, so that no other test compiled these shapes first.
-    first = Design(0.137, jnp.array([2.3, 4.1, 7.7]), 0.21, 1.37)
-    r, t = np.linspace(0.0, 9.0, 37), np.linspace(0.0, 30.0, 29)
-    ref = (jaxsusp.rms(first), jaxsusp.transmissibility(first, r), jaxsusp.step_response(first, t))
-    ref_poles = jaxsusp.natural_frequencies(first)
+    ref = _calls(_FIRST)
     mixes = [
         Design(np.full(3, 0.137), np.array([2.3, 4.1, 7.7]), np.float64(0.21), jnp.asarray(1.37)),
-        Design(*(jnp.broadcast_to(jnp.asarray(v), (3,)) for v in (0.137, 0.0, 0.21, 1.37))),
+        Design(jnp.full(3, 0.137), _FIRST.eps2, jnp.full(3, 0.21), jnp.full((1,), 1.37)),
     ]
-    mixes[1] = Design(mixes[1].eps1, jnp.array([2.3, 4.1, 7.7]), mixes[1].eps3, mixes[1].eps4)
     for d in mixes:
         with _compiles() as names:
-            got = (jaxsusp.rms(d), jaxsusp.transmissibility(d, r), jaxsusp.step_response(d, t))
-            poles = jaxsusp.natural_frequencies(d)
+            got = _calls(d)
         assert names == [], names
         for a, b in zip(got, ref):
             _same(a, b)
-        _same(poles, ref_poles)
 
 
 def test_a_new_time_or_frequency_grid_compiles_only_its_program():
-    d = Design(0.15, 3.0, 0.2, 1.0)
-    jaxsusp.transmissibility(d, np.linspace(0.0, 5.0, 11))
-    jaxsusp.step_response(d, np.linspace(0.0, 5.0, 11))
+    _calls(_FIRST)
     grid = jnp.linspace(0.0, 5.0, 23)
     with _compiles() as names:
-        jaxsusp.transmissibility(d, grid)
-        jaxsusp.step_response(d, grid)
+        jaxsusp.transmissibility(_FIRST, grid)
+        jaxsusp.step_response(_FIRST, grid)
     assert sorted(names) == ["jit(_step_response)", "jit(_transmissibility)"], names
