@@ -41,10 +41,11 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .. import _xarray
 from .._jit import lazy_jit
-from .._validate import check_positive
+from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
 from ..model.design import Design
 from ..model.polynomials import check_design, sanitise
@@ -122,7 +123,7 @@ def road_psd(road_class: str, n):
     """
     gd0 = _check_class(road_class)
     check_positive("n", n)
-    return _where_positive(jnp.asarray(n, dtype=float), lambda n: gd0 * (N0 / n) ** 2)
+    return _where_positive(n, lambda n: gd0 * (N0 / n) ** 2)
 
 
 def road_velocity_psd(road_class: str, speed):
@@ -158,15 +159,16 @@ def road_velocity_psd(road_class: str, speed):
     """
     gd0 = _check_class(road_class)
     check_positive("speed", speed)
-    return _where_positive(
-        jnp.asarray(speed, dtype=float), lambda v: (2.0 * math.pi * N0) ** 2 * gd0 * v
-    )
+    return _where_positive(speed, lambda v: (2.0 * math.pi * N0) ** 2 * gd0 * v)
 
 
 def _where_positive(x, f):
     # Under jit no eager check runs: a value outside (0, inf) gives NaN, never a number.
-    ok = jnp.isfinite(x) & (x > 0)
-    return jnp.where(ok, f(jnp.where(ok, x, 1.0)), jnp.nan)
+    # Concrete values are computed in NumPy (no eager JAX operation compiles per shape).
+    xp = jnp if is_traced(x) else np
+    x = xp.asarray(x, dtype=xp.float64)
+    ok = xp.isfinite(x) & (x > 0)
+    return jnp.asarray(xp.where(ok, f(xp.where(ok, x, 1.0)), xp.nan))
 
 
 def _car_state_space(design: Design, m_s, k_s):

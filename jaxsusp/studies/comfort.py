@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .. import _xarray
 from .._cache import first_call_notice
@@ -59,7 +60,9 @@ def _optimum(car, g_v, grid, field_index, n_newton):
         ok = jnp.isfinite(value)
         return jnp.where(ok, jnp.exp(x), jnp.nan), value, interior & ok
 
-    return jax.vmap(one)(g_v)
+    eps4, value, interior = jax.vmap(one)(g_v.reshape(-1))
+    R_F = eps4 / car.eps4(1.0)
+    return ComfortOptimum(*(x.reshape(g_v.shape) for x in (eps4, R_F, value, interior)))
 
 
 @first_call_notice("comfort_optimum")
@@ -124,16 +127,6 @@ def comfort_optimum(
         raise ValueError(f"eps4_range must satisfy 0 < lo < hi < inf; got {eps4_range!r}")
     if int(n_grid) < 3 or int(n_newton) < 0:
         raise ValueError(f"n_grid must be >= 3 and n_newton >= 0; got {n_grid}, {n_newton}")
-    shape = jnp.shape(g_v)
-    grid = jnp.geomspace(lo, hi, int(n_grid))
+    grid = np.geomspace(lo, hi, int(n_grid))
     idx = RoadResponse._fields.index(field)
-    eps4, value, interior = _optimum(
-        car, jnp.reshape(g_v, -1), grid, field_index=idx, n_newton=int(n_newton)
-    )
-    R_F = eps4 / car.eps4(1.0)
-    return ComfortOptimum(
-        eps4=eps4.reshape(shape),
-        R_F=R_F.reshape(shape),
-        value=value.reshape(shape),
-        interior=jnp.reshape(interior, shape),
-    )
+    return _optimum(car, g_v, grid, field_index=idx, n_newton=int(n_newton))
