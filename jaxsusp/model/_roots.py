@@ -13,6 +13,8 @@ import jax
 import jax.numpy as jnp
 from jax.custom_batching import custom_vmap
 
+from .._jit import lazy_jit
+
 
 def polyder(c: jax.Array) -> jax.Array:
     """Ascending coefficients of the derivative (along the last axis)."""
@@ -261,6 +263,12 @@ def _poly_roots_jvp(method, iterations, primals, tangents):
     return z, -_horner(dc.astype(z.dtype), z) / dp
 
 
+def _iterate_roots(c):
+    """`poly_roots` unwrapped, for the programs that call it inside their own trace."""
+    return _poly_roots(jnp.asarray(c), "iterate", _ITERATIONS)
+
+
+@lazy_jit(cpu_options={})  # XLA's defaults: the same bits as a call nested under vmap
 def poly_roots(c: jax.Array) -> jax.Array:
     """Complex roots of real polynomials with ascending coefficients (leading one non-zero).
 
@@ -289,9 +297,10 @@ def poly_roots(c: jax.Array) -> jax.Array:
     >>> sorted(round(float(x.real), 12) for x in z)
     [-2.0, -1.0]
     """
-    return _poly_roots(jnp.asarray(c), "iterate", _ITERATIONS)
+    return _iterate_roots(c)
 
 
+@lazy_jit(cpu_options={})
 def poly_roots_status(c: jax.Array) -> tuple[jax.Array, jax.Array]:
     """Roots as `poly_roots`, and whether the fast factorisation certified them.
 
