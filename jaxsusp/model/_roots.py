@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 from jax.custom_batching import custom_vmap
 
-from .._jit import lazy_jit
+from .._jit import LazyJit
 
 
 def polyder(c: jax.Array) -> jax.Array:
@@ -268,7 +268,12 @@ def _iterate_roots(c):
     return _poly_roots(jnp.asarray(c), "iterate", _ITERATIONS)
 
 
-@lazy_jit(cpu_options={})  # XLA's defaults: the same bits as a call nested under vmap
+# Eager calls run one compiled program per shape, not dozens of operations; with XLA's
+# default options, so that they give the same bits as a call nested under vmap.
+_roots_jit = LazyJit(_iterate_roots, cpu_options={})
+_status_jit = LazyJit(lambda c: _roots_with_status(jnp.asarray(c)), cpu_options={})
+
+
 def poly_roots(c: jax.Array) -> jax.Array:
     """Complex roots of real polynomials with ascending coefficients (leading one non-zero).
 
@@ -297,10 +302,9 @@ def poly_roots(c: jax.Array) -> jax.Array:
     >>> sorted(round(float(x.real), 12) for x in z)
     [-2.0, -1.0]
     """
-    return _iterate_roots(c)
+    return _roots_jit(c)
 
 
-@lazy_jit(cpu_options={})
 def poly_roots_status(c: jax.Array) -> tuple[jax.Array, jax.Array]:
     """Roots as `poly_roots`, and whether the fast factorisation certified them.
 
@@ -326,4 +330,4 @@ def poly_roots_status(c: jax.Array) -> tuple[jax.Array, jax.Array]:
     >>> bool(P.poly_roots_status(jnp.array([1.0, 4.0, 6.0, 4.0, 1.0]))[1])  # (s + 1)^4
     False
     """
-    return _roots_with_status(jnp.asarray(c))
+    return _status_jit(c)
