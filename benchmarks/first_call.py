@@ -17,8 +17,12 @@ eps3 = 0.2), ``front`` (a 64-point ride Pareto front, same pair), ``alternatives
 installed jaxsusp has it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same front with a jitted
 `jaxsusp.rms`, from `benchmarks/optimise.py`; its compile is in the cold time).
 
+``points``: the transmissibility (600 frequencies) and unit-step response (400 times)
+of three designs written as floats, JAX scalars and NumPy scalars.
+
 Nonlinear cases (the paper's car): ``simulate`` (a 10 mm step, two orifices, 2 s, 201
-saves), ``frequency_response`` (2 amplitudes x 6 frequencies, rtol = atol = 1e-9),
+saves), ``frequency_response`` (2 orifices x 6 frequencies, rtol = atol = 1e-9),
+``fr-16`` (2 orifices x 8 frequencies at the default settings),
 ``fr-new-tol`` (after one such call, the first call with rtol = atol = 1e-8: whether a
 new tolerance compiles again) and ``optimum_orifice`` (3 frequencies, 2 iterations).
 Targets of issue 14: line cold <= 3 s, front cold <= 5 s; warm line <= 0.3 s, front
@@ -61,8 +65,23 @@ calls = {
     "front": lambda: opt.pareto_front(0.15, 0.2, "ride", n=64, **kw),
     "alternatives": lambda: opt.alternatives(jaxsusp.Design(0.15, 5.18, 0.2, 1.8), **kw),
 }
+
+def points():
+    # Three points of one study, written as a user would: floats, JAX and NumPy scalars.
+    import jax.numpy as jnp
+
+    pts = [
+        jaxsusp.Design(0.15, 5.18, 0.2, 1.8),
+        jaxsusp.Design(0.15, jnp.asarray(3.0), 0.2, jnp.asarray(0.9)),
+        jaxsusp.Design(np.float64(0.15), np.float64(8.0), np.float64(0.2), np.float64(2.5)),
+    ]
+    r, t = np.linspace(0.0, 12.0, 600), np.linspace(0.0, 40.0, 400)
+    return [(jaxsusp.transmissibility(d, r).mu, jaxsusp.step_response(d, t).z_s) for d in pts]
+
+
+calls["points"] = points
 car = jaxsusp.QuarterCar.paper_table1()
-if case in ("simulate", "frequency_response", "fr-new-tol", "optimum_orifice"):
+if case in ("simulate", "frequency_response", "fr-16", "fr-new-tol", "optimum_orifice"):
     from jaxsusp import nonlinear as nl
 
     def fr(tol):
@@ -74,6 +93,9 @@ if case in ("simulate", "frequency_response", "fr-new-tol", "optimum_orifice"):
             car, nl.Orifice(np.array([5e-9, 8e-8])), nl.step(0.01, 0.02), 2.0, n_save=201
         ).z_s,
         "frequency_response": lambda: fr(1e-9).z_s,
+        "fr-16": lambda: nl.frequency_response(
+            car, nl.Orifice(np.array([[5e-9], [8e-8]])), 2e-3, np.linspace(0.5, 8, 8)
+        ).z_s,
         "fr-new-tol": lambda: fr(1e-8).z_s,
         "optimum_orifice": lambda: nl.optimum_orifice(
             car, 1e-3, [0.8, 1.5, 3.0], max_iterations=2
