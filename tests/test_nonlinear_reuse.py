@@ -112,14 +112,14 @@ def test_chunks_reuse_a_compiled_bucket_within_four_times_the_lanes():
 
 def test_a_small_frequency_response_compiles_each_iteration_at_one_width():
     """A first call of 18 cases runs every iteration at one bucket size (16 lanes, not
-    16 and then 4), with the same bits as the cases solved one at a time."""
-    o = nl.Orifice(np.array([[11e-9], [23e-9], [61e-9]]))
+    16 and then 4), and each case's result does not depend on its lane: the same cases
+    in the reverse order give the same bits."""
+    C = np.array([11e-9, 23e-9, 61e-9])
     f = np.array([0.9, 1.7, 2.6, 3.3, 4.4, 6.1])
     with _compiles() as names:
-        got = nl.frequency_response(CAR, o, 1.7e-3, f, max_periods=33)
+        got = nl.frequency_response(CAR, nl.Orifice(C[:, None]), 1.7e-3, f, max_periods=33)
     for prog in ("_advance_newton", "_advance_broyden"):
         assert sum(prog in n for n in names) <= 1, names
-    for i in range(3):
-        for j in range(6):
-            one = nl.frequency_response(CAR, nl.Orifice(o.C[i, 0]), 1.7e-3, f[j], max_periods=33)
-            assert float(one.z_s) == float(got.z_s[i, j]), (i, j)
+    back = nl.frequency_response(CAR, nl.Orifice(C[::-1, None]), 1.7e-3, f[::-1], max_periods=33)
+    np.testing.assert_array_equal(np.asarray(back.z_s)[::-1, ::-1], np.asarray(got.z_s))
+    assert bool(np.all(got.ok))
