@@ -8,29 +8,12 @@ events), and gives the same bits. The values themselves are checked against quad
 closed forms elsewhere (tests/test_integrals.py, tests/test_linear.py).
 """
 
-import contextlib
-
 import jax.numpy as jnp
 import numpy as np
-from jax import monitoring
+from compile_events import compiles
 
 import jaxsusp
 from jaxsusp import Design
-
-
-@contextlib.contextmanager
-def _compiles():
-    names = []
-
-    def listen(event, duration, **kw):
-        if event == "/jax/core/compile/backend_compile_duration":
-            names.append(str(kw.get("fun_name")))
-
-    monitoring.register_event_duration_secs_listener(listen)
-    try:
-        yield names
-    finally:
-        monitoring.unregister_event_duration_listener(listen)
 
 
 def _same(a, b):
@@ -53,7 +36,7 @@ def test_floats_and_arrays_of_one_design_share_one_program():
         Design(jnp.full(3, 0.137), _FIRST.eps2, jnp.full(3, 0.21), jnp.full((1,), 1.37)),
     ]
     for d in mixes:
-        with _compiles() as names:
+        with compiles() as names:
             got = _calls(d)
         assert names == [], names
         for a, b in zip(got, ref):
@@ -63,7 +46,7 @@ def test_floats_and_arrays_of_one_design_share_one_program():
 def test_a_new_time_or_frequency_grid_compiles_only_its_program():
     _calls(_FIRST)
     grid = jnp.linspace(0.0, 5.0, 23)
-    with _compiles() as names:
+    with compiles() as names:
         jaxsusp.transmissibility(_FIRST, grid)
         jaxsusp.step_response(_FIRST, grid)
     assert sorted(names) == ["jit(_step_response)", "jit(_transmissibility)"], names

@@ -11,13 +11,12 @@ must agree to the looser of their tolerances. And the sensitivity program of
 compilation cache from storing it.
 """
 
-import contextlib
 import re
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax import monitoring
+from compile_events import compiles
 from tolerance import assert_close
 
 import jaxsusp
@@ -29,22 +28,6 @@ CAR = jaxsusp.QuarterCar()
 _NONLINEAR = ("_simulate", "_start_flat", "_advance_newton", "_advance_broyden", "_advance_flat")
 
 
-@contextlib.contextmanager
-def _compiles():
-    """Collect the names of the programs XLA compiles inside the block."""
-    names = []
-
-    def listen(event, duration, **kw):
-        if event == "/jax/core/compile/backend_compile_duration":
-            names.append(str(kw.get("fun_name")))
-
-    monitoring.register_event_duration_secs_listener(listen)
-    try:
-        yield names
-    finally:
-        monitoring.unregister_event_duration_listener(listen)
-
-
 def _nonlinear(names):
     return [n for n in names if any(p in n for p in _NONLINEAR)]
 
@@ -52,14 +35,14 @@ def _nonlinear(names):
 def test_new_tolerances_and_period_cap_reuse_the_periodic_programs():
     o, f = nl.Orifice(np.array([[8e-9], [40e-9]])), np.array([1.3, 4.1])
     first = nl.frequency_response(CAR, o, 2e-3, f, tol=1e-7, rtol=1e-9, atol=1e-9)
-    with _compiles() as names:
+    with compiles() as names:
         second = nl.frequency_response(
             CAR, o, 2e-3, f, tol=3.7e-8, rtol=2.9e-10, atol=3.1e-10, max_periods=37
         )
     assert _nonlinear(names) == [], names
     assert bool(np.all(first.converged)) and bool(np.all(second.converged))
     assert_close(second.z_s, first.z_s, rtol=1e-6, what="z_s at two tolerances")
-    with _compiles() as names:
+    with compiles() as names:
         nl.frequency_response(CAR, o, 2e-3, f, method="integrate", tol=1e-4, max_periods=41)
         nl.frequency_response(CAR, o, 2e-3, f, method="integrate", tol=2.3e-5, max_periods=43)
     assert sum("_advance_flat" in n for n in names) <= 1, names  # compiled once, then reused
@@ -70,7 +53,7 @@ def test_new_tolerances_and_stop_settings_reuse_the_simulation_program():
     stops = nl.Contacts(bump_travel=0.02)
     a = nl.simulate(CAR, nl.Orifice(80e-9), road, 0.6, ts, rtol=1e-9, atol=1e-9, contacts=stops)
     other = nl.Contacts(bump_travel=0.0173, rebound_travel=0.09, k_stop=3.1e5, stop_length=0.013)
-    with _compiles() as names:
+    with compiles() as names:
         b = nl.simulate(
             CAR, nl.Orifice(80e-9), road, 0.6, ts, rtol=3.3e-10, atol=2.7e-10, contacts=other
         )
@@ -116,7 +99,7 @@ def test_a_small_frequency_response_compiles_each_iteration_at_one_width():
     in the reverse order give the same bits."""
     C = np.array([11e-9, 23e-9, 61e-9])
     f = np.array([0.9, 1.7, 2.6, 3.3, 4.4, 6.1])
-    with _compiles() as names:
+    with compiles() as names:
         got = nl.frequency_response(CAR, nl.Orifice(C[:, None]), 1.7e-3, f, max_periods=33)
     for prog in ("_advance_newton", "_advance_broyden"):
         assert sum(prog in n for n in names) <= 1, names
