@@ -20,6 +20,26 @@ def _values(x):
     return np.asarray(x, dtype=np.float64)
 
 
+def as_array(x, dtype=float):
+    """``x`` as an array of ``dtype``: NumPy when concrete (so no eager JAX operation
+    compiles for each new value or shape), JAX when traced."""
+    import jax.numpy as jnp
+
+    return jnp.asarray(x, dtype) if is_traced(x) else np.asarray(x, dtype)
+
+
+def check_grid(name: str, x):
+    """``x`` as a float64 array; ValueError unless every value is finite and >= 0.
+
+    For the time and frequency grids of the responses: checked in NumPy, and only
+    when concrete (a traced grid is returned as a JAX array, unchecked).
+    """
+    x = as_array(x, np.float64)
+    if not is_traced(x) and not np.all(np.isfinite(x) & (x >= 0)):
+        raise ValueError(f"{name} must be finite and >= 0 (allowed range [0, inf))")
+    return x
+
+
 def check_positive(name: str, x) -> None:
     """Raise ValueError unless every value of `x` is finite and > 0 (skipped under tracing)."""
     if is_traced(x):

@@ -6,10 +6,9 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from .._jit import lazy_jit
-from .._validate import is_traced
+from .._validate import check_grid
 from .polynomials import (
     _broadcast_design,
     check_design,
@@ -102,9 +101,5 @@ def step_response(design, t) -> StepResponse:
     [0.0, 1.0]
     """
     design = check_design(design)
-    if not is_traced(t):  # checked in NumPy: no small program compiles per new shape of t
-        t = np.asarray(t, dtype=np.float64)
-        if not np.all(np.isfinite(t) & (t >= 0)):
-            raise ValueError("t must be finite and >= 0 (allowed range [0, inf))")
-    t = jnp.asarray(t, dtype=float)
+    t = jnp.asarray(check_grid("t", t), dtype=float)
     return _step_response(design, t)

@@ -6,10 +6,9 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from .._jit import lazy_jit
-from .._validate import is_traced
+from .._validate import check_grid
 from .polynomials import _broadcast_design, check_design, polynomials, polyval, sanitise
 
 CRITERIA_NUMERATORS = ("u", "eta", "tau")
@@ -89,9 +88,5 @@ def transmissibility(design, r) -> Transmissibility:
     1.0
     """
     design = check_design(design)
-    if not is_traced(r):  # checked in NumPy: no small program compiles per new shape of r
-        r = np.asarray(r, dtype=np.float64)
-        if not np.all(np.isfinite(r) & (r >= 0)):
-            raise ValueError("r must be finite and >= 0 (allowed range [0, inf))")
-    r = jnp.asarray(r, dtype=float)
+    r = jnp.asarray(check_grid("r", r), dtype=float)
     return _transmissibility(design, r)

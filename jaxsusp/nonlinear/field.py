@@ -24,7 +24,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._validate import check_positive, is_traced
+from .._validate import as_array, check_positive, is_traced
 from .contacts import _stop_force, _tyre_force
 from .orifice import _flow
 
@@ -195,16 +195,10 @@ def _runtime(cfg):
     (it sizes the solver's buffers), ``start`` and whether there are contacts and a
     unilateral tyre stay static.
     """
-    out = {k: (_array(v, _RUNTIME[k]) if k in _RUNTIME else v) for k, v in cfg.items()}
+    out = {k: (as_array(v, _RUNTIME[k]) if k in _RUNTIME else v) for k, v in cfg.items()}
     if out.get("contacts") is not None:
-        out["contacts"] = jax.tree_util.tree_map(lambda v: _array(v, float), out["contacts"])
+        out["contacts"] = jax.tree_util.tree_map(lambda v: as_array(v, float), out["contacts"])
     return out
-
-
-def _array(v, dtype=float):
-    """``v`` as an array of ``dtype``: NumPy when concrete (no eager JAX operation to
-    compile for each new value or shape), JAX when traced."""
-    return jnp.asarray(v, dtype) if is_traced(v) else np.asarray(v, dtype)
 
 
 def _air_mass(car, z_s, z_u, P_1, P_2):

@@ -8,11 +8,11 @@ import jax.numpy as jnp
 
 from .._cache import first_call_notice
 from .._jit import CPU_QUICK_COMPILE, LazyJit, lazy_jit
-from .._validate import check_positive, is_traced
+from .._validate import as_array, check_positive, is_traced
 from ..model.car import QuarterCar
 from . import _integrate, _shooting
 from ._steady import FrequencyResponse
-from .field import _array, _cfg, _cfg_valid
+from .field import _cfg, _cfg_valid
 from .orifice import Orifice, _orifice_valid
 
 _STARTS = ("describing", "linear", "rest")
@@ -155,7 +155,7 @@ def frequency_response(
     max_periods = _check_max_periods(max_periods)
     cfg = _cfg(solver, rtol, atol, max_steps)
     cfg.update(tol=tol if is_traced(tol) else float(tol), max_periods=max_periods, start=start)
-    Z, f = _array(amplitude), _array(frequencies)
+    Z, f = as_array(amplitude), as_array(frequencies)
     traced = is_traced(car, orifice, Z, f, tol, max_periods, rtol, atol)
     good = _good(orifice, Z, f, cfg["rtol"], cfg["atol"], tol, max_periods)
     if traced:  # invalid cases run on harmless values, then read NaN
