@@ -9,7 +9,11 @@ first call, not at import. Other backends keep their defaults.
 
 from __future__ import annotations
 
+import math
+
 import jax
+import jax.numpy as jnp
+import numpy as np
 from jax._src import core as _core
 
 CPU_FAST_COMPILE = {"xla_cpu_use_fusion_emitters": False}
@@ -95,3 +99,50 @@ def lazy_filter_jit(*, cpu_options=None):
     3.0
     """
     return lambda fun: LazyJit(fun, cpu_options=cpu_options, filter=True)
+
+
+BATCH_WIDTHS = (4, 16, 64, 256, 1024)
+"""Flat widths a concrete batch of up to 1024 cases is padded to (`pad_batch`): a call
+with a new batch shape then reuses the program of a width already compiled. Larger
+batches keep their size (they are few and run long; padding would cost run time)."""
+
+
+def batch_width(n: int) -> int:
+    """The width `pad_batch` gives a flat batch of n cases: the first of `BATCH_WIDTHS`
+    that holds them, or n itself above the last one (and for n = 0)."""
+    return next((w for w in BATCH_WIDTHS if w >= n), n) if n > 0 else n
+
+
+def pad_batch(leaves):
+    """Broadcast concrete arrays to one batch shape, flatten it, pad it to `batch_width`.
+
+    The pad repeats the first case. Returns ``(flat, restore)``: the float64 NumPy
+    columns, and ``restore(tree)``, which maps every output leaf of leading axis
+    `batch_width` (n) back to the batch shape (+ its own trailing axes), as JAX arrays.
+    Each case's result is the same at every width (the programs are vmaps of one
+    case), so padding changes no value; it only lets one compiled program serve
+    batches of 2, 3 or 4 cases, or of 7 x 5 and 60.
+
+    Example:
+        >>> import numpy as np
+        >>> from jaxsusp._jit import pad_batch
+        >>> (a, b), restore = pad_batch([np.ones((2, 1)), np.arange(3.0)])
+        >>> a.shape, restore(a + b).shape
+        ((16,), (2, 3))
+    """
+    arrs = [np.asarray(x, dtype=np.float64) for x in leaves]
+    shape = np.broadcast_shapes(*(a.shape for a in arrs))
+    n = math.prod(shape)
+    width = batch_width(n)
+    flat = [np.broadcast_to(a, shape).reshape(-1) for a in arrs]
+    flat = [np.concatenate([f, np.full(width - n, f[0])]) for f in flat]
+
+    def unpad(x):
+        if isinstance(x, _core.Tracer):  # other inputs of the call were traced
+            return x[:n].reshape(shape + x.shape[1:])
+        return jnp.asarray(np.asarray(x)[:n].reshape(shape + np.shape(x)[1:]))
+
+    def restore(tree):
+        return jax.tree_util.tree_map(unpad, tree)
+
+    return flat, restore

@@ -8,7 +8,9 @@ as constants. The values themselves are checked against SciPy elsewhere
 (tests/test_nonlinear.py, tests/test_nonlinear_contacts.py); here the two calls
 must agree to the looser of their tolerances. And the sensitivity program of
 `optimum_orifice` holds no host callback, which would keep JAX's persistent
-compilation cache from storing it.
+compilation cache from storing it. Concrete `simulate` calls are padded to a few
+batch widths and numbers of save times, so a new batch shape or ``ts`` length
+reuses a compiled program too, with the same bits for each case.
 """
 
 import re
@@ -62,6 +64,27 @@ def test_new_tolerances_and_stop_settings_reuse_the_simulation_program():
     # the second stop acts (it is compliant, so it is passed) and changes the travel
     travel = np.asarray(b.z_s - b.z_u)
     assert -travel.min() > 0.0173 and not np.allclose(travel, np.asarray(a.z_s - a.z_u))
+
+
+def test_a_new_batch_shape_and_number_of_save_times_reuse_the_simulation_program():
+    # Three cases and 23 save times compile the widths 4 and 64; one case, two
+    # cases as a 2 x 1 grid, and 41 save times of another span then fit in them.
+    road = nl.harmonic(0.004, 2.7)
+    C = np.array([9e-9, 33e-9, 71e-9])
+    three = nl.simulate(CAR, nl.Orifice(C), road, 0.9, np.linspace(0.0, 0.9, 23))
+    ts = np.linspace(0.0, 0.7, 41)
+    with compiles() as names:
+        one = nl.simulate(CAR, nl.Orifice(C[1]), road, 0.9, np.linspace(0.0, 0.9, 23))
+        grid = nl.simulate(CAR, nl.Orifice(C[[0, 2], None]), road, 0.7, ts)
+    assert _nonlinear(names) == [], names
+    assert one.z_s.shape == (23,) and grid.z_s.shape == grid.ts.shape == (2, 1, 41)
+    assert grid.ok.shape == (2, 1) and bool(np.all(grid.ok)) and bool(one.ok)
+    # A case has the same bits alone as in a batch, at any number of save times.
+    np.testing.assert_array_equal(np.asarray(one.z_s), np.asarray(three.z_s[1]))
+    np.testing.assert_array_equal(np.asarray(one.P_1), np.asarray(three.P_1[1]))
+    again = nl.simulate(CAR, nl.Orifice(C), road, 0.7, ts)
+    np.testing.assert_array_equal(np.asarray(grid.z_s[:, 0]), np.asarray(again.z_s)[[0, 2]])
+    np.testing.assert_array_equal(np.asarray(grid.ts[1, 0]), ts)
 
 
 def test_sensitivity_program_holds_no_host_callback():

@@ -44,6 +44,7 @@ from ..model.polynomials import (
     _broadcast_design,
     _poly_roots,
     check_design,
+    padded_design,
     polyder,
     polynomials,
     polyval,
@@ -306,9 +307,9 @@ def squared_integrals(design, r_range=(0.0, 20.0)) -> SquaredIntegrals:
     >>> round(float(i.u2), 9)
     38.785094489
     """
-    design = check_design(design)
+    design, restore = padded_design(check_design(design))
     r1, r2 = _split_range(r_range, allow_inf=True)
-    return _integrals(design, r1, r2)
+    return restore(_integrals(design, r1, r2))
 
 
 @first_call_notice("rms")
@@ -354,6 +355,6 @@ def rms(design, r_range=(0.0, 20.0)) -> RMS:
     >>> round(float(c.U), 6), round(float(c.Phi), 6), round(float(c.gamma), 6)
     (2.384622, 2.652292, 2.737744)
     """
-    design = check_design(design)
+    design, restore = padded_design(check_design(design))
     r1, r2 = _split_range(r_range)
-    return _rms(design, r1, r2)
+    return restore(_rms(design, r1, r2))

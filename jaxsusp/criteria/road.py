@@ -48,7 +48,7 @@ from .._jit import lazy_jit
 from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
 from ..model.design import Design
-from ..model.polynomials import check_design, sanitise
+from ..model.polynomials import check_design, padded_design, sanitise
 from .lyapunov import lyapunov_block
 from .wk import _WK
 
@@ -304,8 +304,8 @@ def road_response(design: Design, car: QuarterCar, road_class: str, speed) -> Ro
     design = check_design(design)
     if not isinstance(design, Design):
         raise TypeError(f"design must be a Design, got {type(design).__name__}")
-    g_v = road_velocity_psd(road_class, speed)
-    return _road_response(design, car, g_v)
+    design, g_v, restore = padded_design(design, road_velocity_psd(road_class, speed))
+    return restore(_road_response(design, car, g_v))
 
 
 def random_road_response(car: QuarterCar, R_F, road_class: str, speed) -> RoadResponse:

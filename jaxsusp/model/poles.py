@@ -9,7 +9,14 @@ import jax.numpy as jnp
 
 from .._jit import lazy_jit
 from .._validate import check_greater, check_positive
-from .polynomials import _broadcast_design, check_design, poly_roots, polynomials, sanitise
+from .polynomials import (
+    _broadcast_design,
+    check_design,
+    padded_design,
+    poly_roots,
+    polynomials,
+    sanitise,
+)
 
 
 class LimitFrequencies(NamedTuple):
@@ -56,8 +63,8 @@ def natural_frequencies(design) -> jax.Array:
     >>> bool((p.real < 0).all())
     True
     """
-    design = check_design(design)
-    return _natural_frequencies(design)
+    design, restore = padded_design(check_design(design))
+    return restore(_natural_frequencies(design))
 
 
 def limit_frequencies(eps1, eps2, eps3) -> LimitFrequencies:

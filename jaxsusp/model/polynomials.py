@@ -12,6 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._jit import pad_batch
 from .._validate import check_greater, check_positive, is_traced
 
 # Private root internals, still reached as polynomials._x by tests and benchmarks.
@@ -98,6 +99,20 @@ def check_design(design):
     else:
         raise TypeError(f"expected a Design or ConventionalDesign, got {type(design).__name__}")
     return canonical_design(design)
+
+
+def padded_design(design, *extra):
+    """A concrete design (and per-case arrays that broadcast with it) as flat columns
+    padded to a compiled width (`jaxsusp._jit.pad_batch`).
+
+    Returns ``(design, *extra, restore)``; ``restore`` maps a program's outputs back to
+    the batch shape. Traced inputs pass through unchanged, with ``restore`` the identity.
+    """
+    if is_traced(design, *extra):
+        return (design, *extra, lambda tree: tree)
+    values = fields(design)
+    flat, restore = pad_batch([*values, *extra])
+    return (type(design)(*flat[: len(values)]), *flat[len(values) :], restore)
 
 
 def polynomials(design) -> tuple[jax.Array, dict[str, jax.Array]]:

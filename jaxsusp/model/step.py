@@ -12,6 +12,7 @@ from .._validate import check_grid
 from .polynomials import (
     _broadcast_design,
     check_design,
+    padded_design,
     poly_roots,
     polyder,
     polynomials,
@@ -100,6 +101,6 @@ def step_response(design, t) -> StepResponse:
     >>> [round(float(v), 6) for v in y.z_s]
     [0.0, 1.0]
     """
-    design = check_design(design)
+    design, restore = padded_design(check_design(design))
     t = jnp.asarray(check_grid("t", t), dtype=float)
-    return _step_response(design, t)
+    return restore(_step_response(design, t))

@@ -9,7 +9,14 @@ import jax.numpy as jnp
 
 from .._jit import lazy_jit
 from .._validate import check_grid
-from .polynomials import _broadcast_design, check_design, polynomials, polyval, sanitise
+from .polynomials import (
+    _broadcast_design,
+    check_design,
+    padded_design,
+    polynomials,
+    polyval,
+    sanitise,
+)
 
 CRITERIA_NUMERATORS = ("u", "eta", "tau")
 """Numerators whose squared magnitude the RMS criteria U, Phi, gamma integrate."""
@@ -87,6 +94,6 @@ def transmissibility(design, r) -> Transmissibility:
     >>> float(t.mu[0])
     1.0
     """
-    design = check_design(design)
+    design, restore = padded_design(check_design(design))
     r = jnp.asarray(check_grid("r", r), dtype=float)
-    return _transmissibility(design, r)
+    return restore(_transmissibility(design, r))

@@ -9,8 +9,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._jit import lazy_filter_jit
-from .._validate import check_positive, is_traced
+from .._jit import batch_width, lazy_filter_jit, pad_batch
+from .._validate import as_array, check_positive, is_traced
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
 from .contacts import Contacts
@@ -123,8 +123,8 @@ def _check_times(t1, ts, n_save):
     if ts is None:
         if is_traced(t1) or np.ndim(t1) > 0:
             raise ValueError("give ts explicitly when t1 is an array or traced")
-        return jnp.linspace(0.0, float(t1), int(n_save))
-    ts = jnp.asarray(ts, dtype=float)
+        return np.linspace(0.0, float(t1), int(n_save))
+    ts = as_array(ts, float)
     if not is_traced(ts, t1):
         a = np.asarray(ts)
         if (
@@ -214,7 +214,28 @@ def simulate(
         if not isinstance(contacts, Contacts):
             raise TypeError(f"contacts must be a Contacts; got {contacts!r}")
         cfg["contacts"] = contacts
-    return _simulate(car, orifice, road, jnp.asarray(t1, float), ts, _runtime(cfg))
+    if is_traced(car, orifice, road, t1, ts):
+        return _simulate(car, orifice, road, jnp.asarray(t1, float), ts, _runtime(cfg))
+    return _padded_simulate(car, orifice, road, t1, ts, _runtime(cfg))
+
+
+def _padded_simulate(car, orifice, road, t1, ts, cfg):
+    """`_simulate` of concrete inputs, padded to compiled widths.
+
+    The cases go as one flat batch of a `batch_width` width, and the save times are
+    padded by repeating the last one to a width of `BATCH_WIDTHS` (saving at more
+    times does not change the steps). A new batch shape or number of save times then
+    reuses a program already compiled; each case keeps the bits it has in any batch
+    of four or more.
+    """
+    leaves, treedef = jax.tree_util.tree_flatten((car, orifice, road, t1))
+    flat, restore = pad_batch(leaves)
+    n = ts.shape[0]
+    padded = np.concatenate([ts, np.full(batch_width(n) - n, ts[-1])])
+    out = _simulate(*jax.tree_util.tree_unflatten(treedef, flat), padded, cfg)
+    return restore(
+        jax.tree_util.tree_map(lambda x: np.asarray(x)[:, :n] if x.ndim == 2 else x, out)
+    )
 
 
 class StepResponse(NamedTuple):
