@@ -17,11 +17,14 @@ eps3 = 0.2), ``front`` (a 64-point ride Pareto front, same pair), ``alternatives
 installed jaxsusp has it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same front with a jitted
 `jaxsusp.rms`, from `benchmarks/optimise.py`; its compile is in the cold time).
 
+``rms-new-batch``: after `rms` of one design, `rms` of three (a new batch shape).
+
 ``points``: the transmissibility (600 frequencies) and unit-step response (400 times)
 of three designs written as floats, JAX scalars and NumPy scalars.
 
 Nonlinear cases (the paper's car): ``simulate`` (a 10 mm step, two orifices, 2 s, 201
 saves), ``frequency_response`` (2 orifices x 6 frequencies, rtol = atol = 1e-9),
+``sim-new-shape`` (after ``simulate``, the first call with three orifices and 241 saves),
 ``fr-16`` (2 orifices x 8 frequencies at the default settings),
 ``fr-new-tol`` (after one such call, the first call with rtol = atol = 1e-8: whether a
 new tolerance compiles again) and ``optimum_orifice`` (3 frequencies, 2 iterations).
@@ -80,8 +83,16 @@ def points():
 
 
 calls["points"] = points
+calls["rms-new-batch"] = lambda: jaxsusp.rms(
+    jaxsusp.Design(0.15, np.array([3.0, 5.0, 8.0]), 0.2, 0.3)
+)
+if case == "rms-new-batch":
+    jaxsusp.rms(jaxsusp.Design(0.15, 5.0, 0.2, 0.3))  # one design first; then a batch of 3
 car = jaxsusp.QuarterCar.paper_table1()
-if case in ("simulate", "frequency_response", "fr-16", "fr-new-tol", "optimum_orifice"):
+NONLINEAR = (
+    "simulate", "sim-new-shape", "frequency_response", "fr-16", "fr-new-tol", "optimum_orifice"
+)
+if case in NONLINEAR:
     from jaxsusp import nonlinear as nl
 
     def fr(tol):
@@ -92,6 +103,9 @@ if case in ("simulate", "frequency_response", "fr-16", "fr-new-tol", "optimum_or
         "simulate": lambda: nl.simulate(
             car, nl.Orifice(np.array([5e-9, 8e-8])), nl.step(0.01, 0.02), 2.0, n_save=201
         ).z_s,
+        "sim-new-shape": lambda: nl.simulate(
+            car, nl.Orifice(np.array([5e-9, 3e-8, 8e-8])), nl.step(0.01, 0.02), 2.0, n_save=241
+        ).z_s,
         "frequency_response": lambda: fr(1e-9).z_s,
         "fr-16": lambda: nl.frequency_response(
             car, nl.Orifice(np.array([[5e-9], [8e-8]])), 2e-3, np.linspace(0.5, 8, 8)
@@ -101,6 +115,8 @@ if case in ("simulate", "frequency_response", "fr-16", "fr-new-tol", "optimum_or
             car, 1e-3, [0.8, 1.5, 3.0], max_iterations=2
         ).C,
     })
+    if case == "sim-new-shape":
+        calls["simulate"]()  # 2 orifices, 201 saves; the timed call has 3 and 241
     if case == "fr-new-tol":
         fr(1e-9)  # compiled with one tolerance; the timed call uses another
 f = calls[case]

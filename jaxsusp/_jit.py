@@ -9,10 +9,10 @@ first call, not at import. Other backends keep their defaults.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 from jax._src import core as _core
 
@@ -117,8 +117,9 @@ def pad_batch(leaves):
     """Broadcast concrete arrays to one batch shape, flatten it, pad it to `batch_width`.
 
     The pad repeats the first case. Returns ``(flat, restore)``: the float64 NumPy
-    columns, and ``restore(tree)``, which maps every output leaf of leading axis
-    `batch_width` (n) back to the batch shape (+ its own trailing axes), as JAX arrays.
+    columns, and ``restore(tree, steps=None)``, which maps every output leaf of
+    leading axis `batch_width` back to the batch shape (+ its own trailing axes);
+    with ``steps``, leaves with a second axis keep its first ``steps`` entries.
     Each case's result is the same at every width (the programs are vmaps of one
     case), so padding changes no value; it only lets one compiled program serve
     batches of 2, 3 or 4 cases, or of 7 x 5 and 60.
@@ -137,12 +138,24 @@ def pad_batch(leaves):
     flat = [np.broadcast_to(a, shape).reshape(-1) for a in arrs]
     flat = [np.concatenate([f, np.full(width - n, f[0])]) for f in flat]
 
-    def unpad(x):
-        if isinstance(x, _core.Tracer):  # other inputs of the call were traced
-            return x[:n].reshape(shape + x.shape[1:])
-        return jnp.asarray(np.asarray(x)[:n].reshape(shape + np.shape(x)[1:]))
-
-    def restore(tree):
-        return jax.tree_util.tree_map(unpad, tree)
+    def restore(tree, steps=None):
+        if (n, shape, steps) == (width, (width,), None):
+            return tree
+        return _unpadder(n, shape, steps)(tree)
 
     return flat, restore
+
+
+@functools.lru_cache(maxsize=512)
+def _unpadder(n, shape, steps):
+    """A jitted slice-and-reshape of padded outputs: one dispatch for the whole result
+    (a few tens of microseconds), compiled per batch shape in milliseconds."""
+
+    def unpad(x):
+        x = x[:n] if steps is None or x.ndim < 2 else x[:n, :steps]
+        return x.reshape(shape + x.shape[1:])
+
+    def _unpad(tree):
+        return jax.tree_util.tree_map(unpad, tree)
+
+    return jax.jit(_unpad)

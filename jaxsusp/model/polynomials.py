@@ -106,9 +106,10 @@ def padded_design(design, *extra):
     padded to a compiled width (`jaxsusp._jit.pad_batch`).
 
     Returns ``(design, *extra, restore)``; ``restore`` maps a program's outputs back to
-    the batch shape. Traced inputs pass through unchanged, with ``restore`` the identity.
+    the batch shape. Traced inputs, and a single design (the commonest call, whose own
+    program skips the slicing), pass through unchanged, with ``restore`` the identity.
     """
-    if is_traced(design, *extra):
+    if is_traced(design, *extra) or all(np.size(x) == 1 for x in (*fields(design), *extra)):
         return (design, *extra, lambda tree: tree)
     values = fields(design)
     flat, restore = pad_batch([*values, *extra])

@@ -233,9 +233,7 @@ def _padded_simulate(car, orifice, road, t1, ts, cfg):
     n = ts.shape[0]
     padded = np.concatenate([ts, np.full(batch_width(n) - n, ts[-1])])
     out = _simulate(*jax.tree_util.tree_unflatten(treedef, flat), padded, cfg)
-    return restore(
-        jax.tree_util.tree_map(lambda x: np.asarray(x)[:, :n] if x.ndim == 2 else x, out)
-    )
+    return restore(out, steps=n)
 
 
 class StepResponse(NamedTuple):
