@@ -136,7 +136,8 @@ def pad_batch(leaves):
     n = math.prod(shape)
     width = batch_width(n)
     flat = [np.broadcast_to(a, shape).reshape(-1) for a in arrs]
-    flat = [np.concatenate([f, np.full(width - n, f[0])]) for f in flat]
+    if width > n:
+        flat = [np.concatenate([f, np.full(width - n, f[0])]) for f in flat]
 
     def restore(tree, steps=None):
         if (n, shape, steps) == (width, (width,), None):
