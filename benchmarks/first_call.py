@@ -17,7 +17,7 @@ eps3 = 0.2), ``front`` (a 64-point ride Pareto front, same pair), ``alternatives
 installed jaxsusp has it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same front with a jitted
 `jaxsusp.rms`, from `benchmarks/optimise.py`; its compile is in the cold time).
 
-``rms-new-batch``: after `rms` of one design, `rms` of three (a new batch shape).
+``rms-new-batch``: after `rms` of two designs, `rms` of three (a new batch shape).
 
 ``points``: the transmissibility (600 frequencies) and unit-step response (400 times)
 of three designs written as floats, JAX scalars and NumPy scalars.
@@ -87,7 +87,7 @@ calls["rms-new-batch"] = lambda: jaxsusp.rms(
     jaxsusp.Design(0.15, np.array([3.0, 5.0, 8.0]), 0.2, 0.3)
 )
 if case == "rms-new-batch":
-    jaxsusp.rms(jaxsusp.Design(0.15, 5.0, 0.2, 0.3))  # one design first; then a batch of 3
+    jaxsusp.rms(jaxsusp.Design(0.15, np.array([5.0, 9.0]), 0.2, 0.3))  # 2 first, then 3
 car = jaxsusp.QuarterCar.paper_table1()
 NONLINEAR = (
     "simulate", "sim-new-shape", "frequency_response", "fr-16", "fr-new-tol", "optimum_orifice"
