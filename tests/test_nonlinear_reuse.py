@@ -85,6 +85,9 @@ def test_a_new_batch_shape_and_number_of_save_times_reuse_the_simulation_program
     again = nl.simulate(CAR, nl.Orifice(C), road, 0.7, ts)
     np.testing.assert_array_equal(np.asarray(grid.z_s[:, 0]), np.asarray(again.z_s)[[0, 2]])
     np.testing.assert_array_equal(np.asarray(grid.ts[1, 0]), ts)
+    # and at another width: five cases run at 16 lanes
+    five = nl.simulate(CAR, nl.Orifice(np.r_[C, 2e-8, 5e-8]), road, 0.9, np.linspace(0.0, 0.9, 23))
+    np.testing.assert_array_equal(np.asarray(five.z_s)[:3], np.asarray(three.z_s))
 
 
 def test_sensitivity_program_holds_no_host_callback():
