@@ -113,6 +113,20 @@ def batch_width(n: int) -> int:
     return next((w for w in BATCH_WIDTHS if w >= n), n) if n > 0 else n
 
 
+def flat_columns(leaves):
+    """Concrete arrays broadcast to one batch shape: ``(shape, columns)``, the columns
+    float64 NumPy arrays of the flattened shape, one per leaf."""
+    arrs = [np.asarray(x, dtype=np.float64) for x in leaves]
+    shape = np.broadcast_shapes(*(a.shape for a in arrs))
+    return shape, [np.ascontiguousarray(np.broadcast_to(a, shape).reshape(-1)) for a in arrs]
+
+
+def pad_repeating(column, width: int, at: int = 0):
+    """A 1-D ``column`` lengthened to ``width`` by repeating its entry ``at``."""
+    extra = width - column.shape[0]
+    return np.concatenate([column, np.full(extra, column[at])]) if extra > 0 else column
+
+
 def pad_batch(leaves):
     """Broadcast concrete arrays to one batch shape, flatten it, pad it to `batch_width`.
 
@@ -131,13 +145,10 @@ def pad_batch(leaves):
         >>> a.shape, restore(a + b).shape
         ((16,), (2, 3))
     """
-    arrs = [np.asarray(x, dtype=np.float64) for x in leaves]
-    shape = np.broadcast_shapes(*(a.shape for a in arrs))
+    shape, flat = flat_columns(leaves)
     n = math.prod(shape)
     width = batch_width(n)
-    flat = [np.broadcast_to(a, shape).reshape(-1) for a in arrs]
-    if width > n:
-        flat = [np.concatenate([f, np.full(width - n, f[0])]) for f in flat]
+    flat = [pad_repeating(f, width) for f in flat]
 
     def restore(tree, steps=None):
         if (n, shape, steps) == (width, (width,), None):

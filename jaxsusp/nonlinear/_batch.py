@@ -13,6 +13,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._jit import flat_columns, pad_repeating
+
 # Chunk sizes of the outer loop: few, so few compilations; 64 lanes already reach
 # the per-lane cost of much larger batches on a CPU. No chunk of 1: XLA compiles a
 # batch of one differently, and its step-size decisions (so its results, at the
@@ -57,7 +59,7 @@ def _chunks(order, ran=frozenset()):
         size = near[0] if near and size not in ran else size
         ran.add(size)
         idx = order[i : i + size]
-        out.append((np.concatenate([idx, np.full(size - len(idx), idx[0])]), len(idx)))
+        out.append((pad_repeating(idx, size), len(idx)))
         i += len(idx)
     return out
 
@@ -65,9 +67,7 @@ def _chunks(order, ran=frozenset()):
 def _columns(trees):
     """Broadcast every leaf of `trees` to one batch shape; return (shape, flat columns, rebuild)."""
     leaves, treedef = jax.tree_util.tree_flatten(trees)
-    arrs = [np.asarray(x, dtype=np.float64) for x in leaves]
-    shape = np.broadcast_shapes(*(x.shape for x in arrs)) if arrs else ()
-    cols = [np.ascontiguousarray(np.broadcast_to(x, shape).reshape(-1)) for x in arrs]
+    shape, cols = flat_columns(leaves)
 
     def params(idx):
         return jax.tree_util.tree_unflatten(treedef, [jnp.asarray(x[idx]) for x in cols])

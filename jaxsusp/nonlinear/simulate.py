@@ -9,7 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._jit import batch_width, lazy_filter_jit, pad_batch
+from .._jit import batch_width, lazy_filter_jit, pad_batch, pad_repeating
 from .._validate import as_array, check_positive, is_traced
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
@@ -231,7 +231,7 @@ def _padded_simulate(car, orifice, road, t1, ts, cfg):
     leaves, treedef = jax.tree_util.tree_flatten((car, orifice, road, t1))
     flat, restore = pad_batch(leaves)
     n = ts.shape[0]
-    padded = np.concatenate([ts, np.full(batch_width(n) - n, ts[-1])])
+    padded = pad_repeating(ts, batch_width(n), at=-1)
     out = _simulate(*jax.tree_util.tree_unflatten(treedef, flat), padded, cfg)
     return restore(out, steps=n)
 
