@@ -75,3 +75,22 @@ def test_other_batch_shapes_of_one_width_share_its_program_and_bits():
         for a, b in zip(out, ref):
             for x, y in zip(a, b):
                 np.testing.assert_array_equal(np.asarray(x), np.asarray(y)[pick[shape]])
+
+
+def test_sweeps_of_other_sizes_share_one_piece_program_and_its_bits():
+    # Each device's piece of a sweep is padded to a width of BATCH_WIDTHS: 21 and 50
+    # designs both run pieces of 64.
+    fixed = {"eps1": 0.151, "eps3": 0.197}
+    jaxsusp.sweep(
+        {"eps2": np.geomspace(1.05, 20.0, 3), "eps4": np.geomspace(0.02, 20.0, 7)},
+        fixed,
+        progress=False,
+    )
+    axes = {"eps2": np.geomspace(1.1, 9.0, 5), "eps4": np.geomspace(0.05, 5.0, 10)}
+    with compiles() as names:
+        got = jaxsusp.sweep(axes, fixed, progress=False)
+    assert "jit(piece)" not in names, names
+    # the same designs in pieces of 16 (chunks of 7) have the same bits
+    ref = jaxsusp.sweep(axes, fixed, chunk_size=7, progress=False)
+    for name in ("U", "Phi", "gamma"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name))

@@ -134,13 +134,20 @@ _LAUNCH = {"linear": _launch_linear, "nonlinear": _launch_nonlinear, "linear_si"
 
 
 def padded_size(spec: SweepSpec, chunk_size: int) -> int:
-    """The size every linear chunk is padded to: one compiled shape per process."""
+    """The size every linear chunk is padded to: one compiled shape per process.
+
+    Each device's piece is padded to a width of `BATCH_WIDTHS` (up to 1024 designs),
+    so that sweeps of other grid sizes reuse the same program: a sweep of 21 designs
+    and one of 50 both run pieces of 64.
+    """
     import jax
+
+    from ..._jit import batch_width
 
     n_dev = len(jax.devices())
     # A batch of one compiles to a program without the batch dimension, whose results
     # may differ from the batched one in the last bit: pieces have at least 8 designs.
-    return max(_MIN_PIECE, -(-min(chunk_size, spec.size) // n_dev)) * n_dev
+    return batch_width(max(_MIN_PIECE, -(-min(chunk_size, spec.size) // n_dev))) * n_dev
 
 
 def evaluate(spec: SweepSpec, chunks, padded: int) -> Iterator[tuple[object, np.ndarray]]:
