@@ -13,6 +13,9 @@ from jaxsusp.nonlinear import _batch, _integrate
 from jaxsusp.nonlinear.field import _cfg
 
 CAR = jaxsusp.QuarterCar()
+# Save times of the time-history checks: one number for all (up to 64 they are padded
+# to 64), so the checks of one road kind share one compiled simulation program.
+_N_SAVE = 61
 
 
 # ----------------------------------------------------------------- independent reference (numpy)
@@ -154,7 +157,7 @@ def test_linear_model_matches_dimensionless_transmissibility():
 
 
 def test_rest_stays_at_rest():
-    sim = nl.simulate(CAR, nl.Orifice(5e-9), nl.harmonic(0.0, 1.0), 10.0, n_save=101)
+    sim = nl.simulate(CAR, nl.Orifice(5e-9), nl.harmonic(0.0, 1.0), 10.0, n_save=_N_SAVE)
     assert bool(sim.ok)
     for name in ("z_s", "z_u"):
         assert_close(getattr(sim, name), 0.0, rtol=0.0, atol=1e-9, what=name + " (m)")
@@ -167,7 +170,7 @@ def test_rest_stays_at_rest():
 def test_air_mass_conserved_and_failures_flagged():
     # one batch: a normal step, a big one, and one violent enough to collapse the spring area
     heights = jnp.array([0.01, 0.08, 1.0])
-    sim = nl.simulate(CAR, nl.Orifice(80e-9), nl.step(heights, 0.02), 2.0, n_save=201)
+    sim = nl.simulate(CAR, nl.Orifice(80e-9), nl.step(heights, 0.02), 2.0, n_save=_N_SAVE)
     assert sim.ok.tolist() == [True, True, False]
     assert sim.physical.tolist() == [True, True, False]
     assert bool((sim.result == diffrax.RESULTS.event_occurred)[2])
@@ -197,7 +200,7 @@ def test_trajectory_matches_solve_ivp(case):
             s = min(max(t / 0.05, 0.0), 1.0)
             return 0.02 * s**3 * (10 - 15 * s + 6 * s**2)
 
-    ts = np.linspace(0.0, t1, 61)
+    ts = np.linspace(0.0, t1, _N_SAVE)
     sim = nl.simulate(CAR, nl.Orifice(C), road, t1, ts, rtol=1e-11, atol=1e-11)
     assert bool(sim.ok)
     ref = solve_ivp(
@@ -241,9 +244,9 @@ def test_frequency_response_small_amplitude_is_linear():
 
 def test_step_response_batched_over_orifices():
     o = nl.Orifice(jnp.array([5e-9, 80e-9]))
-    ts = np.linspace(0.0, 3.0, 301)
+    ts = np.linspace(0.0, 3.0, _N_SAVE)
     r = nl.step_response(CAR, o, 0.01, 3.0, ts)
-    assert r.z_s.shape == (2, 301) and bool(jnp.all(r.ok))
+    assert r.z_s.shape == (2, _N_SAVE) and bool(jnp.all(r.ok))
     # both overshoot the new road height, as an underdamped 2-DOF system must
     assert bool(jnp.all(r.z_s.max(axis=1) > 0.01))
     assert_close(r.holding_force[:, 0], CAR.k_t * 0.01, rtol=1e-12, what="tyre force at t=0")
