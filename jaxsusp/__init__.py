@@ -55,6 +55,7 @@ from .model.poles import LimitFrequencies as LimitFrequencies
 from .model.poles import limit_frequencies as limit_frequencies
 from .model.poles import natural_frequencies as natural_frequencies
 from .model.spring import AirSpring as AirSpring
+from .model.spring import ImplausibleSpringWarning as ImplausibleSpringWarning
 from .model.step import StepResponse as StepResponse
 from .model.step import step_response as step_response
 from .model.transfer import Transmissibility as Transmissibility

@@ -222,6 +222,7 @@ SUBPACKAGES = {
         "AirSpring",
         "physical_designs",
         "ImplausibleHardwareWarning",
+        "ImplausibleSpringWarning",
         "design_hardware",
         "HardwareDesign",
         "PhysicalSweepResult",

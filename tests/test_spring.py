@@ -1,5 +1,8 @@
 """AirSpring (linear laws, tables, datasheets) and QuarterCar(spring=) against hand-derived references."""
 
+import re
+import warnings
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -7,7 +10,12 @@ import pytest
 from tolerance import assert_close
 
 from jaxsusp import QuarterCar
-from jaxsusp.model.spring import AirSpring, LinearAirSpring, TabulatedAirSpring
+from jaxsusp.model.spring import (
+    AirSpring,
+    ImplausibleSpringWarning,
+    LinearAirSpring,
+    TabulatedAirSpring,
+)
 
 H = np.linspace(0.10, 0.23, 30)  # m
 LAW = dict(h_0=0.165, A_0=0.01667, alpha=-0.1138, V_10=0.00292, v=0.01686)
@@ -137,6 +145,27 @@ def test_bad_tables_name_the_array_and_row(table, message):
         AirSpring.from_table(table["height"], table["area"], table["volume"])
 
 
+def test_a_volume_that_falls_or_is_not_in_m3_warns_and_a_bellows_does_not():
+    # dV_1/dh = A_e for a bellows (virtual work at constant gauge pressure)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        AirSpring.from_table(**GOOD)
+        AirSpring.from_table(H, poly(A_COEF, H), poly(V_COEF, H))
+    falls = _with("volume", 12, linear_volume(H)[11] * 0.999)
+    with pytest.warns(ImplausibleSpringWarning, match=r"grow with height.*rows 11-12: volume"):
+        s = AirSpring.from_table(falls["height"], falls["area"], falls["volume"])
+    assert isinstance(s, TabulatedAirSpring)  # a warning: the spring is still built
+    litres = 1e3 * linear_volume(H)
+    ratio = np.median(np.diff(litres) / np.diff(H) / (0.5 * (GOOD["area"][1:] + GOOD["area"][:-1])))
+    with pytest.warns(
+        ImplausibleSpringWarning, match=re.escape(f"{ratio:.3g} times the effective area")
+    ):
+        AirSpring.from_table(H, GOOD["area"], litres)
+    p = np.array([2e5, 4e5])
+    with pytest.warns(ImplausibleSpringWarning, match=r"units of area \(m²\) and volume"):
+        AirSpring.from_datasheet(H, p, p[:, None] * 1e4 * GOOD["area"][None, :], GOOD["volume"])
+
+
 def test_datasheet_fit_recovers_area_and_reports_residual():
     p = np.array([2e5, 3e5, 5e5, 7e5])  # Pa gauge
     F = p[:, None] * poly(A_COEF, H)[None, :]
@@ -182,7 +211,8 @@ def test_spring_and_car_validation():
         QuarterCar(spring=AirSpring.linear(**LAW), A_0=0.02)
     with pytest.raises(ValueError, match="QuarterCar.spring must be an AirSpring"):
         QuarterCar(spring="table")
-    falling = AirSpring.from_table(H, linear_area(H), linear_volume(H)[::-1].copy())
+    with pytest.warns(ImplausibleSpringWarning, match="grow with height"):
+        falling = AirSpring.from_table(H, linear_area(H), linear_volume(H)[::-1].copy())
     with pytest.raises(ValueError, match=r"QuarterCar.v \(dV_1/dh at h_0, m²\)"):
         QuarterCar(spring=falling)
 

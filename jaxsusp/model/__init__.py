@@ -20,8 +20,10 @@ from .poles import LimitFrequencies as LimitFrequencies
 from .poles import limit_frequencies as limit_frequencies
 from .poles import natural_frequencies as natural_frequencies
 from .polynomials import poly_roots as poly_roots
+from .spring import VOLUME_SLOPE_RANGE as VOLUME_SLOPE_RANGE
 from .spring import AirSpring as AirSpring
 from .spring import DatasheetFit as DatasheetFit
+from .spring import ImplausibleSpringWarning as ImplausibleSpringWarning
 from .spring import LinearAirSpring as LinearAirSpring
 from .spring import TabulatedAirSpring as TabulatedAirSpring
 from .step import StepResponse as StepResponse

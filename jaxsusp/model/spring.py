@@ -26,6 +26,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_interval, is_traced
+from ._tables import VOLUME_SLOPE_RANGE as VOLUME_SLOPE_RANGE
+from ._tables import ImplausibleSpringWarning as ImplausibleSpringWarning
+from ._tables import _check_increasing, _check_volume_slope, _table
 
 
 class DatasheetFit(NamedTuple):
@@ -149,6 +152,7 @@ class AirSpring(eqx.Module):
         a = _table("area", area, n=h.size, unit="m²")
         v = _table("volume", volume, n=h.size, unit="m³")
         _check_increasing(h)
+        _check_volume_slope(h, a, v)
         return TabulatedAirSpring._build(h, a, v, fit=None)
 
     @staticmethod
@@ -209,6 +213,7 @@ class AirSpring(eqx.Module):
         r = f - p[:, None] * a[None, :]
         rms = float(np.sqrt(np.mean(r**2)))
         fit = DatasheetFit(rms, float(np.max(np.abs(r))), rms / float(np.sqrt(np.mean(f**2))))
+        _check_volume_slope(h, a, v)
         return TabulatedAirSpring._build(h, a, v, fit=fit)
 
 
@@ -357,34 +362,3 @@ def _show(x):
         return "<traced>"
     a = np.asarray(x)
     return f"{float(a):.6g}" if a.ndim == 0 else f"array(shape={a.shape})"
-
-
-def _table(name, x, *, n=None, minimum=4, unit="m"):
-    """One column of a table as a float64 vector: 1-D, enough rows, finite and > 0."""
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"{name} must be an array of real numbers; got {x!r}") from err
-    if a.ndim != 1:
-        raise ValueError(f"{name} must be one-dimensional; got shape {a.shape}")
-    if n is not None and a.size != n:
-        raise ValueError(f"{name} must have one row per height ({n}); got {a.size}")
-    if a.size < minimum:
-        raise ValueError(f"{name} needs at least {minimum} points (rows); got {a.size}")
-    bad = np.flatnonzero(~(np.isfinite(a) & (a > 0.0)))
-    if bad.size:
-        i = int(bad[0])
-        raise ValueError(
-            f"{name} must be finite and > 0 {unit}; row {i}: {name}[{i}] = {float(a[i])!r}"
-        )
-    return a
-
-
-def _check_increasing(h):
-    bad = np.flatnonzero(np.diff(h) <= 0.0)
-    if bad.size:
-        i = int(bad[0]) + 1
-        raise ValueError(
-            f"height must increase strictly; row {i}: height[{i}] = {float(h[i])!r} m "
-            f"<= height[{i - 1}] = {float(h[i - 1])!r} m"
-        )

@@ -134,12 +134,8 @@ _LAUNCH = {"linear": _launch_linear, "nonlinear": _launch_nonlinear, "linear_si"
 
 
 def padded_size(spec: SweepSpec, chunk_size: int) -> int:
-    """The size every linear chunk is padded to: one compiled shape per process.
-
-    Each device's piece is padded to a width of `BATCH_WIDTHS` (up to 1024 designs),
-    so that sweeps of other grid sizes reuse the same program: a sweep of 21 designs
-    and one of 50 both run pieces of 64.
-    """
+    """The size every linear chunk is padded to: each device's piece has a width of
+    `BATCH_WIDTHS` (to 1024), so sweeps of 21 and of 50 designs run one program."""
     import jax
 
     from ..._jit import batch_width
