@@ -141,8 +141,7 @@ def padded_size(spec: SweepSpec, chunk_size: int) -> int:
     from ..._jit import batch_width
 
     n_dev = len(jax.devices())
-    # A batch of one compiles to a program without the batch dimension, whose results
-    # may differ from the batched one in the last bit: pieces have at least 8 designs.
+    # A piece of one design would run without the batch axis (other last bits): >= 8.
     return batch_width(max(_MIN_PIECE, -(-min(chunk_size, spec.size) // n_dev))) * n_dev
 
 
