@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..._jit import batch_width
 from ._checkpoint import check_chunk_size, n_chunks, open_checkpoint, read_chunk, write_chunk
 from ._physical import launch_si
 from .spec import SweepSpec, _build_spec, as_spec
@@ -137,8 +138,6 @@ def padded_size(spec: SweepSpec, chunk_size: int) -> int:
     """The size every linear chunk is padded to: each device's piece has a width of
     `BATCH_WIDTHS` (to 1024), so sweeps of 21 and of 50 designs run one program."""
     import jax
-
-    from ..._jit import batch_width
 
     n_dev = len(jax.devices())
     # A piece of one design would run without the batch axis (other last bits): >= 8.
