@@ -109,7 +109,8 @@ def comfort_optimum_to_xarray(result, coords=None, dims=None, **inputs):
 
 def hardware_design_to_xarray(design, coords=None, dims=None, **inputs):
     """A `HardwareDesign`: the road responses on dimension ``load`` (``coords={"load": loads}``)."""
-    scalars = ("V_20", "C", "R_F", "objective", "converged", "feasible", "least_travel_rms")
+    scalars = ("V_20", "C", "R_F", "objective", "converged", "feasible", "least_travel_rms",
+               "least_violation")  # fmt: skip
     fields = {k: getattr(design, k) for k in scalars + ("volume_ratio", "plausible")}
     fields.update(design.responses._asdict())
     unit = _ROAD.get(inputs.get("objective"), ("unknown (pass objective=)",))[0]
@@ -120,6 +121,7 @@ def hardware_design_to_xarray(design, coords=None, dims=None, **inputs):
         "converged": ("1", "the refinement met the KKT conditions"),
         "feasible": ("1", "some design in the bounds meets the limits"),
         "least_travel_rms": ("m", "when infeasible: the least worst-case RMS travel; else NaN"),
+        "least_violation": ("1", "when infeasible: the least worst-case response / limit - 1"),
     }
     inputs = dict(active=design.active, on_bound=design.on_bound, message=design.message, **inputs)
     shape = np.shape(_array(design.responses.acc_rms))

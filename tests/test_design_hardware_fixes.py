@@ -105,7 +105,7 @@ def test_the_references_agree_with_the_standard_and_the_table1_reference():
 def test_a_coarse_grid_with_no_feasible_point_still_finds_the_optimum(datasheet):
     lin, d = datasheet
     assert d.feasible and d.converged, d.message
-    assert np.isnan(d.least_travel_rms)
+    assert np.isnan(d.least_travel_rms) and np.isnan(d.least_violation)
     ref = np.array([general_rms(lin, m, d.V_20, d.C) for m in NB_LOADS])
     assert np.all(ref[:, 1] <= NB_TRAVEL * (1 + 1e-7)), ref[:, 1]
     assert np.all(ref[:, 2] <= NB_TYRE * (1 + 1e-7)), ref[:, 2]
@@ -165,6 +165,7 @@ def test_a_truly_infeasible_case_reports_the_least_violation():
     assert not d.feasible and not d.converged and np.isnan(d.V_20)
     m = re.search(r"least worst-case violation of the limits .* is ([0-9.eE+-]+)", d.message)
     violation = float(m.group(1))
+    assert_close(d.least_violation, violation, rtol=1e-3, what="least_violation field")
     # only travel can be violated here: the least violation is the least travel over the limit
     assert_close(violation, d.least_travel_rms / limit - 1, rtol=1e-3, what="violation")
     grid = [

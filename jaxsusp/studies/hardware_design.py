@@ -61,13 +61,14 @@ class HardwareDesign(NamedTuple):
     message: str
     """What happened, in words."""
     least_travel_rms: float
-    """When infeasible: the least worst-case travel RMS (m) reachable in the bounds; else NaN.
-
-    The message also gives the least worst-case violation of the limits (response / limit - 1)."""
+    """When infeasible: the least worst-case travel RMS (m) reachable in the bounds; else NaN."""
     volume_ratio: float
     """V_20 / V_1(h_0), the reservoir-to-spring volume ratio at the car's trim."""
     plausible: bool
     """volume_ratio <= the stated ``max_volume_ratio``."""
+    least_violation: float = float("nan")
+    """When infeasible: the least worst-case violation of the limits over the bounds,
+    max over loads and limits of response / limit - 1 (> 0, dimensionless); else NaN."""
     to_xarray = RoadResponse.to_xarray  # jaxsusp._xarray.to_xarray, by the result type
 
 
@@ -356,5 +357,5 @@ def _infeasible(car, loads_in, least, violation, limits, bounds):
     return HardwareDesign(
         V_20=nan, C=nan, R_F=nan, responses=resp, objective=nan, active=(), converged=False,
         on_bound=(), feasible=False, message=msg, least_travel_rms=float(least),
-        volume_ratio=nan, plausible=False,
+        volume_ratio=nan, plausible=False, least_violation=float(violation),
     )  # fmt: skip
