@@ -16,11 +16,18 @@ from typing import NamedTuple
 import diffrax
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from .._jit import lazy_filter_jit
-from ._batch import _broadcast_vmap, _run_chunked
-from ._steady import _SUCCESS, _one_period, _response, _start_y0
+from ._batch import _run_chunked
+from ._steady import (
+    _SUCCESS,
+    _one_period,
+    _periodic_programs,
+    _response,
+    _running,
+    _running_now,
+    _start_y0,
+)
 from .field import _runtime
 
 _PERIODS_PER_CALL = 2
@@ -51,10 +58,6 @@ def _start(car, orifice, Z, f, cfg):
     )
 
 
-def _running(c, cfg):
-    return (~c.conv) & (c.k < cfg["max_periods"]) & (c.result == _SUCCESS)
-
-
 def _periods(car, orifice, Z, f, c, n, cfg):
     """Integrate up to ``n`` more periods, stopping at convergence, failure or max_periods."""
     k_end = c.k + n
@@ -77,20 +80,7 @@ def _result(c, good=True):
     return _response(c.X, c.Xu, c.conv, c.k, c.result, good)
 
 
-def _one(car, orifice, Z, f, cfg):
-    c = _start(car, orifice, Z, f, cfg)
-    return _periods(car, orifice, Z, f, c, cfg["max_periods"], cfg)
-
-
-@lazy_filter_jit()
-def _all_in_one(car, orifice, Z, f, cfg):
-    """All cases in one compiled while loop (the path used under tracing)."""
-    return _broadcast_vmap(lambda c, o, z, ff: _one(c, o, z, ff, cfg), car, orifice, Z, f)
-
-
-@lazy_filter_jit()
-def _start_flat(params, cfg):
-    return jax.vmap(lambda p: _start(*p, cfg))(params)
+_all_in_one, _start_flat = _periodic_programs(_start, _periods)
 
 
 @lazy_filter_jit()
@@ -99,15 +89,14 @@ def _advance_flat(params, state, cfg):
     return jax.vmap(lambda p, c: _periods(*p, c, n, cfg))(params, state)
 
 
-def _active(c, cfg):
-    ok = np.asarray(c.result._value) == np.asarray(_SUCCESS._value)
-    return ~np.asarray(c.conv) & (np.asarray(c.k) < cfg["max_periods"]) & ok
-
-
 def _integrate(car, orifice, Z, f, cfg, traced):
     """Final `_Periodic` states of every case, chunked (or in one loop when traced)."""
     if traced:
         return _all_in_one(car, orifice, Z, f, _runtime(cfg))
     return _run_chunked(
-        (car, orifice, Z, f), _start_flat, _advance_flat, lambda c: _active(c, cfg), _runtime(cfg)
+        (car, orifice, Z, f),
+        _start_flat,
+        _advance_flat,
+        lambda c: _running_now(c, cfg),
+        _runtime(cfg),
     )

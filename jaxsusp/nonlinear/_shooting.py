@@ -30,8 +30,16 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._jit import lazy_filter_jit
-from ._batch import _broadcast_vmap, _run_chunked
-from ._steady import _SUCCESS, _one_period, _response, _start_y0
+from ._batch import _run_chunked
+from ._steady import (
+    _SUCCESS,
+    _one_period,
+    _periodic_programs,
+    _response,
+    _running,
+    _running_now,
+    _start_y0,
+)
 from .field import _runtime
 
 # A Broyden iteration whose residual fell by less than this factor asks for a
@@ -84,10 +92,6 @@ def _start(car, orifice, Z, f, cfg):
     )  # fmt: skip
 
 
-def _running(c, cfg):
-    return (~c.conv) & (c.k < cfg["max_periods"]) & (c.result == _SUCCESS)
-
-
 def _update(c, out, J, steps, result, cfg):
     """One Newton step from the evaluation (out, J) at c.y."""
     r = out[:5] - c.y
@@ -133,20 +137,7 @@ def _result(c, good=True):
     return _response(X, Xu, c.conv, c.k, c.result, good)
 
 
-def _one(car, orifice, Z, f, cfg):
-    c = _start(car, orifice, Z, f, cfg)
-    return _newton(car, orifice, Z, f, c, cfg["max_periods"], cfg)
-
-
-@lazy_filter_jit()
-def _all_in_one(car, orifice, Z, f, cfg):
-    """All cases in one compiled while loop (the path used under tracing)."""
-    return _broadcast_vmap(lambda c, o, z, ff: _one(c, o, z, ff, cfg), car, orifice, Z, f)
-
-
-@lazy_filter_jit()
-def _start_flat(params, cfg):
-    return jax.vmap(lambda p: _start(*p, cfg))(params)
+_all_in_one, _start_flat = _periodic_programs(_start, _newton)
 
 
 @lazy_filter_jit()
@@ -161,8 +152,7 @@ def _advance_broyden(params, state, cfg):
 
 def _active(c, cfg):
     """-1 for finished cases, 0 for a forward-mode iteration, 1 for a Broyden one."""
-    ok = np.asarray(c.result._value) == np.asarray(_SUCCESS._value)
-    run = ~np.asarray(c.conv) & (np.asarray(c.k) < cfg["max_periods"]) & ok
+    run = _running_now(c, cfg)
     return np.where(run, np.where(np.asarray(c.fresh), 0, 1), -1)
 
 

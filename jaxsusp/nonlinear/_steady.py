@@ -7,14 +7,49 @@ from typing import NamedTuple
 import diffrax
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .. import _xarray
+from .._jit import lazy_filter_jit
+from ._batch import _broadcast_vmap
 from .field import _scales, _solve
 from .linearised import _describing_one, _linear_phasors, _ratios
 from .orifice import tangent_resistance
 from .roads import Harmonic
 
 _SUCCESS = diffrax.RESULTS.successful
+
+
+def _running(c, cfg):
+    """Cases of state ``c`` still iterating: not converged, under the period cap, no failure."""
+    return (~c.conv) & (c.k < cfg["max_periods"]) & (c.result == _SUCCESS)
+
+
+def _running_now(c, cfg):
+    """`_running` of a concrete state, in NumPy (the outer loop's test between calls)."""
+    ok = np.asarray(c.result._value) == np.asarray(_SUCCESS._value)
+    return ~np.asarray(c.conv) & (np.asarray(c.k) < cfg["max_periods"]) & ok
+
+
+def _periodic_programs(start, run):
+    """The compiled programs of a periodic method that only its per-case pieces set.
+
+    ``start(car, orifice, Z, f, cfg)`` is a case's first state, ``run(car, orifice,
+    Z, f, state, n, cfg)`` up to ``n`` more iterations of it. Returns
+    ``(_all_in_one, _start_flat)``: every case in one compiled while loop (the path
+    used under tracing), and the first states of a flat chunk of cases.
+    """
+
+    def _all_in_one(car, orifice, Z, f, cfg):
+        def one(c, o, z, ff):
+            return run(c, o, z, ff, start(c, o, z, ff, cfg), cfg["max_periods"], cfg)
+
+        return _broadcast_vmap(one, car, orifice, Z, f)
+
+    def _start_flat(params, cfg):
+        return jax.vmap(lambda p: start(*p, cfg))(params)
+
+    return lazy_filter_jit()(_all_in_one), lazy_filter_jit()(_start_flat)
 
 
 class FrequencyResponse(NamedTuple):
