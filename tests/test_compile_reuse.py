@@ -94,3 +94,31 @@ def test_sweeps_of_other_sizes_share_one_piece_program_and_its_bits():
     ref = jaxsusp.sweep(axes, fixed, chunk_size=7, progress=False)
     for name in ("U", "Phi", "gamma"):
         np.testing.assert_array_equal(getattr(got, name), getattr(ref, name))
+
+
+def test_comfort_optima_of_other_speeds_and_criteria_share_one_program():
+    import math
+
+    from scipy.optimize import minimize_scalar
+
+    from jaxsusp import road
+
+    car = jaxsusp.QuarterCar.paper_table1()
+    two = road.comfort_optimum(car, "C", [10.0, 30.0])
+    with compiles() as names:
+        three = road.comfort_optimum(car, "C", [10.0, 30.0, 20.0])
+        travel = road.comfort_optimum(car, "B", [15.0], criterion="travel")
+    assert "jit(_optimum)" not in names, names
+    for field in ("eps4", "value"):
+        np.testing.assert_array_equal(getattr(three, field)[:2], getattr(two, field))
+    # the other criterion is really minimised: scipy's bounded search on the same measure
+    f = road.road_criterion("travel", car, "B", 15.0)
+    res = minimize_scalar(
+        lambda x: float(f(Design(car.eps1, car.eps2, car.eps3, math.exp(x)))),
+        bounds=(math.log(1e-2), math.log(1e2)),
+        method="bounded",
+        options={"xatol": 1e-10},
+    )
+    assert travel.eps4.shape == (1,) and bool(travel.interior[0])
+    np.testing.assert_allclose(float(travel.eps4[0]), math.exp(res.x), rtol=1e-4)
+    np.testing.assert_allclose(float(travel.value[0]), res.fun, rtol=1e-10)

@@ -259,8 +259,8 @@ def test_bad_names_and_designs_raise():
 def test_comfort_optimum_independent_of_speed_and_class():
     """The Wk-comfort optimum is one eps4 for every class and speed (w = 2), and is a true minimum."""
     speeds = np.array([5.0, 20.0, 40.0])
-    o_b = road.comfort_optimum(CAR, "B", speeds, n_grid=41)
-    o_d = road.comfort_optimum(CAR, "D", speeds, n_grid=41)
+    o_b = road.comfort_optimum(CAR, "B", speeds)
+    o_d = road.comfort_optimum(CAR, "D", speeds)
     assert np.all(o_b.interior)
     assert_close(o_b.eps4, o_b.eps4[0], rtol=1e-9, what="eps4 across speeds")
     assert_close(o_d.eps4, o_b.eps4, rtol=1e-9, what="eps4 across classes")

@@ -11,7 +11,8 @@ import numpy as np
 
 from .. import _xarray
 from .._cache import first_call_notice
-from .._jit import lazy_jit
+from .._jit import lazy_jit, pad_batch
+from .._validate import is_traced
 from ..criteria.road import RoadResponse, _check_criterion, _response_one, road_velocity_psd
 from ..model.car import QuarterCar
 from ..model.design import Design
@@ -31,13 +32,14 @@ class ComfortOptimum(NamedTuple):
     to_xarray = _xarray.to_xarray
 
 
-@lazy_jit(static_argnames=("field_index", "n_newton"))
+@lazy_jit(static_argnames="n_newton")
 def _optimum(car, g_v, grid, field_index, n_newton):
+    # field_index is an input of the program: every criterion runs one compiled program
     e1, e2, e3 = car.eps1, car.eps2, car.eps3
 
     def log_f(x, gv):
         r = _response_one(Design(e1, e2, e3, jnp.exp(x)), car, gv)
-        return jnp.log(r[field_index])
+        return jnp.log(jnp.stack(r)[field_index])
 
     def one(gv):
         x_grid = jnp.log(grid)
@@ -128,5 +130,8 @@ def comfort_optimum(
     if int(n_grid) < 3 or int(n_newton) < 0:
         raise ValueError(f"n_grid must be >= 3 and n_newton >= 0; got {n_grid}, {n_newton}")
     grid = np.geomspace(lo, hi, int(n_grid))
-    idx = RoadResponse._fields.index(field)
-    return _optimum(car, g_v, grid, field_index=idx, n_newton=int(n_newton))
+    idx = np.int32(RoadResponse._fields.index(field))
+    if is_traced(car, g_v):
+        return _optimum(car, g_v, grid, idx, n_newton=int(n_newton))
+    (flat,), restore = pad_batch([g_v])  # other numbers of speeds reuse the program
+    return restore(_optimum(car, flat, grid, idx, n_newton=int(n_newton)))
