@@ -27,11 +27,19 @@ import jaxsusp  # noqa: E402  (after the float64 switch)
 jaxsusp.enable_compilation_cache()
 
 # Files that compile the same programs: design_hardware with the same static setting
-# (road class, objective, levelled) and the same batch shapes in all three.
+# (road class, objective, levelled) and the same batch shapes in all three; simulate and
+# random_road below.
 _FAMILIES = {
     "tests/test_design_hardware.py": "design_hardware",
     "tests/test_design_hardware_fixes.py": "design_hardware",
     "tests/test_design_hardware_unlevelled.py": "design_hardware",
+    # the doctests run the tests' simulation and random-road programs (these hold host
+    # callbacks, so the on-disk cache cannot share them between workers)
+    "tests/test_nonlinear.py": "simulate",
+    "tests/test_nonlinear_contracts.py": "simulate",
+    "jaxsusp/nonlinear/simulate.py": "simulate",
+    "tests/test_nonlinear_random_road.py": "random_road",
+    "jaxsusp/nonlinear/random_road.py": "random_road",
 }
 
 # Node-id prefixes of tests that are one work unit each (their work is in subprocesses
@@ -46,7 +54,7 @@ _ALONE = (
 _LONGEST_FIRST = (
     "tests/test_figures.py",
     "tests/test_integrals.py",
-    "tests/test_nonlinear.py",
+    "simulate",
     "design_hardware",
     "tests/test_hang.py::test_new_users_study_loop_finishes",
     "tests/test_distributed.py",
@@ -55,7 +63,7 @@ _LONGEST_FIRST = (
     "tests/test_first_call_notice.py",
     "tests/test_nonlinear_optimum.py",
     "tests/test_properties.py",
-    "tests/test_nonlinear_random_road.py",
+    "random_road",
     "tests/test_optimise.py",
     "tests/test_explorer_session.py",
     "tests/test_roots.py",

@@ -203,7 +203,7 @@ def simulate(
     --------
     >>> import jaxsusp
     >>> from jaxsusp.nonlinear import Orifice, simulate, step
-    >>> sim = simulate(jaxsusp.QuarterCar(), Orifice(5e-9), step(0.01), 1.0, n_save=11)
+    >>> sim = simulate(jaxsusp.QuarterCar(), Orifice(5e-9), step(0.01), 1.0, n_save=41)
     >>> bool(sim.ok)
     True
     """
@@ -284,9 +284,9 @@ def step_response(
     >>> import jaxsusp, jax.numpy as jnp
     >>> from jaxsusp.nonlinear import Orifice, step_response
     >>> r = step_response(jaxsusp.QuarterCar(), Orifice(jnp.array([5e-9, 80e-9])), 0.01, 1.0,
-    ...                   ts=jnp.linspace(0, 1, 11))
+    ...                   ts=jnp.linspace(0, 1, 41))
     >>> r.z_s.shape
-    (2, 11)
+    (2, 41)
     """
     sim = simulate(car, orifice, step(height, rise_time), t1, ts, **kwargs)
     return StepResponse(sim.ts, sim.z_s, sim.acceleration, sim.tyre_force, sim.result, sim.ok)
