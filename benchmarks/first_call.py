@@ -18,6 +18,9 @@ installed jaxsusp has it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same 
 `jaxsusp.rms`, from `benchmarks/optimise.py`; its compile is in the cold time).
 
 ``rms-new-batch``: after `rms` of two designs, `rms` of three (a new batch shape).
+``sweep-new-size``: after a sweep of 3 x 7 designs, one of 5 x 10 (a new grid size).
+``comfort-new``: after `road.comfort_optimum` of the comfort criterion at two speeds,
+that of the travel criterion at three speeds.
 
 ``points``: the transmissibility (600 frequencies) and unit-step response (400 times)
 of three designs written as floats, JAX scalars and NumPy scalars.
@@ -88,6 +91,21 @@ calls["rms-new-batch"] = lambda: jaxsusp.rms(
 )
 if case == "rms-new-batch":
     jaxsusp.rms(jaxsusp.Design(0.15, np.array([5.0, 9.0]), 0.2, 0.3))  # 2 first, then 3
+
+
+def sweep(n2, n4):
+    axes = {"eps2": np.geomspace(1.1, 9.0, n2), "eps4": np.geomspace(0.05, 5.0, n4)}
+    return jaxsusp.sweep(axes, {"eps1": 0.15, "eps3": 0.2}, progress=False).U
+
+
+calls["sweep-new-size"] = lambda: sweep(5, 10)
+if case == "sweep-new-size":
+    sweep(3, 7)  # 21 designs first, then 50
+calls["comfort-new"] = lambda: jaxsusp.road.comfort_optimum(
+    jaxsusp.QuarterCar.paper_table1(), "B", [15.0, 20.0, 25.0], criterion="travel"
+).eps4
+if case == "comfort-new":
+    jaxsusp.road.comfort_optimum(jaxsusp.QuarterCar.paper_table1(), "C", [10.0, 30.0])
 car = jaxsusp.QuarterCar.paper_table1()
 NONLINEAR = (
     "simulate", "sim-new-shape", "frequency_response", "fr-16", "fr-new-tol", "optimum_orifice"
