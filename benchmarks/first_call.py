@@ -19,8 +19,8 @@ installed jaxsusp has it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same 
 
 ``rms-new-batch``: after `rms` of two designs, `rms` of three (a new batch shape).
 ``sweep-new-size``: after a sweep of 3 x 7 designs, one of 5 x 10 (a new grid size).
-``comfort-new``: after `road.comfort_optimum` of the comfort criterion at two speeds,
-that of the travel criterion at three speeds.
+``comfort``: `road.comfort_optimum` of the comfort criterion at two speeds;
+``comfort-new``: after that, the travel criterion at three speeds.
 
 ``points``: the transmissibility (600 frequencies) and unit-step response (400 times)
 of three designs written as floats, JAX scalars and NumPy scalars.
@@ -104,8 +104,11 @@ if case == "sweep-new-size":
 calls["comfort-new"] = lambda: jaxsusp.road.comfort_optimum(
     jaxsusp.QuarterCar.paper_table1(), "B", [15.0, 20.0, 25.0], criterion="travel"
 ).eps4
+calls["comfort"] = lambda: jaxsusp.road.comfort_optimum(
+    jaxsusp.QuarterCar.paper_table1(), "C", [10.0, 30.0]
+).eps4
 if case == "comfort-new":
-    jaxsusp.road.comfort_optimum(jaxsusp.QuarterCar.paper_table1(), "C", [10.0, 30.0])
+    calls["comfort"]()
 car = jaxsusp.QuarterCar.paper_table1()
 NONLINEAR = (
     "simulate", "sim-new-shape", "frequency_response", "fr-16", "fr-new-tol", "optimum_orifice"

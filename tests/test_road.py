@@ -279,3 +279,17 @@ def test_comfort_optimum_independent_of_speed_and_class():
     )
     assert_close(o_b.eps4[1], math.exp(res.x), rtol=1e-4, what="eps4 vs minimize_scalar")
     assert_close(o_b.value[1], res.fun, rtol=1e-10, what="value vs minimize_scalar")
+
+
+def test_one_field_of_the_optimiser_is_that_field_of_the_response():
+    # comfort_optimum evaluates only its criterion (`_field_one`, index an input of its
+    # program); each index is the RoadResponse field of that position.
+    from jaxsusp.criteria.road import RoadResponse, _field_one, _response_one
+
+    d = jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, 0.7)
+    g_v = float(road.road_velocity_psd("C", 20.0))
+    full = _response_one(d, CAR, g_v)
+    one = jax.jit(lambda k: _field_one(d, CAR, g_v, k))
+    for k, name in enumerate(RoadResponse._fields):
+        assert_close(one(k), getattr(full, name), rtol=1e-14, what=name)
+    assert np.isnan(float(_field_one(d, CAR, -1.0, 0)))  # a bad PSD gives NaN, as the response

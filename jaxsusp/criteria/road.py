@@ -222,13 +222,28 @@ def _system(design, car, g_v):
     return a_c / omega_s, a21 / omega_s, a_f / omega_s, q11, outputs, m_u
 
 
-def _response_one(design, car, g_v):
-    """RoadResponse for one scalar design and one velocity PSD g_v (one-sided, m²/s²/Hz)."""
+def _covariance(design, car, g_v):
+    """(state covariance P, outputs, m_u, ok) of one scalar design on the PSD g_v."""
     design, ok = sanitise(design)
     ok = ok & (g_v > 0) & jnp.isfinite(g_v)
     g_v = jnp.where(ok, g_v, 1.0)
     a11, a21, a22, q11, out, m_u = _system(design, car, g_v)
-    p = lyapunov_block(a11, a21, a22, q11)
+    return lyapunov_block(a11, a21, a22, q11), out, m_u, ok
+
+
+def _field_one(design, car, g_v, field_index):
+    """The `RoadResponse` field number ``field_index`` (may be traced) of `_response_one`,
+    computing that field only."""
+    p, out, m_u, ok = _covariance(design, car, g_v)
+    rows = jnp.stack([out[k] for k in ("acc", "wk", "travel", "tyre", "tyre")])
+    scale = jnp.stack([1.0, 1.0, 1.0, 1.0, 1.0 / ((car.m_s + m_u) * car.g)])
+    c = rows[field_index]
+    return jnp.where(ok, jnp.sqrt(c @ p @ c) * scale[field_index], jnp.nan)
+
+
+def _response_one(design, car, g_v):
+    """RoadResponse for one scalar design and one velocity PSD g_v (one-sided, m²/s²/Hz)."""
+    p, out, m_u, ok = _covariance(design, car, g_v)
 
     def rms(name):
         c = out[name]

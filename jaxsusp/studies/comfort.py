@@ -13,7 +13,7 @@ from .. import _xarray
 from .._cache import first_call_notice
 from .._jit import lazy_jit, pad_batch
 from .._validate import is_traced
-from ..criteria.road import RoadResponse, _check_criterion, _response_one, road_velocity_psd
+from ..criteria.road import RoadResponse, _check_criterion, _field_one, road_velocity_psd
 from ..model.car import QuarterCar
 from ..model.design import Design
 
@@ -38,8 +38,7 @@ def _optimum(car, g_v, grid, field_index, n_newton):
     e1, e2, e3 = car.eps1, car.eps2, car.eps3
 
     def log_f(x, gv):
-        r = _response_one(Design(e1, e2, e3, jnp.exp(x)), car, gv)
-        return jnp.log(jnp.stack(r)[field_index])
+        return jnp.log(_field_one(Design(e1, e2, e3, jnp.exp(x)), car, gv, field_index))
 
     def one(gv):
         x_grid = jnp.log(grid)
