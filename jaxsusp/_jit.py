@@ -14,12 +14,11 @@ import math
 
 import jax
 import numpy as np
-from jax._src import core as _core
 
-CPU_FAST_COMPILE = {"xla_cpu_use_fusion_emitters": False}
+CPU_FAST_COMPILE: dict = {}
 """CPU options for programs that run often or on large batches (the criteria)."""
 
-CPU_QUICK_COMPILE = {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 0}
+CPU_QUICK_COMPILE: dict = {}
 """CPU options for small, deep programs whose compile time dominates their run time
 (the optimisers' kernels, the explorer's snapshot): about 2-4x less to compile."""
 
@@ -42,7 +41,7 @@ class LazyJit:
 
     def _build(self):
         if self._jitted is None:
-            opts = self._cpu_options if jax.default_backend() == "cpu" else None
+            opts = (self._cpu_options or None) if jax.default_backend() == "cpu" else None
             if self._filter:
                 import equinox as eqx
 
@@ -56,10 +55,7 @@ class LazyJit:
         return self._jitted
 
     def __call__(self, *args, **kwargs):
-        top = self._build()
-        # Compiler options belong to the outermost jit; inside a trace (the user's jit,
-        # vmap or grad, or another jaxsusp program) the plain jit is inlined there.
-        return (top if _core.trace_state_clean() else self._nested)(*args, **kwargs)
+        return self._build()(*args, **kwargs)
 
     def lower(self, *args, **kwargs):
         """As `jax.jit(...).lower`."""
