@@ -38,6 +38,7 @@ from . import params as params
 from . import road as road
 from . import sweeping as sweeping
 from ._cache import enable_compilation_cache as enable_compilation_cache
+from ._status import Status as Status
 from .criteria.rms import RMS as RMS
 from .criteria.rms import SquaredIntegrals as SquaredIntegrals
 from .criteria.rms import rms as rms
