@@ -36,7 +36,7 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-CHROMIUM = "/usr/bin/chromium"  # as tests/test_explorer.py
+CHROMIUM = "/usr/bin/chromium"  # as tests/test_views_explorer_browser.py
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
 LIMIT_S = 300.0
 

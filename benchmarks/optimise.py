@@ -156,9 +156,9 @@ def exact_at(phi, front):
     ~1e-7 of min Phi, where the constraint's gradient vanishes) the least converged
     value at a level <= phi (the front's own levels included) bounds it from above.
     """
-    from jaxsusp.studies.optimise._common import _box, _split_criterion
-    from jaxsusp.studies.optimise._kkt import _LE
-    from jaxsusp.studies.optimise._solve import _solve
+    from jaxsusp.optimise._common import _box, _split_criterion
+    from jaxsusp.optimise._kkt import _LE
+    from jaxsusp.optimise._solve import _solve
 
     lo, hi = _box((1.02, 20.0), (0.01, 50.0))
     fn, idx = _split_criterion("ride")

@@ -17,5 +17,5 @@ from .criteria.road import road_response as road_response
 from .criteria.road import road_velocity_psd as road_velocity_psd
 from .criteria.wk import WK_PARAMETERS as WK_PARAMETERS
 from .criteria.wk import wk_weighting as wk_weighting
-from .studies.comfort import ComfortOptimum as ComfortOptimum
-from .studies.comfort import comfort_optimum as comfort_optimum
+from .optimise.comfort import ComfortOptimum as ComfortOptimum
+from .optimise.comfort import comfort_optimum as comfort_optimum

@@ -30,13 +30,13 @@ jaxsusp.enable_compilation_cache()
 # (road class, objective, levelled) and the same batch shapes in all three; simulate and
 # random_road below.
 _FAMILIES = {
-    "tests/test_design_hardware.py": "design_hardware",
-    "tests/test_design_hardware_fixes.py": "design_hardware",
-    "tests/test_design_hardware_unlevelled.py": "design_hardware",
+    "tests/test_optimise_hardware_design.py": "design_hardware",
+    "tests/test_optimise_hardware_design_restarts.py": "design_hardware",
+    "tests/test_optimise_hardware_design_unlevelled.py": "design_hardware",
     # the doctests run the tests' simulation and random-road programs (these hold host
     # callbacks, so the on-disk cache cannot share them between workers)
-    "tests/test_nonlinear.py": "simulate",
-    "tests/test_nonlinear_contracts.py": "simulate",
+    "tests/test_nonlinear_simulate.py": "simulate",
+    "tests/test_nonlinear_flow_and_inputs.py": "simulate",
     "jaxsusp/nonlinear/simulate.py": "simulate",
     "tests/test_nonlinear_random_road.py": "random_road",
     "jaxsusp/nonlinear/random_road.py": "random_road",
@@ -45,43 +45,43 @@ _FAMILIES = {
 # Node-id prefixes of tests that are one work unit each (their work is in subprocesses
 # or kernels of their own, and they share nothing in-process with their neighbours).
 _ALONE = (
-    "tests/test_notebooks.py::test_notebook_runs_and_shows_its_plots",
-    "tests/test_hang.py::test_",
+    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots",
+    "tests/test_package_no_deadlock.py::test_",
 )
 
 # Work units by decreasing duration (an empty-cache run with `--durations=0 --junitxml`, summed
 # per unit); the rest follow in collection order.
 _LONGEST_FIRST = (
-    "tests/test_figures.py",
-    "tests/test_integrals.py",
+    "tests/test_views_figures.py",
+    "tests/test_criteria_rms.py",
     "simulate",
     "design_hardware",
-    "tests/test_hang.py::test_new_users_study_loop_finishes",
-    "tests/test_distributed.py",
+    "tests/test_package_no_deadlock.py::test_new_users_study_loop_finishes",
+    "tests/test_sweeps_distributed.py",
     "tests/test_nonlinear_cacheable.py",
-    "tests/test_contracts.py",
-    "tests/test_first_call_notice.py",
+    "tests/test_package_input_errors.py",
+    "tests/test_package_first_call_notice.py",
     "tests/test_nonlinear_optimum.py",
-    "tests/test_properties.py",
+    "tests/test_package_properties.py",
     "random_road",
-    "tests/test_optimise.py",
-    "tests/test_explorer_session.py",
-    "tests/test_roots.py",
+    "tests/test_optimise_studies.py",
+    "tests/test_views_explorer_session.py",
+    "tests/test_model_roots.py",
     "tests/test_nonlinear_contacts.py",
-    "tests/test_spring_nonlinear.py",
-    "tests/test_road.py",
-    "tests/test_mutants_model.py",
-    "tests/test_notebooks.py::test_notebook_runs_and_shows_its_plots[05_nonlinear_vs_linear]",
-    "tests/test_notebooks.py::test_notebook_runs_and_shows_its_plots[07_datasheet_to_hardware]",
-    "tests/test_explorer.py",
-    "tests/test_sweeping.py",
-    "tests/test_hang.py::test_two_batched_solves_do_not_deadlock",
-    "tests/test_notebooks.py::test_notebook_runs_and_shows_its_plots[04_ride_and_handling]",
-    "tests/test_nonlinear_contracts.py",
-    "tests/test_optimise_line.py",
-    "tests/test_sweeping_si.py",
-    "tests/test_notebooks.py::test_notebook_runs_and_shows_its_plots[01_linear_model]",
-    "tests/test_notebooks.py::test_notebook_runs_and_shows_its_plots[02_ride_optimisation]",
+    "tests/test_nonlinear_tabulated_spring.py",
+    "tests/test_criteria_road.py",
+    "tests/test_model_polynomials.py",
+    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[05_nonlinear_vs_linear]",
+    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[07_datasheet_to_hardware]",
+    "tests/test_views_explorer_browser.py",
+    "tests/test_sweeps_run.py",
+    "tests/test_package_no_deadlock.py::test_two_batched_solves_do_not_deadlock",
+    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[04_ride_and_handling]",
+    "tests/test_nonlinear_flow_and_inputs.py",
+    "tests/test_optimise_minima_line.py",
+    "tests/test_sweeps_si.py",
+    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[01_linear_model]",
+    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[02_ride_optimisation]",
 )
 
 

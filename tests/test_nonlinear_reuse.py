@@ -5,7 +5,7 @@ programs the first call compiled: no backend compilation of a nonlinear program
 happens in the second call (counted with JAX's compile events). The settings of
 the second calls are unusual values, so no other test can have compiled them
 as constants. The values themselves are checked against SciPy elsewhere
-(tests/test_nonlinear.py, tests/test_nonlinear_contacts.py); here the two calls
+(tests/test_nonlinear_simulate.py, tests/test_nonlinear_contacts.py); here the two calls
 must agree to the looser of their tolerances. And the sensitivity program of
 `optimum_orifice` holds no host callback, which would keep JAX's persistent
 compilation cache from storing it. Concrete `simulate` calls are padded to a few

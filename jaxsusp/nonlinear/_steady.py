@@ -15,7 +15,7 @@ from ._batch import _broadcast_vmap
 from .field import _scales, _solve
 from .linearised import _describing_one, _linear_phasors, _ratios
 from .orifice import tangent_resistance
-from .roads import Harmonic
+from .profiles import Harmonic
 
 _SUCCESS = diffrax.RESULTS.successful
 

@@ -33,7 +33,7 @@ from . import _shooting
 from .field import _cfg, _in_phase, _runtime, _scales, _vector_field
 from .linearised import _linear_phasors
 from .orifice import Orifice, _phi_a
-from .roads import Harmonic
+from .profiles import Harmonic
 
 _CRITERIA = ("ride", "travel", "handling")
 

@@ -25,7 +25,7 @@ from .field import (
     _solve,
 )
 from .orifice import Orifice, _orifice_valid
-from .roads import _as_road, step
+from .profiles import _as_road, step
 
 
 class Simulation(NamedTuple):

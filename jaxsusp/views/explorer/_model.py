@@ -15,9 +15,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ... import optimise
 from ...model import Design, QuarterCar, hardware, orifice_resistance
 from ...model.polynomials import check_design
-from ...studies import optimise
 from . import _program
 from ._program import R as R
 from ._program import T as T

@@ -7,9 +7,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ... import optimise
 from ...criteria import rms
 from ...model import Design, QuarterCar, step_response, transmissibility
-from ...studies import optimise
 from ...studies.sweeps import sweep
 
 RIDE = dict(eps1=0.15, eps3=0.2)

@@ -8,7 +8,7 @@ from typing import NamedTuple
 import jax.numpy as jnp
 import numpy as np
 
-from ...studies import optimise
+from ... import optimise
 from ._studies import HANDLING, HANDLING_POINT1, RIDE, RIDE_POINT1, fmt
 
 

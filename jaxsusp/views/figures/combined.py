@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ... import optimise
 from ...model import step_response, transmissibility
-from ...studies import optimise
 from .. import plots
 from ._studies import RIDE, Studies, T
 from ._studies import R as R_GRID

@@ -4,12 +4,12 @@ import time
 
 import numpy as np
 import pytest
-from _hardware_reference import log_neighbours
+from hardware_reference import log_neighbours
 from scipy.integrate import quad
 from tolerance import assert_close
 
 from jaxsusp import QuarterCar
-from jaxsusp.studies.hardware_design import design_hardware
+from jaxsusp.optimise.hardware_design import design_hardware
 
 CAR = QuarterCar.paper_table1()
 LOADS = [285.0, 400.0]  # kg

@@ -15,9 +15,9 @@ removed.
 
 Usage (from the repository root)::
 
-    python benchmarks/mutation.py --max 120 --seed 0          # a sample of 120 mutants
-    python benchmarks/mutation.py --list                      # the mutants, no runs
-    python benchmarks/mutation.py --files jaxsusp/model/poles.py --max 0   # all of one file
+    python tools/mutation.py --max 120 --seed 0          # a sample of 120 mutants
+    python tools/mutation.py --list                      # the mutants, no runs
+    python tools/mutation.py --files jaxsusp/model/poles.py --max 0   # all of one file
 
 To re-run the survivors of an earlier run against new tests, keep a copy of its
 ``jaxsusp/`` and pass ``--package COPY --ids FILE#INDEX ...`` (the indices belong
@@ -46,55 +46,70 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # The fast test subset per source file (first matching prefix wins); -x stops at the
 # first failure, so the files that kill most mutants fastest come first. Files that do
-# not exist in the snapshot are dropped (so a run before tests/test_mutants_*.py existed
-# measures the suite without them, on the same mutants).
-_MM, _MC, _MS = (f"tests/test_mutants_{n}.py" for n in ("model", "criteria", "store"))
+# not exist in the snapshot are dropped (so a run on an older snapshot measures the suite
+# without them, on the same mutants).
+_MM, _MC, _MS = (
+    f"tests/test_{n}.py" for n in ("model_polynomials", "criteria_kernels", "sweeps_store")
+)
 _MODEL_CONTRACTS = [
-    "tests/test_contracts.py::" + t
+    "tests/test_package_input_errors.py::" + t
     for t in """test_transmissibility_design test_transmissibility_frequency test_natural_frequencies
     test_natural_frequencies_documented_order test_limit_frequencies test_step_response_design
     test_step_response_time test_conventional_design_fields
     test_closed_orifice_is_a_limit_not_a_design""".split()
 ]
 _RMS = [
-    "tests/test_integrals.py::" + t
+    "tests/test_criteria_rms.py::" + t
     for t in """test_reference_triples test_conventional_closed_forms
     test_infinite_range_is_limit_of_finite test_bad_range_raises test_invalid_inside_jit_is_nan""".split()
 ]
-_ROAD = [_MC, "tests/test_contracts.py", "tests/test_road.py"]
+_ROAD = [_MC, "tests/test_package_input_errors.py", "tests/test_criteria_road.py"]
 # The spring, loads and car tests (AirSpring tables, levelling, field validation, reprs).
-_SPRING = ["tests/test_spring.py", "tests/test_spring_loads.py"]
-_CAR = ["tests/test_params.py", "tests/test_spring.py", "tests/test_design_hardware.py"]
-_MODEL = ["tests/test_properties.py", *_MODEL_CONTRACTS, "tests/test_linear.py", *_RMS[:1]]
+_SPRING = ["tests/test_model_spring.py", "tests/test_model_loads.py"]
+_CAR = [
+    "tests/test_model_car.py",
+    "tests/test_model_spring.py",
+    "tests/test_optimise_hardware_design.py",
+]
+_MODEL = [
+    "tests/test_package_properties.py",
+    *_MODEL_CONTRACTS,
+    "tests/test_model_transfer.py",
+    *_RMS[:1],
+]
 SUBSETS = [
     ("jaxsusp/criteria/road.py", _ROAD),
     ("jaxsusp/criteria/wk.py", _ROAD),
     (
         "jaxsusp/criteria/lyapunov.py",
-        [_MC, "tests/test_properties.py::test_lyapunov_block_solves_the_full_equation", *_ROAD[2:]],
+        [
+            _MC,
+            "tests/test_package_properties.py::test_lyapunov_block_solves_the_full_equation",
+            *_ROAD[2:],
+        ],
     ),
     (
         "jaxsusp/criteria/rms.py",
         [
             _MC,
-            "tests/test_properties.py::test_log_ratio_integrals_against_numpy",
-            "tests/test_properties.py::test_rms_positive_finite_and_additive",
+            "tests/test_package_properties.py::test_log_ratio_integrals_against_numpy",
+            "tests/test_package_properties.py::test_rms_positive_finite_and_additive",
             *_RMS,
-            "tests/test_properties.py",
-            "tests/test_contracts.py::test_rms_and_squared_integrals_range",
+            "tests/test_package_properties.py",
+            "tests/test_package_input_errors.py::test_rms_and_squared_integrals_range",
         ],
     ),
-    ("jaxsusp/model/car.py", [_MM, *_CAR, "tests/test_road.py"]),
-    ("jaxsusp/model/spring.py", [_MM, *_SPRING, "tests/test_params.py"]),
-    ("jaxsusp/model/loads.py", [_MM, *_SPRING[::-1], "tests/test_params.py"]),
-    ("jaxsusp/model/polynomials.py", [_MM, "tests/test_roots.py", *_MODEL]),
+    ("jaxsusp/model/car.py", [_MM, *_CAR, "tests/test_criteria_road.py"]),
+    ("jaxsusp/model/spring.py", [_MM, *_SPRING, "tests/test_model_car.py"]),
+    ("jaxsusp/model/loads.py", [_MM, *_SPRING[::-1], "tests/test_model_car.py"]),
+    ("jaxsusp/model/polynomials.py", [_MM, "tests/test_model_roots.py", *_MODEL]),
     (
         "jaxsusp/model/hardware.py",
         [
             _MM,
             *_CAR,
-            "tests/test_contracts.py::test_hardware_arguments",
-            "tests/test_contracts.py::test_orifice_resistance_and_conductance_arguments",
+            "tests/test_package_input_errors.py::test_hardware_arguments",
+            "tests/test_package_input_errors.py::test_orifice_resistance_and_conductance_arguments",
         ],
     ),
     # test_chunking_does_not_change_a_bit fails on the unmutated tree (the root finder's
@@ -103,13 +118,13 @@ SUBSETS = [
         "jaxsusp/studies/sweeps/store.py",
         [
             _MS,
-            "tests/test_sweeping.py",
-            "tests/test_sweeping_files.py",
-            "tests/test_cli.py",
-            "--deselect=tests/test_sweeping.py::test_chunking_does_not_change_a_bit",
+            "tests/test_sweeps_run.py",
+            "tests/test_sweeps_files.py",
+            "tests/test_package_cli.py",
+            "--deselect=tests/test_sweeps_run.py::test_chunking_does_not_change_a_bit",
         ],
     ),
-    ("jaxsusp/sweeping.py", ["tests/test_sweeping.py"]),
+    ("jaxsusp/sweeping.py", ["tests/test_sweeps_run.py"]),
     ("jaxsusp/model/", [_MM, *_MODEL]),
 ]
 
@@ -120,11 +135,14 @@ def _ids(path, names):
     return [f"{path}::{n}" for n in names.split()]
 
 
-_P, _C, _I, _R = (f"tests/test_{n}.py" for n in ("properties", "contracts", "integrals", "road"))
+_P, _C, _I, _R = (
+    f"tests/test_{n}.py"
+    for n in ("package_properties", "package_input_errors", "criteria_rms", "criteria_road")
+)
 # --quick: the few most discriminating tests per file, for a loaded machine.
-_ROOTS = "tests/test_roots.py"
+_ROOTS = "tests/test_model_roots.py"
 # The model subset: the root finder against numpy, the property tests, and the entry-point
-# contracts of tests/test_contracts.py (eager ValueError, NaN under jit), ~15 s in all.
+# contracts of tests/test_package_input_errors.py (eager ValueError, NaN under jit), ~15 s in all.
 _POLY = (
     [_MM, _ROOTS]
     + _ids(
@@ -154,15 +172,15 @@ QUICK = [
     ),
     # The car, spring and loads tests: field validation, reprs, tables, levelling.
     ("jaxsusp/model/car.py", [_MM, *_CAR, _SPRING[1], _C]),
-    ("jaxsusp/model/spring.py", [_MM, *_SPRING, "tests/test_params.py"]),
+    ("jaxsusp/model/spring.py", [_MM, *_SPRING, "tests/test_model_car.py"]),
     ("jaxsusp/model/loads.py", [_MM, *_SPRING[::-1]]),
     ("jaxsusp/model/hardware.py", [_MM, *_CAR, _C]),
     ("jaxsusp/model/", _POLY),
     (
         "jaxsusp/studies/sweeps/store.py",
-        [_MS, "tests/test_sweeping_files.py"]
+        [_MS, "tests/test_sweeps_files.py"]
         + _ids(
-            "tests/test_sweeping.py",
+            "tests/test_sweeps_run.py",
             "test_save_load_round_trip test_metadata_keys "
             "test_run_spec_resume_loads_chunks_and_recomputes_only_the_rest "
             "test_checkpoint_of_another_spec_or_chunk_size_is_refused",
@@ -333,7 +351,7 @@ def _subset(rel: str, root: Path) -> list[str]:
     for prefix, tests in QUICK if QUICK_MODE else SUBSETS:
         if rel.startswith(prefix):
             return [t for t in tests if t.startswith("-") or (root / t.split("::")[0]).exists()]
-    return ["tests/test_contracts.py", "tests/test_properties.py"]
+    return ["tests/test_package_input_errors.py", "tests/test_package_properties.py"]
 
 
 def run_tests(copy_root: Path, tests: list[str], timeout: float, cache: Path, k: str | None):

@@ -116,7 +116,7 @@ def test_line_on_bound_is_flagged():
 
 
 def test_no_recompilation_across_designs():
-    from jaxsusp.studies.optimise.minima import _line_kernel
+    from jaxsusp.optimise.minima import _line_kernel
 
     minima_line(0.15, 0.2, EPS2, "ride")
     before = _line_kernel._cache_size()

@@ -6,7 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...criteria.rms import RMS
+from ..criteria.rms import RMS
 from ._common import _SOLVE_CHUNK, _padded
 from ._kkt import _N_KKT, _kkt_solve
 from ._optax import _al_kernel

@@ -7,7 +7,7 @@ with another mix of the same batch shape compiles nothing (counted with JAX's co
 events), and gives the same bits. Concrete batches are padded to a few flat widths
 (`jaxsusp._jit.BATCH_WIDTHS`), so one program also serves other batch shapes of up
 to as many cases, each case with the bits it has in any other batch. The values themselves are checked against quad and
-closed forms elsewhere (tests/test_integrals.py, tests/test_linear.py).
+closed forms elsewhere (tests/test_criteria_rms.py, tests/test_model_transfer.py).
 """
 
 import jax.numpy as jnp

@@ -1,4 +1,4 @@
-"""Tests written against the survivors of benchmarks/mutation.py in the sweep store.
+"""Tests written against the survivors of tools/mutation.py in the sweep store.
 
 The store's failure modes and its file contract: atomic writes (mode from the umask,
 nothing left behind on failure, the old file kept), output paths checked before any

@@ -1,6 +1,6 @@
 """design_hardware: no false "infeasible" on a coarse grid, and restarts past a wrong KKT root.
 
-References: SciPy quad road integrals (tests/_hardware_reference.py, no jaxsusp
+References: SciPy quad road integrals (tests/hardware_reference.py, no jaxsusp
 code) and, for the datasheet car of notebook 07, the same transfer functions
 (docs/model.md §2-§4) written here for any linearised spring, with an ISO
 2631-1 Wk weighting written from the standard (checked at its 6.3 Hz value).
@@ -11,13 +11,13 @@ import re
 
 import numpy as np
 import pytest
-from _hardware_reference import _integral, log_neighbours, phasors, road_rms, unlevelled_trim
+from hardware_reference import _integral, log_neighbours, phasors, road_rms, unlevelled_trim
 from tolerance import assert_close
 
 import jaxsusp
 from jaxsusp import QuarterCar
 from jaxsusp.model.spring import AirSpring
-from jaxsusp.studies.hardware_design import design_hardware
+from jaxsusp.optimise.hardware_design import design_hardware
 
 P_A, G, N, R_GAS, T_0, RHO_ANR, B_STAR = 1e5, 9.81, 1.4, 287.05, 293.15, 1.185, 0.9526
 

@@ -7,9 +7,9 @@ from typing import NamedTuple
 import jax
 import numpy as np
 
-from ... import _xarray
-from ..._cache import first_call_notice
-from ..._validate import check_range
+from .. import _xarray
+from .._cache import first_call_notice
+from .._validate import check_range
 from ._common import (
     GRAD_TOL,
     _box,

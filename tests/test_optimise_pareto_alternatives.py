@@ -267,9 +267,9 @@ def test_unreachable_level_is_not_converged():
 def test_no_newton_steps_is_not_converged(ride_front):
     # The same problems from the same grid starts: without the KKT Newton steps no
     # level may be reported as converged, and with them every one is.
-    from jaxsusp.studies.optimise._common import _box, _split_criterion
-    from jaxsusp.studies.optimise._kkt import _LE, _best, _grid
-    from jaxsusp.studies.optimise._solve import _solve
+    from jaxsusp.optimise._common import _box, _split_criterion
+    from jaxsusp.optimise._kkt import _LE, _best, _grid
+    from jaxsusp.optimise._solve import _solve
 
     lo, hi = _box((1.02, 20.0), (0.01, 50.0))
     fn, idx = _split_criterion("ride")
@@ -293,7 +293,7 @@ def test_no_newton_steps_is_not_converged(ride_front):
 def test_no_recompilation_of_the_2d_kernels(ride_front):
     # One program (the criterion, Phi and their gradients at a fixed batch of points)
     # serves the grids and every Newton pass of every front and alternative.
-    from jaxsusp.studies.optimise._kkt import _jac_kernel
+    from jaxsusp.optimise._kkt import _jac_kernel
 
     before = _jac_kernel._cache_size()
     assert before >= 1
@@ -324,7 +324,7 @@ def test_second_order_test_needs_curvature_above_the_difference_error():
     # A free problem at a stationary interior point: converged only where the least
     # curvature of the Hessian clears its difference error (_FD_CURVATURE of its scale),
     # so a flat or saddle point the difference Hessian cannot resolve is never claimed.
-    from jaxsusp.studies.optimise._kkt import _FD_CURVATURE, _FREE, _pass
+    from jaxsusp.optimise._kkt import _FD_CURVATURE, _FREE, _pass
 
     low = np.array([-1e-3, -1e-9, 0.0, 1e-9, 0.1 * _FD_CURVATURE, 10.0 * _FD_CURVATURE, 0.5])
     n = low.size

@@ -8,11 +8,11 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from ... import _xarray
-from ..._cache import first_call_notice
-from ..._validate import check_range
-from ...criteria.rms import RMS
-from ...model.design import ConventionalDesign
+from .. import _xarray
+from .._cache import first_call_notice
+from .._validate import check_range
+from ..criteria.rms import RMS
+from ..model.design import ConventionalDesign
 from ._common import (
     _LINE_GRID,
     _check_bounds,

@@ -1,4 +1,4 @@
-"""Tests written against the survivors of benchmarks/mutation.py in jaxsusp/model.
+"""Tests written against the survivors of tools/mutation.py in jaxsusp/model.
 
 Every check is against an independent reference: numpy.roots / numpy.polynomial,
 scipy.linalg.eigh, scipy's CubicSpline, closed forms of docs/model.md, or the

@@ -24,7 +24,7 @@ import jaxsusp.road as road
 from jaxsusp import _xarray
 from jaxsusp.nonlinear import Orifice, frequency_response, linear_frequency_response
 from jaxsusp.nonlinear._steady import _response
-from jaxsusp.studies.hardware_design import design_hardware
+from jaxsusp.optimise.hardware_design import design_hardware
 
 xr = pytest.importorskip("xarray")
 pytest.importorskip("zarr")

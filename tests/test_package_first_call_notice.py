@@ -23,7 +23,6 @@ import jaxsusp
 import jaxsusp.nonlinear
 import jaxsusp.optimise
 import jaxsusp.road
-import jaxsusp.studies.optimise
 from jaxsusp._cache import first_call_notice
 
 NOTICE = "is compiling its programs"
@@ -137,7 +136,7 @@ def test_public_functions_are_wrapped_transparently(module, name):
     assert inspect.signature(fn) == inspect.signature(plain)
     assert fn.__module__ == plain.__module__ and fn.__module__.startswith("jaxsusp.")
     assert getattr(sys.modules[fn.__module__], name) is fn
-    for pkg in (jaxsusp, jaxsusp.studies.optimise, jaxsusp.optimise):
+    for pkg in (jaxsusp, jaxsusp.optimise, jaxsusp.optimise):
         if hasattr(pkg, name):
             assert getattr(pkg, name) is fn
 

@@ -12,10 +12,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..._jit import CPU_QUICK_COMPILE, lazy_jit
-from ..._validate import check_greater, check_positive
-from ...criteria.rms import RMS, _integrals_one
-from ...model.design import Design
+from .._jit import CPU_QUICK_COMPILE, lazy_jit
+from .._validate import check_greater, check_positive
+from ..criteria.rms import RMS, _integrals_one
+from ..model.design import Design
 
 CRITERIA = {"ride": "U", "handling": "gamma", "travel": "Phi"}
 """Criterion names and the `RMS` field each one minimises."""

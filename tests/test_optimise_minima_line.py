@@ -2,7 +2,7 @@
 over several eps3, the optax path, and flags that a solver cut short cannot fake.
 
 Independent references: SciPy ``minimize_scalar`` on quad integrals
-(tests/test_optimise_reference.py, from docs/model.md §4), and the closed form
+(tests/test_optimise_pareto_alternatives.py, from docs/model.md §4), and the closed form
 eps4 = sqrt(eps1 eps3) of the ride line as r2 -> inf (docs/model.md §10).
 """
 
@@ -111,7 +111,7 @@ def test_secant_cut_short_is_not_converged():
     import jax
     import jax.numpy as jnp
 
-    from jaxsusp.studies.optimise._secant import _secant_1d  # the secant line solver
+    from jaxsusp.optimise._secant import _secant_1d  # the secant line solver
 
     def fun(t, i):
         return jnp.cosh(t - 0.3) + 0.0 * i, jnp.zeros(())

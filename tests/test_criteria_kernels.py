@@ -1,4 +1,4 @@
-"""Tests written against the survivors of benchmarks/mutation.py in jaxsusp/criteria.
+"""Tests written against the survivors of tools/mutation.py in jaxsusp/criteria.
 
 References: numpy's arctan / arctan2 / complex log, scipy.integrate.quad, scipy.linalg
 (solve_continuous_lyapunov, eigenvalues); no jaxsusp code on the reference side.

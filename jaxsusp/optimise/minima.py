@@ -9,11 +9,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ... import _xarray
-from ..._cache import first_call_notice
-from ..._validate import check_greater, check_range
-from ...criteria.rms import RMS
-from ...model.design import Design
+from .. import _xarray
+from .._cache import first_call_notice
+from .._validate import check_greater, check_range
+from ..criteria.rms import RMS
+from ..model.design import Design
 from ._common import (
     _LINE_CHUNK,
     _LINE_GRID,

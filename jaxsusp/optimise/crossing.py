@@ -8,9 +8,9 @@ from typing import NamedTuple
 import jax
 import numpy as np
 
-from ... import _xarray
-from ..._cache import first_call_notice
-from ..._validate import check_positive, check_range
+from .. import _xarray
+from .._cache import first_call_notice
+from .._validate import check_positive, check_range
 from ._common import _FIELDS, _LINE_GRID, GRAD_TOL, _box, _check_bounds, _check_n, _check_scalar
 from .minima import _line
 

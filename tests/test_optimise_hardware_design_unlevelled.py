@@ -3,17 +3,17 @@
 The car is trimmed at 330 kg and carries 260 and 420 kg without a levelling
 valve: each load settles at the height where the spring, with the trimmed
 car's air mass (isothermal over spring and reservoir, docs/model.md §11),
-carries it. The references (tests/_hardware_reference.py, no jaxsusp code)
+carries it. The references (tests/hardware_reference.py, no jaxsusp code)
 solve that height by brentq and integrate the road responses by quad.
 """
 
 import numpy as np
 import pytest
-from _hardware_reference import levelled_trim, log_neighbours, road_rms, unlevelled_trim
+from hardware_reference import levelled_trim, log_neighbours, road_rms, unlevelled_trim
 from tolerance import assert_close
 
 from jaxsusp import QuarterCar
-from jaxsusp.studies.hardware_design import design_hardware
+from jaxsusp.optimise.hardware_design import design_hardware
 
 M_TRIM = 330.0  # kg, the car's own sprung mass (its trim at h_0)
 CAR = QuarterCar(m_s=M_TRIM)
