@@ -19,7 +19,7 @@ installed jaxsusp has it), and ``nsga2`` (pymoo NSGA-II, 100 x 200, on the same 
 
 ``rms-new-batch``: after `rms` of two designs, `rms` of three (a new batch shape).
 ``sweep-new-size``: after a sweep of 3 x 7 designs, one of 5 x 10 (a new grid size).
-``comfort``: `road.comfort_optimum` of the comfort criterion at two speeds;
+``comfort``: `optimise.comfort_optimum` of the comfort criterion at two speeds;
 ``comfort-new``: after that, the travel criterion at three speeds.
 
 ``points``: the transmissibility (600 frequencies) and unit-step response (400 times)
@@ -101,10 +101,10 @@ def sweep(n2, n4):
 calls["sweep-new-size"] = lambda: sweep(5, 10)
 if case == "sweep-new-size":
     sweep(3, 7)  # 21 designs first, then 50
-calls["comfort-new"] = lambda: jaxsusp.road.comfort_optimum(
+calls["comfort-new"] = lambda: jaxsusp.optimise.comfort_optimum(
     jaxsusp.QuarterCar.paper_table1(), "B", [15.0, 20.0, 25.0], criterion="travel"
 ).eps4
-calls["comfort"] = lambda: jaxsusp.road.comfort_optimum(
+calls["comfort"] = lambda: jaxsusp.optimise.comfort_optimum(
     jaxsusp.QuarterCar.paper_table1(), "C", [10.0, 30.0]
 ).eps4
 if case == "comfort-new":

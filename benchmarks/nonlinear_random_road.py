@@ -25,8 +25,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxsusp  # noqa: E402
-import jaxsusp.road as road  # noqa: E402
-from jaxsusp.criteria.road import ROAD_CLASSES  # noqa: E402
+from jaxsusp import criteria  # noqa: E402
+from jaxsusp.criteria import ROAD_CLASSES  # noqa: E402
 from jaxsusp.nonlinear import (  # noqa: E402
     Orifice,
     random_road_response,
@@ -44,7 +44,7 @@ OUT = Path(__file__).resolve().parents[1] / "docs" / "gallery" / "nonlinear_rand
 def _agreement(car, orifice, run):
     r_t = float(tangent_resistance(car, orifice))
     nl = random_road_response(car, orifice, "A", 1e-3, key=jax.random.key(0), **run)
-    lin = road.random_road_response(car, r_t, "A", 1e-3)
+    lin = criteria.road_response(car.design(r_t), car, "A", 1e-3)
     print("Small roughness (class A at 1 mm/s) against Lyapunov with the tangent resistance:")
     print(f"{'field':16s} {'nonlinear':>12s} {'SE':>10s} {'Lyapunov':>12s} {'(nl-lin)/SE':>12s}")
     for f in FIELDS:
@@ -73,7 +73,7 @@ def _ratios(car, orifice, run):
         jax.block_until_ready(nl.acc_wk_rms)
         row = dict(cls=c, speed=v, n_ok=int(np.sum(nl.ok)), s=time.perf_counter() - t0)
         for kind, r_f in r_lin.items():
-            lin = road.random_road_response(car, r_f, c, v)
+            lin = criteria.road_response(car.design(r_f), car, c, v)
             for f in ("acc_wk_rms", "travel_rms"):
                 row[f"{f}/{kind}"] = float(getattr(nl, f)) / float(getattr(lin, f))
                 row[f"{f}/{kind} se"] = float(getattr(nl, f + "_se")) / float(getattr(lin, f))

@@ -3,7 +3,7 @@
 For N designs (Table 1 car, eps4 on a log grid) both compute the ISO 2631-1
 Wk-weighted RMS acceleration on an ISO 8608 class-C road at 20 m/s:
 
-- jaxsusp: `road.road_response`, one jitted vmapped call (block-triangular
+- jaxsusp: `criteria.road_response`, one jitted vmapped call (block-triangular
   Kronecker solves, 5 + 8 states);
 - baseline: `scipy.linalg.solve_continuous_lyapunov` on the full 13-state
   system of each design, in a Python loop.
@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg
 
 import jaxsusp
-import jaxsusp.road as road
+from jaxsusp import criteria
 
 jax.config.update("jax_enable_x64", True)
 
@@ -40,16 +40,16 @@ def main(n=400, repeat=5):
     car = jaxsusp.QuarterCar.paper_table1()
     eps4 = np.geomspace(0.02, 50.0, n)
     design = jaxsusp.Design(car.eps1, car.eps2, car.eps3, jnp.asarray(eps4))
-    g_v = float(road.road_velocity_psd("C", 20.0))
+    g_v = float(criteria.road_velocity_psd("C", 20.0))
 
     def ours():
-        return jax.block_until_ready(road.road_response(design, car, "C", 20.0).acc_wk_rms)
+        return jax.block_until_ready(criteria.road_response(design, car, "C", 20.0).acc_wk_rms)
 
     # The same 13-state systems, assembled once (jitted) outside the timed SciPy loop.
     @jax.jit
     def assemble(e4):
         d = jaxsusp.Design(car.eps1, car.eps2, car.eps3, e4)
-        a11, a21, a22, q11, out, _ = road._system(d, car, g_v)
+        a11, a21, a22, q11, out, _ = criteria._system(d, car, g_v)
         a = jnp.block([[a11, jnp.zeros((5, 8))], [a21, a22]])
         q = jnp.zeros((13, 13)).at[:5, :5].set(q11)
         return a, q, out["wk"]

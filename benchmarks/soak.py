@@ -4,12 +4,12 @@ A child process (fresh, no XLA flag set) runs these programs in rotation until t
 is up, compiling each once (with the jaxsusp compilation cache unless ``--no-cache``):
 
 - ``rms_grid``: `jaxsusp.rms` on a 512 x 512 (eps2, eps4) grid;
-- ``road_batch``: `jaxsusp.road.road_response` of 4096 designs on a class C road at 25 m/s;
-- ``comfort``: `jaxsusp.road.comfort_optimum` of the paper's car at 8 speeds;
+- ``road_batch``: `jaxsusp.criteria.road_response` of 4096 designs on a class C road at 25 m/s;
+- ``comfort``: `jaxsusp.optimise.comfort_optimum` of the paper's car at 8 speeds;
 - ``nonlinear``: `jaxsusp.nonlinear.frequency_response`, 2 amplitudes x 4 frequencies;
-- ``study``: for eps2 in (1.5, 2.0, 2.5): `hardware(car, eps2, 0.3478)`,
+- ``study``: for eps2 in (1.5, 2.0, 2.5): `size_hardware(car, eps2, 0.3478)`,
   `car.with_reservoir`, `nonlinear.frequency_response` (2 amplitudes x 8 frequencies),
-  `road.random_road_response(..., "C", 25.0)`, `road.comfort_optimum(..., "C", 25.0)`.
+  `criteria.road_response(car.design(R_F), ..., "C", 25.0)`, `optimise.comfort_optimum(..., "C", 25.0)`.
 
 Every call is guarded by `faulthandler.dump_traceback_later` (``--call-timeout`` s): a
 call that hangs has every thread's stack written to stderr and the child exits; the
@@ -36,7 +36,7 @@ jax.config.update("jax_enable_x64", True)
 import numpy as np
 import jaxsusp
 import jaxsusp.nonlinear as nonlinear
-import jaxsusp.road as road
+from jaxsusp import criteria, optimise
 
 deadline, call_timeout, use_cache = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3] == "1"
 if use_cache:
@@ -52,18 +52,18 @@ amps = np.array([2e-3, 5e-3])[:, None]
 def study():
     out = []
     for eps2 in (1.5, 2.0, 2.5):
-        hw = jaxsusp.hardware(car, eps2, 0.3478)
+        hw = jaxsusp.size_hardware(car, eps2, 0.3478)
         c2 = car.with_reservoir(hw.V_20)
         fr = nonlinear.frequency_response(c2, nonlinear.Orifice(hw.C), amps, np.geomspace(0.5, 15.0, 8)[None, :])
-        out += [fr, road.random_road_response(c2, hw.R_F, "C", 25.0), road.comfort_optimum(c2, "C", 25.0)]
+        out += [fr, criteria.road_response(c2.design(hw.R_F), c2, "C", 25.0), optimise.comfort_optimum(c2, "C", 25.0)]
     return out
 
 
-hw0 = jaxsusp.hardware(car, 2.0, 0.3478)
+hw0 = jaxsusp.size_hardware(car, 2.0, 0.3478)
 programs = {
     "rms_grid": lambda: jaxsusp.rms(grid),
-    "road_batch": lambda: road.road_response(batch, car, "C", 25.0),
-    "comfort": lambda: road.comfort_optimum(car, "C", np.linspace(5.0, 40.0, 8)),
+    "road_batch": lambda: criteria.road_response(batch, car, "C", 25.0),
+    "comfort": lambda: optimise.comfort_optimum(car, "C", np.linspace(5.0, 40.0, 8)),
     "nonlinear": lambda: nonlinear.frequency_response(
         car.with_reservoir(hw0.V_20), nonlinear.Orifice(hw0.C), amps, np.array([1.0, 2.0, 5.0, 10.0])[None, :]
     ),

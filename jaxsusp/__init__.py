@@ -1,6 +1,7 @@
 """jaxsusp: design-space explorer for passive air suspensions, in JAX (float64)."""
 
 import os as _os
+from importlib import metadata as _metadata
 
 # XLA's C++ logs a line each time a compiled program loads from the on-disk cache;
 # quiet them unless the user chose a level (set before jax starts its backend).
@@ -31,13 +32,11 @@ def _warn_if_deadlocking_jaxlib() -> None:
 
 _warn_if_deadlocking_jaxlib()
 
-from . import integrals as integrals  # compatibility aliases of 0.1.0's flat modules
-from . import linear as linear
+from . import criteria as criteria
+from . import model as model
 from . import optimise as optimise
-from . import params as params
-from . import road as road
-from . import sweeping as sweeping
 from ._cache import enable_compilation_cache as enable_compilation_cache
+from ._deprecate import deprecated_attributes as _deprecated_attributes
 from ._status import Status as Status
 from .criteria.rms import RMS as RMS
 from .criteria.rms import SquaredIntegrals as SquaredIntegrals
@@ -46,12 +45,13 @@ from .criteria.rms import squared_integrals as squared_integrals
 from .model.car import QuarterCar as QuarterCar
 from .model.design import ConventionalDesign as ConventionalDesign
 from .model.design import Design as Design
-from .model.hardware import Hardware as Hardware
+from .model.hardware import HardwareSizing as HardwareSizing
 from .model.hardware import ImplausibleHardwareWarning as ImplausibleHardwareWarning
 from .model.hardware import conductance as conductance
-from .model.hardware import hardware as hardware
+from .model.hardware import hardware as hardware  # deprecated: size_hardware
 from .model.hardware import orifice_resistance as orifice_resistance
 from .model.hardware import physical_designs as physical_designs
+from .model.hardware import size_hardware as size_hardware
 from .model.poles import LimitFrequencies as LimitFrequencies
 from .model.poles import limit_frequencies as limit_frequencies
 from .model.poles import natural_frequencies as natural_frequencies
@@ -63,17 +63,17 @@ from .model.transfer import Transmissibility as Transmissibility
 from .model.transfer import transmissibility as transmissibility
 from .optimise import Alternatives as Alternatives
 from .optimise import ConventionalOptimum as ConventionalOptimum
+from .optimise import HardwareDesign as HardwareDesign
 from .optimise import MinimaLine as MinimaLine
 from .optimise import ParetoFront as ParetoFront
 from .optimise import RideHandlingOptimum as RideHandlingOptimum
 from .optimise import alternatives as alternatives
 from .optimise import conventional_optimum as conventional_optimum
+from .optimise import design_hardware as design_hardware
 from .optimise import minima_line as minima_line
 from .optimise import optimum_locus as optimum_locus
 from .optimise import pareto_front as pareto_front
 from .optimise import ride_handling_optimum as ride_handling_optimum
-from .optimise.hardware_design import HardwareDesign as HardwareDesign
-from .optimise.hardware_design import design_hardware as design_hardware
 from .studies.sweeps import PhysicalSweepResult as PhysicalSweepResult
 from .studies.sweeps import SweepResult as SweepResult
 from .studies.sweeps import SweepSpec as SweepSpec
@@ -83,12 +83,18 @@ from .studies.sweeps import parse_spec as parse_spec
 from .studies.sweeps import run_spec as run_spec
 from .studies.sweeps import sweep as sweep
 
-__version__ = "0.1.0"
+try:
+    __version__ = _metadata.version("jaxsusp")
+    """The installed distribution's version (pyproject.toml is its one source)."""
+except _metadata.PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
 
+_LAZY = ("nonlinear", "views")
+"""Subpackages that import diffrax, matplotlib or Panel: loaded on first use
+(``jaxsusp.views.plots``, ``jaxsusp.nonlinear``), not at import."""
 
-_LAZY = ("plots", "figures", "explorer", "nonlinear")
-"""Modules that import matplotlib, Panel or diffrax: loaded on first use (``jaxsusp.plots``),
-not at import."""
+_DEPRECATED = {"Hardware": (lambda: HardwareSizing, "jaxsusp.HardwareSizing")}
+_deprecated_getattr = _deprecated_attributes(__name__, _DEPRECATED)
 
 
 def __getattr__(name):
@@ -96,7 +102,7 @@ def __getattr__(name):
         import importlib
 
         return importlib.import_module(f".{name}", __name__)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return _deprecated_getattr(name)
 
 
 def __dir__():

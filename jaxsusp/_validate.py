@@ -2,7 +2,7 @@
 
 Checks run only on concrete values. Under `jax.jit` (or any other trace) the
 values are tracers, the checks are skipped, and the numerical core returns NaN
-for invalid input instead (see `jaxsusp.linear` and `jaxsusp.integrals`).
+for invalid input instead (see `jaxsusp.model` and `jaxsusp.criteria`).
 """
 
 from __future__ import annotations

@@ -77,7 +77,7 @@ _LINE = {
 frequency_response_to_xarray = _plain("FrequencyResponse", _STEADY)
 linear_frequency_response_to_xarray = _plain("LinearFrequencyResponse", _HARMONICS)
 road_response_to_xarray = _plain("RoadResponse", _ROAD)
-hardware_to_xarray = _plain("Hardware", _HARDWARE)
+hardware_to_xarray = _plain("HardwareSizing", _HARDWARE)
 _comfort = _plain(
     "ComfortOptimum",
     {
@@ -223,7 +223,7 @@ CONVERTERS = {
     "FrequencyResponse": frequency_response_to_xarray,
     "LinearFrequencyResponse": linear_frequency_response_to_xarray,
     "RoadResponse": road_response_to_xarray,
-    "Hardware": hardware_to_xarray,
+    "HardwareSizing": hardware_to_xarray,
     "ComfortOptimum": comfort_optimum_to_xarray,
     "ConventionalOptimum": conventional_optimum_to_xarray,
     "HardwareDesign": hardware_design_to_xarray,

@@ -150,13 +150,13 @@ def _add_figures_parser(subparsers) -> argparse.ArgumentParser:
 def _cmd_figures(args) -> int:
     import time
 
-    from .figures import make_figures
+    from .views.figures import make_figures
 
     t0 = time.perf_counter()
     paths = make_figures(args.out, quick=args.quick, only=args.only, progress=not args.no_progress)
     print(f"wrote {len(paths) - 1} figures and {paths[-1]} in {time.perf_counter() - t0:.1f} s")
     if args.claims:
-        from .figures import claims_table
+        from .views.figures import claims_table
 
         print(claims_table())
     return 0

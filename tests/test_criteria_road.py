@@ -15,7 +15,7 @@ from scipy import integrate
 from tolerance import assert_close
 
 import jaxsusp
-import jaxsusp.road as road
+from jaxsusp import criteria, optimise
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 M_S = 285.0
@@ -100,7 +100,7 @@ def test_lyapunov_matches_quad(eps):
     """Every Lyapunov RMS equals the one-sided quad integral to 1e-8 (this also fixes W = G_v / 2)."""
     speed, cls = 20.0, "C"
     g_v = (2 * np.pi * 0.1) ** 2 * 256e-6 * speed  # one-sided (m/s)²/Hz, written out independently
-    out = road.road_response(jaxsusp.Design(*eps), CAR, cls, speed)
+    out = criteria.road_response(jaxsusp.Design(*eps), CAR, cls, speed)
     fields = {
         "acc": out.acc_rms,
         "wk": out.acc_wk_rms,
@@ -114,10 +114,12 @@ def test_lyapunov_matches_quad(eps):
     assert_close(out.tyre_load_ratio, float(out.tyre_force_rms) / static, rtol=1e-14, what="ratio")
 
 
-def test_random_road_response_is_the_car_design():
-    """random_road_response uses the car's own m_u and k_t: same as road_response of car.design."""
-    a = road.random_road_response(CAR, 8e6, "B", 20.0)
-    b = road.road_response(CAR.design(8e6), CAR, "B", 20.0)
+def test_random_road_response_is_deprecated_for_road_response_of_the_car_design():
+    """The deprecated random_road_response warns and is road_response of car.design: the car's
+    own m_u and k_t."""
+    with pytest.deprecated_call(match="road_response"):
+        a = criteria.random_road_response(CAR, 8e6, "B", 20.0)
+    b = criteria.road_response(CAR.design(8e6), CAR, "B", 20.0)
     for x, y in zip(a, b):
         assert_close(x, y, rtol=1e-14)
     static = (CAR.m_s + CAR.m_u) * CAR.g
@@ -127,9 +129,9 @@ def test_random_road_response_is_the_car_design():
 def test_variances_scale_with_speed_and_class():
     """w = 2: every variance is proportional to V Gd(n0) (so optima cannot depend on V or class)."""
     d = CAR.design(2e6)
-    base = road.road_response(d, CAR, "A", 10.0)
-    fast = road.road_response(d, CAR, "A", 37.0)
-    rough = road.road_response(d, CAR, "E", 10.0)  # 4**4 = 256 times Gd(n0)
+    base = criteria.road_response(d, CAR, "A", 10.0)
+    fast = criteria.road_response(d, CAR, "A", 37.0)
+    rough = criteria.road_response(d, CAR, "E", 10.0)  # 4**4 = 256 times Gd(n0)
     for b, f, r in zip(base, fast, rough):
         assert_close(np.asarray(f) ** 2 / np.asarray(b) ** 2, 3.7, rtol=1e-12, what="speed")
         assert_close(np.asarray(r) ** 2 / np.asarray(b) ** 2, 256.0, rtol=1e-12, what="class")
@@ -139,16 +141,16 @@ def test_psd_conventions():
     """ISO 8608 class values and the one-sided temporal PSDs (f = V n, G(f) = Gd(f/V) / V)."""
     want = {"A": 16e-6, "B": 64e-6, "C": 256e-6, "D": 1024e-6, "H": 16e-6 * 4**7}
     for c, v in want.items():
-        assert_close(road.road_psd(c, 0.1), v, rtol=1e-15, what=c)
-        assert_close(road.road_psd(c.lower(), 0.2), v / 4, rtol=1e-15, what=c)
+        assert_close(criteria.road_psd(c, 0.1), v, rtol=1e-15, what=c)
+        assert_close(criteria.road_psd(c.lower(), 0.2), v / 4, rtol=1e-15, what=c)
     speed = 25.0
     f = np.array([0.3, 1.0, 7.0, 40.0])
-    g_disp = np.asarray(road.road_psd("D", f / speed)) / speed  # m²/Hz, one-sided
+    g_disp = np.asarray(criteria.road_psd("D", f / speed)) / speed  # m²/Hz, one-sided
     g_vel = (2 * np.pi * f) ** 2 * g_disp
-    assert_close(road.road_velocity_psd("D", speed), g_vel, rtol=1e-13, what="velocity PSD")
+    assert_close(criteria.road_velocity_psd("D", speed), g_vel, rtol=1e-13, what="velocity PSD")
     # Displacement variance in a band is the same counted in space or in time.
     n1, n2 = 0.05, 2.0
-    spatial = integrate.quad(lambda n: float(road.road_psd("D", n)), n1, n2, epsrel=1e-12)[0]
+    spatial = integrate.quad(lambda n: float(criteria.road_psd("D", n)), n1, n2, epsrel=1e-12)[0]
     temporal = integrate.quad(
         lambda fr: 1024e-6 * (0.1 * speed / fr) ** 2 / speed, n1 * speed, n2 * speed, epsrel=1e-12
     )[0]
@@ -181,10 +183,12 @@ def test_wk_matches_iso2631_table3():
     allow in the nominal band (measured worst: 0.28 %, at 80 Hz). The state-space
     realisation must also equal the standard's analytic formula to rounding.
     """
-    got = np.asarray(road.wk_weighting(np.array(TABLE3_F)))
+    got = np.asarray(criteria.wk_weighting(np.array(TABLE3_F)))
     assert_close(got, np.array(TABLE3_WK) / 1000.0, rtol=0.005, what="Wk vs Table 3")
     fine = np.geomspace(0.01, 1000.0, 301)
-    assert_close(road.wk_weighting(fine), np.abs(ref_wk(fine)), rtol=1e-11, what="Wk vs formula")
+    assert_close(
+        criteria.wk_weighting(fine), np.abs(ref_wk(fine)), rtol=1e-11, what="Wk vs formula"
+    )
 
 
 # ---------------------------------------------------------------- gradients
@@ -193,7 +197,7 @@ def test_wk_matches_iso2631_table3():
 @pytest.mark.parametrize("eps4", [0.1, 0.6, 5.0])
 def test_grad_acc_wk_wrt_eps4(eps4):
     """jax.grad of acc_wk_rms in eps4 (and of the criterion factory) equals central differences."""
-    f = road.road_criterion("comfort_iso2631", CAR, "C", 20.0)
+    f = criteria.road_criterion("comfort_iso2631", CAR, "C", 20.0)
 
     def fun(e4):
         return f(jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, e4))
@@ -206,7 +210,7 @@ def test_grad_acc_wk_wrt_eps4(eps4):
 
 def test_grad_wrt_orifice_resistance():
     def fun(r_f):
-        return road.random_road_response(CAR, r_f, "B", 15.0).acc_wk_rms
+        return criteria.road_response(CAR.design(r_f), CAR, "B", 15.0).acc_wk_rms
 
     r_f = 3e6
     g = float(jax.grad(fun)(jnp.asarray(r_f)))
@@ -221,11 +225,11 @@ def test_grad_wrt_orifice_resistance():
 def test_batching_and_nan_for_invalid_under_jit():
     e4 = jnp.array([0.3, 1.0, 3.0])
     d = jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, e4)
-    batch = road.road_response(d, CAR, "C", jnp.array([[10.0], [20.0]]))
+    batch = criteria.road_response(d, CAR, "C", jnp.array([[10.0], [20.0]]))
     assert batch.acc_wk_rms.shape == (2, 3)
-    one = road.road_response(jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, 1.0), CAR, "C", 20.0)
+    one = criteria.road_response(jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, 1.0), CAR, "C", 20.0)
     assert_close(batch.acc_wk_rms[1, 1], one.acc_wk_rms, rtol=1e-13)
-    f = jax.jit(road.road_criterion("travel", CAR, "C", 20.0))
+    f = jax.jit(criteria.road_criterion("travel", CAR, "C", 20.0))
     out = f(jaxsusp.Design(CAR.eps1, jnp.array([0.5, 2.0]), CAR.eps3, 1.0))  # eps2 = 0.5 invalid
     assert np.isnan(out[0]) and np.isfinite(out[1])
 
@@ -233,24 +237,24 @@ def test_batching_and_nan_for_invalid_under_jit():
 @pytest.mark.parametrize("bad", ["Z", "", "AB", 3, None])
 def test_unknown_class_raises(bad):
     with pytest.raises(ValueError, match="road_class.*'A'.*'H'"):
-        road.road_response(CAR.design(1e6), CAR, bad, 20.0)
+        criteria.road_response(CAR.design(1e6), CAR, bad, 20.0)
 
 
 @pytest.mark.parametrize("bad", [0.0, -5.0, float("nan"), float("inf")])
 def test_bad_speed_raises(bad):
     with pytest.raises(ValueError, match=r"speed.*\(0, inf\)"):
-        road.random_road_response(CAR, 1e6, "B", bad)
+        criteria.road_response(CAR.design(1e6), CAR, "B", bad)
 
 
 def test_bad_names_and_designs_raise():
     with pytest.raises(ValueError, match="'comfort_iso2631'.*'tyre_load'"):
-        road.road_criterion("comfort", CAR, "B", 20.0)
+        criteria.road_criterion("comfort", CAR, "B", 20.0)
     with pytest.raises(ValueError, match="eps2"):
-        road.road_response(jaxsusp.Design(0.2, 0.9, 0.2, 1.0), CAR, "B", 20.0)
-    with pytest.raises(ValueError, match="R_F"):
-        road.random_road_response(CAR, -1.0, "B", 20.0)
+        criteria.road_response(jaxsusp.Design(0.2, 0.9, 0.2, 1.0), CAR, "B", 20.0)
+    with pytest.deprecated_call(), pytest.raises(ValueError, match="R_F"):
+        criteria.random_road_response(CAR, -1.0, "B", 20.0)
     with pytest.raises(ValueError, match="eps4_range"):
-        road.comfort_optimum(CAR, "B", [20.0], eps4_range=(1.0, 0.1))
+        optimise.comfort_optimum(CAR, "B", [20.0], eps4_range=(1.0, 0.1))
 
 
 # ---------------------------------------------------------------- optimum
@@ -259,8 +263,8 @@ def test_bad_names_and_designs_raise():
 def test_comfort_optimum_independent_of_speed_and_class():
     """The Wk-comfort optimum is one eps4 for every class and speed (w = 2), and is a true minimum."""
     speeds = np.array([5.0, 20.0, 40.0])
-    o_b = road.comfort_optimum(CAR, "B", speeds)
-    o_d = road.comfort_optimum(CAR, "D", speeds)
+    o_b = optimise.comfort_optimum(CAR, "B", speeds)
+    o_d = optimise.comfort_optimum(CAR, "D", speeds)
     assert np.all(o_b.interior)
     assert_close(o_b.eps4, o_b.eps4[0], rtol=1e-9, what="eps4 across speeds")
     assert_close(o_d.eps4, o_b.eps4, rtol=1e-9, what="eps4 across classes")
@@ -269,7 +273,7 @@ def test_comfort_optimum_independent_of_speed_and_class():
     # Independent check of the minimum: scipy's bounded scalar search on the same measure.
     from scipy.optimize import minimize_scalar
 
-    f = road.road_criterion("comfort_iso2631", CAR, "B", 20.0)
+    f = criteria.road_criterion("comfort_iso2631", CAR, "B", 20.0)
 
     def fun(x):
         return float(f(jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, math.exp(x))))
@@ -287,7 +291,7 @@ def test_one_field_of_the_optimiser_is_that_field_of_the_response():
     from jaxsusp.criteria.road import RoadResponse, _field_one, _response_one
 
     d = jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, 0.7)
-    g_v = float(road.road_velocity_psd("C", 20.0))
+    g_v = float(criteria.road_velocity_psd("C", 20.0))
     full = _response_one(d, CAR, g_v)
     one = jax.jit(lambda k: _field_one(d, CAR, g_v, k))
     for k, name in enumerate(RoadResponse._fields):

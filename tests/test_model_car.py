@@ -59,14 +59,14 @@ def test_orifice_resistance_pairs():
 
 def test_hardware_reproduces_table1():
     car = QuarterCar.paper_table1()
-    hw = jaxsusp.hardware(car, car.eps2, car.eps4(8e6))
+    hw = jaxsusp.size_hardware(car, car.eps2, car.eps4(8e6))
     assert_close([hw.V_20, hw.R_F, hw.C], [0.012, 8e6, 5e-9], rtol=1e-12)
 
 
 @pytest.mark.parametrize("eps2, eps4", [(1.05, 0.02), (1.5, 1.0), (2.5, 20.0), (2.85, 3.0)])
 def test_hardware_round_trip(eps2, eps4):
     car = QuarterCar.paper_table1()
-    hw = jaxsusp.hardware(car, eps2, eps4)
+    hw = jaxsusp.size_hardware(car, eps2, eps4)
     assert hw.V_20 > 0 and hw.R_F > 0 and hw.C > 0
     d = car.with_reservoir(hw.V_20).design(hw.R_F)
     assert_close([d.eps2, d.eps4], [eps2, eps4], rtol=1e-12)
@@ -77,29 +77,29 @@ def test_hardware_round_trip(eps2, eps4):
 def test_hardware_unreachable_says_range(eps2):
     car = QuarterCar.paper_table1()
     with pytest.raises(ValueError, match=r"eps2 must lie in \(1, 2.89"):
-        jaxsusp.hardware(car, eps2, 1.0)
+        jaxsusp.size_hardware(car, eps2, 1.0)
 
 
 def test_hardware_bad_eps4():
     with pytest.raises(ValueError, match="eps4"):
-        jaxsusp.hardware(QuarterCar.paper_table1(), 2.0, 0.0)
+        jaxsusp.size_hardware(QuarterCar.paper_table1(), 2.0, 0.0)
 
 
 def test_hardware_reports_volume_ratio_and_warns_when_implausible():
     car = QuarterCar.paper_table1()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        hw = jaxsusp.hardware(car, car.eps2, car.eps4(8e6))
+        hw = jaxsusp.size_hardware(car, car.eps2, car.eps4(8e6))
     assert_close(hw.volume_ratio, 0.012 / 0.00292, rtol=1e-12)
     assert hw.plausible
     with pytest.warns(
         ImplausibleHardwareWarning, match=r"times the spring volume \(more than the stated 10x\)"
     ):
-        big = jaxsusp.hardware(car, 2.85, 1.0)
+        big = jaxsusp.size_hardware(car, 2.85, 1.0)
     assert big.volume_ratio > 10 and not big.plausible
     assert_close(big.volume_ratio, big.V_20 / 0.00292, rtol=1e-14)
     with pytest.warns(ImplausibleHardwareWarning, match="stated 2x"):
-        jaxsusp.hardware(car, car.eps2, 1.0, max_volume_ratio=2.0)
+        jaxsusp.size_hardware(car, car.eps2, 1.0, max_volume_ratio=2.0)
 
 
 def test_physical_designs_match_cars_built_by_hand():

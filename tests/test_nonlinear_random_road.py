@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import jaxsusp
-import jaxsusp.road as road
+from jaxsusp import criteria
 from jaxsusp.nonlinear import Orifice, random_road_response, tangent_resistance
 from jaxsusp.nonlinear._sde import _grid, _solve_paths, _TabulatedBrownian, _tree
 
@@ -47,7 +47,9 @@ def small():
 
 
 def test_small_roughness_agrees_with_lyapunov(small):
-    lin = road.random_road_response(CAR, float(tangent_resistance(CAR, ORIFICE)), "A", 1e-3)
+    lin = criteria.road_response(
+        CAR.design(float(tangent_resistance(CAR, ORIFICE))), CAR, "A", 1e-3
+    )
     assert small.ok.shape == (RUN["n_paths"],) and bool(np.all(small.ok))
     assert bool(np.all(small.physical))
     for f in FIELDS:
@@ -166,7 +168,9 @@ def test_small_roughness_agrees_with_lyapunov_many_paths():
     r = random_road_response(
         CAR, ORIFICE, "A", 1e-3, duration=22.0, n_paths=64, burn_in=2.0, key=jax.random.key(11)
     )
-    lin = road.random_road_response(CAR, float(tangent_resistance(CAR, ORIFICE)), "A", 1e-3)
+    lin = criteria.road_response(
+        CAR.design(float(tangent_resistance(CAR, ORIFICE))), CAR, "A", 1e-3
+    )
     for f in FIELDS:
         val, se, ref = (float(x) for x in (getattr(r, f), getattr(r, f + "_se"), getattr(lin, f)))
         assert se < 0.015 * val, (f, val, se)

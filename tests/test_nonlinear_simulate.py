@@ -245,7 +245,7 @@ def test_frequency_response_small_amplitude_is_linear():
 def test_step_response_batched_over_orifices():
     o = nl.Orifice(jnp.array([5e-9, 80e-9]))
     ts = np.linspace(0.0, 3.0, _N_SAVE)
-    r = nl.step_response(CAR, o, 0.01, 3.0, ts)
+    r = nl.simulate_step(CAR, o, 0.01, 3.0, ts)
     assert r.z_s.shape == (2, _N_SAVE) and bool(jnp.all(r.ok))
     # both overshoot the new road height, as an underdamped 2-DOF system must
     assert bool(jnp.all(r.z_s.max(axis=1) > 0.01))

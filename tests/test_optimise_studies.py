@@ -191,7 +191,7 @@ def test_hardware_of_the_optimum():
     car = jaxsusp.QuarterCar.paper_table1()
     opt = ride_handling_optimum(float(car.eps1), float(car.eps3))
     assert bool(opt.converged)
-    hw = jaxsusp.hardware(car, opt.eps2, opt.eps4)
+    hw = jaxsusp.size_hardware(car, opt.eps2, opt.eps4)
     car2 = car.with_reservoir(float(hw.V_20))
     assert_close(car2.eps2, opt.eps2, rtol=1e-12, what="eps2 of the sized car")
     assert_close(car2.eps4(float(hw.R_F)), opt.eps4, rtol=1e-12, what="eps4 of the sized car")

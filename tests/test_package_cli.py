@@ -10,8 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from jaxsusp import cli
-from jaxsusp.sweeping import load_sweep, sweep
+from jaxsusp import cli, load_sweep, sweep
 
 SPEC = """
 [axes]
@@ -75,8 +74,8 @@ def test_bad_spec_fails_before_any_work_naming_the_key(tmp_path, capsys):
 
 
 def test_checkpoint_of_another_spec_is_refused(tmp_path, capsys):
+    from jaxsusp import load_spec
     from jaxsusp.studies.sweeps._checkpoint import open_checkpoint
-    from jaxsusp.sweeping import load_spec
 
     out = tmp_path / "out.npz"
     spec = load_spec(_spec(tmp_path, "a.toml"))

@@ -101,18 +101,18 @@ def test_comfort_optima_of_other_speeds_and_criteria_share_one_program():
 
     from scipy.optimize import minimize_scalar
 
-    from jaxsusp import road
+    from jaxsusp import criteria, optimise
 
     car = jaxsusp.QuarterCar.paper_table1()
-    two = road.comfort_optimum(car, "C", [10.0, 30.0])
+    two = optimise.comfort_optimum(car, "C", [10.0, 30.0])
     with compiles() as names:
-        three = road.comfort_optimum(car, "C", [10.0, 30.0, 20.0])
-        travel = road.comfort_optimum(car, "B", [15.0], criterion="travel")
+        three = optimise.comfort_optimum(car, "C", [10.0, 30.0, 20.0])
+        travel = optimise.comfort_optimum(car, "B", [15.0], criterion="travel")
     assert "jit(_optimum)" not in names, names
     for field in ("eps4", "value"):
         np.testing.assert_array_equal(getattr(three, field)[:2], getattr(two, field))
     # the other criterion is really minimised: scipy's bounded search on the same measure
-    f = road.road_criterion("travel", car, "B", 15.0)
+    f = criteria.road_criterion("travel", car, "B", 15.0)
     res = minimize_scalar(
         lambda x: float(f(Design(car.eps1, car.eps2, car.eps3, math.exp(x)))),
         bounds=(math.log(1e-2), math.log(1e2)),

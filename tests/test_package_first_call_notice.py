@@ -22,7 +22,6 @@ import pytest
 import jaxsusp
 import jaxsusp.nonlinear
 import jaxsusp.optimise
-import jaxsusp.road
 from jaxsusp._cache import first_call_notice
 
 NOTICE = "is compiling its programs"
@@ -37,7 +36,7 @@ PUBLIC = [
     (jaxsusp, "rms"),
     (jaxsusp, "squared_integrals"),
     (jaxsusp.nonlinear, "frequency_response"),
-    (jaxsusp.road, "comfort_optimum"),
+    (jaxsusp.optimise, "comfort_optimum"),
 ]
 
 
@@ -136,7 +135,7 @@ def test_public_functions_are_wrapped_transparently(module, name):
     assert inspect.signature(fn) == inspect.signature(plain)
     assert fn.__module__ == plain.__module__ and fn.__module__.startswith("jaxsusp.")
     assert getattr(sys.modules[fn.__module__], name) is fn
-    for pkg in (jaxsusp, jaxsusp.optimise, jaxsusp.optimise):
+    for pkg in (jaxsusp, jaxsusp.criteria, jaxsusp.optimise):
         if hasattr(pkg, name):
             assert getattr(pkg, name) is fn
 

@@ -16,8 +16,7 @@ import pytest
 from tolerance import assert_close
 
 import jaxsusp
-import jaxsusp.road as road
-from jaxsusp import ConventionalDesign, Design
+from jaxsusp import ConventionalDesign, Design, criteria, optimise
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 GOOD = (0.15, 3.0, 0.2, 1.0)
@@ -70,11 +69,11 @@ RANGE_JIT = {
     f: jax.jit(lambda r1, r2, f=f: f(Design(*GOOD), (r1, r2)))
     for f in (jaxsusp.rms, jaxsusp.squared_integrals)
 }
-ROAD_JIT = jax.jit(lambda d, v: road.road_response(d, CAR, "C", v))
-PSD_JIT = jax.jit(lambda n: road.road_psd("C", n))
-VELOCITY_PSD_JIT = jax.jit(lambda v: road.road_velocity_psd("C", v))
-RANDOM_ROAD_JIT = jax.jit(lambda r_f, v: road.random_road_response(CAR, r_f, "C", v))
-WK_JIT = jax.jit(road.wk_weighting)
+ROAD_JIT = jax.jit(lambda d, v: criteria.road_response(d, CAR, "C", v))
+PSD_JIT = jax.jit(lambda n: criteria.road_psd("C", n))
+VELOCITY_PSD_JIT = jax.jit(lambda v: criteria.road_velocity_psd("C", v))
+RANDOM_ROAD_JIT = jax.jit(lambda r_f, v: criteria.random_road_response(CAR, r_f, "C", v))
+WK_JIT = jax.jit(criteria.wk_weighting)
 U_JIT = jax.jit(lambda d: jaxsusp.rms(d).U)
 
 
@@ -267,18 +266,17 @@ def _q_descending(e1, e2, e3, e4):
 @pytest.mark.parametrize("bad", [0.0, -0.1, float("nan"), float("inf")])
 def test_road_psd(bad):
     with pytest.raises(ValueError, match=r"\bn\b"):
-        road.road_psd("C", bad)
+        criteria.road_psd("C", bad)
     _nan_then_finite(PSD_JIT(jnp.array([bad, 0.1])), "road_psd")
 
 
 def test_road_class_is_checked_everywhere():
     for call in (
-        lambda: road.road_psd("Z", 0.1),
-        lambda: road.road_velocity_psd("Z", 20.0),
-        lambda: road.road_response(CAR.design(1e6), CAR, "Z", 20.0),
-        lambda: road.random_road_response(CAR, 1e6, "Z", 20.0),
-        lambda: road.road_criterion("travel", CAR, "Z", 20.0),
-        lambda: road.comfort_optimum(CAR, "Z", [20.0]),
+        lambda: criteria.road_psd("Z", 0.1),
+        lambda: criteria.road_velocity_psd("Z", 20.0),
+        lambda: criteria.road_response(CAR.design(1e6), CAR, "Z", 20.0),
+        lambda: criteria.road_criterion("travel", CAR, "Z", 20.0),
+        lambda: optimise.comfort_optimum(CAR, "Z", [20.0]),
     ):
         with pytest.raises(ValueError, match="road_class"):
             call()
@@ -287,7 +285,7 @@ def test_road_class_is_checked_everywhere():
 @pytest.mark.parametrize("bad", [0.0, -5.0, float("nan"), float("inf")])
 def test_road_velocity_psd(bad):
     with pytest.raises(ValueError, match="speed"):
-        road.road_velocity_psd("C", bad)
+        criteria.road_velocity_psd("C", bad)
     out = VELOCITY_PSD_JIT(jnp.array([bad, 20.0]))
     _nan_then_finite(out, "road_velocity_psd")
 
@@ -296,7 +294,7 @@ def test_road_velocity_psd(bad):
 def test_road_response_speed(bad):
     d = Design(*GOOD)
     with pytest.raises(ValueError, match="speed"):
-        road.road_response(d, CAR, "C", bad)
+        criteria.road_response(d, CAR, "C", bad)
     out = ROAD_JIT(_batched(0, GOOD[0]), jnp.array([bad, 20.0]))
     for field, x in out._asdict().items():
         _nan_then_finite(x, f"road_response.{field}")
@@ -305,7 +303,7 @@ def test_road_response_speed(bad):
 @pytest.mark.parametrize("i, name, bad", BAD_FIELDS)
 def test_road_response_design(i, name, bad):
     with pytest.raises(ValueError, match=name):
-        road.road_response(_design_with(i, bad), CAR, "C", 20.0)
+        criteria.road_response(_design_with(i, bad), CAR, "C", 20.0)
     out = ROAD_JIT(_batched(i, bad), jnp.array([20.0, 20.0]))
     for field, x in out._asdict().items():
         _nan_then_finite(x, f"road_response.{field}")
@@ -313,47 +311,56 @@ def test_road_response_design(i, name, bad):
 
 def test_road_response_needs_a_design():
     with pytest.raises(TypeError, match="Design"):
-        road.road_response(ConventionalDesign(0.2, 0.3, 0.15), CAR, "C", 20.0)
+        criteria.road_response(ConventionalDesign(0.2, 0.3, 0.15), CAR, "C", 20.0)
 
 
+# The deprecated random_road_response (car, R_F, ...) keeps its contract for one release.
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
 @pytest.mark.parametrize("bad", [0.0, -1e6, float("nan"), float("inf")])
 def test_random_road_response_orifice(bad):
+    for call in (
+        lambda: criteria.road_response(CAR.design(2e6), CAR, "Z", 20.0),
+        lambda: criteria.random_road_response(CAR, 1e6, "Z", 20.0),
+    ):
+        with pytest.raises(ValueError, match="road_class"):
+            call()
     with pytest.raises(ValueError, match="R_F"):
-        road.random_road_response(CAR, bad, "C", 20.0)
+        criteria.random_road_response(CAR, bad, "C", 20.0)
     out = RANDOM_ROAD_JIT(jnp.array([bad, 2e6]), jnp.array([20.0, 20.0]))
     for field, x in out._asdict().items():
         _nan_then_finite(x, f"random_road_response.{field}")
 
 
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
 def test_random_road_response_speed():
     with pytest.raises(ValueError, match="speed"):
-        road.random_road_response(CAR, 2e6, "C", -1.0)
+        criteria.random_road_response(CAR, 2e6, "C", -1.0)
     out = RANDOM_ROAD_JIT(jnp.array([2e6, 2e6]), jnp.array([-1.0, 20.0]))
     _nan_then_finite(out.acc_wk_rms, "random_road_response.acc_wk_rms")
 
 
 def test_road_criterion():
     with pytest.raises(ValueError, match="name"):
-        road.road_criterion("comfort", CAR, "C", 20.0)
+        criteria.road_criterion("comfort", CAR, "C", 20.0)
     with pytest.raises(ValueError, match="speed"):
-        road.road_criterion("travel", CAR, "C", 0.0)
+        criteria.road_criterion("travel", CAR, "C", 0.0)
     with pytest.raises(ValueError, match="speed"):
-        road.road_criterion("travel", CAR, "C", [10.0, 20.0])
-    f = jax.jit(road.road_criterion("tyre_load", CAR, "C", 20.0))
+        criteria.road_criterion("travel", CAR, "C", [10.0, 20.0])
+    f = jax.jit(criteria.road_criterion("tyre_load", CAR, "C", 20.0))
     _nan_then_finite(f(_batched(1, 0.5)), "road_criterion design")
-    g = jax.jit(lambda v: road.road_criterion("travel", CAR, "C", v)(CAR.design(2e6)))
+    g = jax.jit(lambda v: criteria.road_criterion("travel", CAR, "C", v)(CAR.design(2e6)))
     assert np.isnan(g(-1.0)) and np.isfinite(g(20.0))
 
 
 @pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf")])
 def test_wk_weighting(bad):
     with pytest.raises(ValueError, match=r"\bf\b"):
-        road.wk_weighting(bad)
+        criteria.wk_weighting(bad)
     _nan_then_finite(WK_JIT(jnp.array([bad, 6.3])), "wk_weighting")
 
 
 def test_wk_weighting_at_zero_is_zero():
-    assert float(road.wk_weighting(0.0)) == 0.0  # the band-limiting high-pass
+    assert float(criteria.wk_weighting(0.0)) == 0.0  # the band-limiting high-pass
 
 
 # ------------------------------------------------------------ studies: comfort optimum
@@ -361,20 +368,20 @@ def test_wk_weighting_at_zero_is_zero():
 
 def test_comfort_optimum_arguments():
     with pytest.raises(ValueError, match="speed"):
-        road.comfort_optimum(CAR, "C", [20.0, -1.0])
+        optimise.comfort_optimum(CAR, "C", [20.0, -1.0])
     with pytest.raises(ValueError, match="name"):
-        road.comfort_optimum(CAR, "C", [20.0], criterion="comfort")
+        optimise.comfort_optimum(CAR, "C", [20.0], criterion="comfort")
     for rng in [(1.0, 0.1), (0.0, 1.0), (1e-2, math.inf), (-1.0, 1.0)]:
         with pytest.raises(ValueError, match="eps4_range"):
-            road.comfort_optimum(CAR, "C", [20.0], eps4_range=rng)
+            optimise.comfort_optimum(CAR, "C", [20.0], eps4_range=rng)
     with pytest.raises(ValueError, match="n_grid"):
-        road.comfort_optimum(CAR, "C", [20.0], n_grid=2)
+        optimise.comfort_optimum(CAR, "C", [20.0], n_grid=2)
     with pytest.raises(ValueError, match="n_newton"):
-        road.comfort_optimum(CAR, "C", [20.0], n_newton=-1)
+        optimise.comfort_optimum(CAR, "C", [20.0], n_newton=-1)
 
 
 def test_comfort_optimum_under_jit_is_nan_for_a_bad_speed():
-    f = jax.jit(lambda v: road.comfort_optimum(CAR, "C", v, n_grid=9, n_newton=1))
+    f = jax.jit(lambda v: optimise.comfort_optimum(CAR, "C", v, n_grid=9, n_newton=1))
     o = f(jnp.array([-1.0, 20.0]))
     for field in ("eps4", "R_F", "value"):
         _nan_then_finite(getattr(o, field), f"comfort_optimum.{field}")
@@ -386,13 +393,13 @@ def test_comfort_optimum_under_jit_is_nan_for_a_bad_speed():
 
 def test_hardware_arguments():
     with pytest.raises(ValueError, match="eps2"):
-        jaxsusp.hardware(CAR, 0.9, 1.0)
+        jaxsusp.size_hardware(CAR, 0.9, 1.0)
     with pytest.raises(ValueError, match="eps2"):
-        jaxsusp.hardware(CAR, 1e3, 1.0)
+        jaxsusp.size_hardware(CAR, 1e3, 1.0)
     with pytest.raises(ValueError, match="eps4"):
-        jaxsusp.hardware(CAR, 2.0, 0.0)
+        jaxsusp.size_hardware(CAR, 2.0, 0.0)
     with pytest.raises(ValueError, match="eps4"):
-        jaxsusp.hardware(CAR, 2.0, float("nan"))
+        jaxsusp.size_hardware(CAR, 2.0, float("nan"))
 
 
 @pytest.mark.parametrize(
@@ -419,9 +426,9 @@ def test_orifice_conversions_under_jit_are_nan():
 
 
 @pytest.mark.xfail(
-    reason="hardware() is an eager NumPy sizing function (it raises ValueError, never traces)",
+    reason="size_hardware() is an eager NumPy sizing function (it raises ValueError, never traces)",
     strict=True,
 )
 def test_hardware_under_jit_is_nan():
-    hw = jax.jit(lambda e4: jaxsusp.hardware(CAR, 2.0, e4))(jnp.array([-1.0, 1.0]))
+    hw = jax.jit(lambda e4: jaxsusp.size_hardware(CAR, 2.0, e4))(jnp.array([-1.0, 1.0]))
     _nan_then_finite(hw.R_F, "hardware.R_F")

@@ -45,17 +45,17 @@ print("DONE")
 _STUDY = """
 import numpy as np
 import jaxsusp
-from jaxsusp import nonlinear, road
+from jaxsusp import criteria, nonlinear, optimise
 
 car = jaxsusp.QuarterCar.paper_table1()
 for eps2 in (1.5, 2.0, 2.5):
-    hw = jaxsusp.hardware(car, eps2, 0.3478)
+    hw = jaxsusp.size_hardware(car, eps2, 0.3478)
     c = car.with_reservoir(hw.V_20)
     fr = nonlinear.frequency_response(
         c, nonlinear.Orifice(hw.C), np.array([[1e-3], [5e-3]]), np.linspace(0.5, 8.0, 8)
     )
-    rr = road.random_road_response(c, hw.R_F, "C", 25.0)
-    co = road.comfort_optimum(c, "C", 25.0)
+    rr = criteria.road_response(c.design(hw.R_F), c, "C", 25.0)
+    co = optimise.comfort_optimum(c, "C", 25.0)
     assert np.all(np.isfinite(np.asarray(fr.z_s))), fr.z_s
     assert np.isfinite(float(rr.acc_wk_rms)) and np.isfinite(float(co.eps4))
 print("DONE")

@@ -1,27 +1,37 @@
-"""The public API is a contract: every name importable before the restructure still imports.
+"""The public API is a contract: each public name imports from its one canonical home.
 
-The lists are the public names of jaxsusp 0.1.0 (the flat layout). A name may be
-added; one that disappears fails here. New names of the subpackages are listed too.
+`PUBLIC` lists the names of 0.2.0 at their canonical paths (a name may be added; one
+that disappears fails here). The alias modules of 0.1.0 are gone (CHANGELOG,
+"Migration"); renamed names warn for one release (tests/test_package_deprecations.py).
 """
 
 import importlib
+import pkgutil
+import subprocess
+import sys
 
 import pytest
 
-PUBLIC_0_1_0 = {
+PUBLIC = {
     "jaxsusp": [
+        "AirSpring",
         "Alternatives",
         "ConventionalDesign",
         "ConventionalOptimum",
         "Design",
-        "Hardware",
+        "HardwareDesign",
+        "HardwareSizing",
+        "ImplausibleHardwareWarning",
+        "ImplausibleSpringWarning",
         "LimitFrequencies",
         "MinimaLine",
         "ParetoFront",
+        "PhysicalSweepResult",
         "QuarterCar",
         "RMS",
         "RideHandlingOptimum",
         "SquaredIntegrals",
+        "Status",
         "StepResponse",
         "SweepResult",
         "SweepSpec",
@@ -29,89 +39,151 @@ PUBLIC_0_1_0 = {
         "alternatives",
         "conductance",
         "conventional_optimum",
+        "criteria",
+        "design_hardware",
         "enable_compilation_cache",
-        "hardware",
-        "integrals",
         "limit_frequencies",
-        "linear",
         "load_spec",
         "load_sweep",
         "minima_line",
+        "model",
         "natural_frequencies",
         "nonlinear",
         "optimise",
         "optimum_locus",
         "orifice_resistance",
-        "params",
         "pareto_front",
         "parse_spec",
-        "plots",
+        "physical_designs",
         "ride_handling_optimum",
         "rms",
-        "road",
         "run_spec",
+        "size_hardware",
         "squared_integrals",
         "step_response",
         "sweep",
-        "sweeping",
         "transmissibility",
+        "views",
+    ],
+    "jaxsusp.model": [
+        "AirSpring",
+        "B_STAR",
+        "CRITERIA_NUMERATORS",
+        "ConventionalDesign",
+        "DatasheetFit",
+        "Design",
+        "HardwareSizing",
+        "ImplausibleHardwareWarning",
+        "ImplausibleSpringWarning",
+        "LimitFrequencies",
+        "LinearAirSpring",
+        "MAX_VOLUME_RATIO",
+        "QuarterCar",
+        "StepResponse",
+        "TabulatedAirSpring",
+        "Transmissibility",
+        "VOLUME_SLOPE_RANGE",
+        "conductance",
+        "limit_frequencies",
+        "natural_frequencies",
+        "orifice_resistance",
+        "physical_designs",
+        "poly_roots",
+        "reachable_loads",
+        "size_hardware",
+        "spring_force",
+        "static_height",
+        "step_response",
+        "transmissibility",
+        "volume_check",
+    ],
+    "jaxsusp.criteria": [
+        "CRITERIA",
+        "N0",
+        "RMS",
+        "ROAD_CLASSES",
+        "RoadResponse",
+        "SquaredIntegrals",
+        "WK_PARAMETERS",
+        "lyapunov_block",
+        "rms",
+        "road_criterion",
+        "road_psd",
+        "road_response",
+        "road_velocity_psd",
+        "squared_integrals",
+        "wk_weighting",
     ],
     "jaxsusp.nonlinear": [
         "B_STAR",
+        "Contacts",
         "FrequencyResponse",
         "Harmonic",
         "LinearFrequencyResponse",
         "Orifice",
+        "OrificeOptimum",
+        "RandomRoadResponse",
         "RoadFunction",
+        "SimulatedStep",
         "Simulation",
         "Step",
-        "StepResponse",
         "describing_resistance",
         "frequency_response",
         "harmonic",
         "iso6358_flow",
         "linear_frequency_response",
+        "optimum_orifice",
         "secant_resistance",
         "simulate",
+        "simulate_step",
         "step",
-        "step_response",
         "tangent_resistance",
-    ],
-    "jaxsusp.road": [
-        "CRITERIA",
-        "ComfortOptimum",
-        "N0",
-        "ROAD_CLASSES",
-        "RoadResponse",
-        "WK_PARAMETERS",
-        "comfort_optimum",
-        "lyapunov_block",
-        "random_road_response",
-        "road_criterion",
-        "road_psd",
-        "road_response",
-        "road_velocity_psd",
-        "wk_weighting",
     ],
     "jaxsusp.optimise": [
         "Alternatives",
         "CON_TOL",
         "CRITERIA",
+        "ComfortOptimum",
         "ConventionalOptimum",
         "GRAD_TOL",
+        "HardwareDesign",
         "MinimaLine",
         "ParetoFront",
         "RideHandlingOptimum",
         "alternatives",
+        "comfort_optimum",
         "conventional_optimum",
+        "design_hardware",
         "minima_line",
         "optimum_locus",
         "pareto_front",
+        "ride_eps4_limit",
         "ride_handling_optimum",
     ],
-    "jaxsusp.plots": [
+    "jaxsusp.studies.sweeps": [
+        "AXIS_KINDS",
+        "DEFAULT_CHUNK_SIZE",
+        "EPS",
+        "MODELS",
+        "NONLINEAR_CHUNK_SIZE",
+        "PhysicalSweepResult",
+        "ResponseSweepResult",
+        "SPEC_FORMAT",
+        "SweepResult",
+        "SweepRun",
+        "SweepSpec",
+        "load_spec",
+        "load_sweep",
+        "parse_spec",
+        "run_spec",
+        "spec_names",
+        "spec_path",
+        "sweep",
+    ],
+    "jaxsusp.views.plots": [
         "CRITERION_FIELD",
         "CRITERION_LABEL",
+        "DisplayFigure",
         "PHI_LABEL",
         "QUANTITY_LABEL",
         "STEP_LABEL",
@@ -127,152 +199,71 @@ PUBLIC_0_1_0 = {
         "time_responses",
         "transmissibility_panels",
     ],
-    "jaxsusp.sweeping": [
-        "DEFAULT_CHUNK_SIZE",
-        "EPS",
-        "SweepResult",
-        "SweepRun",
-        "SweepSpec",
-        "load_spec",
-        "load_sweep",
-        "parse_spec",
-        "run_spec",
-        "sweep",
-    ],
-    "jaxsusp.figures": [
+    "jaxsusp.views.figures": [
         "Claim",
+        "FIGURES",
         "FigureSpec",
         "HANDLING",
         "HANDLING_POINT1",
-        "R",
         "RIDE",
         "RIDE_POINT1",
-        "T",
+        "Studies",
         "claims_table",
         "figure_names",
         "make_figures",
         "paper_claims",
     ],
-    "jaxsusp.params": [
-        "B_STAR",
-        "ConventionalDesign",
-        "Design",
-        "Hardware",
-        "QuarterCar",
-        "conductance",
-        "hardware",
-        "orifice_resistance",
-    ],
-    "jaxsusp.linear": [
-        "CRITERIA_NUMERATORS",
-        "LimitFrequencies",
-        "StepResponse",
-        "Transmissibility",
-        "check_design",
-        "fields",
-        "is_valid",
-        "limit_frequencies",
-        "natural_frequencies",
-        "poly_roots",
-        "polyder",
-        "polynomials",
-        "polyval",
-        "sanitise",
-        "step_response",
-        "transmissibility",
-    ],
-    "jaxsusp.integrals": [
-        "RMS",
-        "SquaredIntegrals",
-        "rms",
-        "squared_integrals",
-    ],
+    "jaxsusp.views.explorer": ["Explorer", "add_parser", "app", "main", "serve"],
 }
 
-SUBPACKAGES = {
-    "jaxsusp.model": [
-        "QuarterCar",
-        "Design",
-        "ConventionalDesign",
-        "hardware",
-        "transmissibility",
-        "natural_frequencies",
-        "limit_frequencies",
-        "step_response",
-    ],
-    "jaxsusp.criteria": [
-        "rms",
-        "squared_integrals",
-        "road_psd",
-        "road_response",
-        "wk_weighting",
-        "lyapunov_block",
-    ],
-    "jaxsusp.studies": [
-        "comfort_optimum",
-        "minima_line",
-        "pareto_front",
-        "alternatives",
-        "sweep",
-        "run_spec",
-    ],
-    "jaxsusp.views.figures": ["make_figures", "figure_names", "claims_table"],
-    # Added in 0.2.0 (contracts from now on).
-    "jaxsusp": [
-        "AirSpring",
-        "physical_designs",
-        "ImplausibleHardwareWarning",
-        "ImplausibleSpringWarning",
-        "design_hardware",
-        "HardwareDesign",
-        "PhysicalSweepResult",
-    ],
-    "jaxsusp.nonlinear": [
-        "Contacts",
-        "OrificeOptimum",
-        "optimum_orifice",
-        "RandomRoadResponse",
-        "random_road_response",
-    ],
-}
+REMOVED_ALIASES = [
+    "jaxsusp.explorer",
+    "jaxsusp.figures",
+    "jaxsusp.integrals",
+    "jaxsusp.linear",
+    "jaxsusp.params",
+    "jaxsusp.plots",
+    "jaxsusp.road",
+    "jaxsusp.sweeping",
+]
 
 
-@pytest.mark.parametrize("module", sorted(PUBLIC_0_1_0))
-def test_every_0_1_0_name_still_imports(module):
+@pytest.mark.parametrize("module", sorted(PUBLIC))
+def test_every_public_name_imports_from_its_home(module):
     mod = importlib.import_module(module)
-    missing = [n for n in PUBLIC_0_1_0[module] if not hasattr(mod, n)]
+    missing = [n for n in PUBLIC[module] if not hasattr(mod, n)]
     assert not missing, f"{module} lost public names: {missing}"
 
 
-@pytest.mark.parametrize("module", sorted(SUBPACKAGES))
-def test_subpackages_re_export_their_names(module):
-    mod = importlib.import_module(module)
-    missing = [n for n in SUBPACKAGES[module] if not hasattr(mod, n)]
-    assert not missing, f"{module} does not export {missing}"
+def test_the_alias_modules_of_0_1_0_are_gone():
+    import jaxsusp
+
+    present = {m.name for m in pkgutil.iter_modules(jaxsusp.__path__, "jaxsusp.")}
+    assert not present & set(REMOVED_ALIASES)
+    assert {"jaxsusp.criteria", "jaxsusp.model", "jaxsusp.optimise"} <= present
 
 
 def test_top_level_names_are_the_subpackage_objects():
     import jaxsusp
-    from jaxsusp import criteria, model, studies
+    from jaxsusp import criteria, model, optimise
 
     assert jaxsusp.rms is criteria.rms
     assert jaxsusp.QuarterCar is model.QuarterCar
-    assert jaxsusp.road.comfort_optimum is studies.comfort_optimum
-    assert jaxsusp.minima_line is studies.minima_line
-    assert jaxsusp.optimise.pareto_front is studies.pareto_front
-    assert jaxsusp.sweeping.run_spec is studies.run_spec
+    assert jaxsusp.size_hardware is model.size_hardware
+    assert jaxsusp.minima_line is optimise.minima_line
+    assert jaxsusp.design_hardware is optimise.design_hardware
 
 
-def test_import_loads_neither_matplotlib_nor_panel():
-    # `import jaxsusp` stays light: the plotting and app modules load on first use.
-    import subprocess
-    import sys
-
+def test_import_loads_neither_matplotlib_nor_panel_nor_diffrax():
+    # `import jaxsusp` stays light: the views and the nonlinear model load on first use.
     code = (
         "import sys, jaxsusp\n"
-        "assert 'matplotlib' not in sys.modules and 'panel' not in sys.modules\n"
-        "assert jaxsusp.plots.criterion_vs_phi and 'matplotlib' in sys.modules\n"
-        "from jaxsusp import figures\n"
+        "heavy = ('matplotlib', 'panel', 'diffrax')\n"
+        "assert not [m for m in heavy if m in sys.modules], [m for m in heavy if m in sys.modules]\n"
+        "assert jaxsusp.views.plots.criterion_vs_phi and 'matplotlib' in sys.modules\n"
+        "assert 'panel' not in sys.modules\n"
+        "assert jaxsusp.nonlinear.simulate and 'diffrax' in sys.modules\n"
+        "from jaxsusp.views import figures\n"
         "assert figures.make_figures"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

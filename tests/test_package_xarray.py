@@ -20,8 +20,7 @@ import pytest
 
 import jaxsusp
 import jaxsusp.optimise as opt
-import jaxsusp.road as road
-from jaxsusp import _xarray
+from jaxsusp import _xarray, criteria, optimise
 from jaxsusp.nonlinear import Orifice, frequency_response, linear_frequency_response
 from jaxsusp.nonlinear._steady import _response
 from jaxsusp.optimise.hardware_design import design_hardware
@@ -135,7 +134,7 @@ def test_linear_response_dims_given_and_inferred(tmp_path):
 
 def test_road_response_comfort_optimum_hardware(tmp_path):
     R_F = np.array([4e6, 8e6, 1.6e7])
-    r = road.road_response(CAR.design(R_F), CAR, "B", 20.0)
+    r = criteria.road_response(CAR.design(R_F), CAR, "B", 20.0)
     ds = r.to_xarray(coords={"R_F": R_F, "speed": 20.0}, car=CAR, road_class="B")
     assert ds.acc_rms.dims == ("R_F",) and float(ds.speed) == 20.0
     assert ds.acc_wk_rms.attrs["units"] == "m/s^2" and ds.tyre_force_rms.attrs["units"] == "N"
@@ -146,7 +145,7 @@ def test_road_response_comfort_optimum_hardware(tmp_path):
     _check_described(ds)
     _round_trips(ds, tmp_path, "road")
 
-    o = road.comfort_optimum(CAR, "C", [10.0, 30.0], criterion="travel")
+    o = optimise.comfort_optimum(CAR, "C", [10.0, 30.0], criterion="travel")
     ds = o.to_xarray(coords={"speed": [10.0, 30.0]}, criterion="travel", road_class="C")
     assert ds.value.attrs["units"] == "m" and ds.eps4.dims == ("speed",)
     assert "unknown" in o.to_xarray().value.attrs["units"]
@@ -155,7 +154,7 @@ def test_road_response_comfort_optimum_hardware(tmp_path):
     _round_trips(ds, tmp_path, "comfort")
 
     eps2, eps4 = np.array([1.5, 2.0]), np.array([0.5, 1.0, 2.0])
-    hw = jaxsusp.hardware(CAR, eps2[:, None], eps4)
+    hw = jaxsusp.size_hardware(CAR, eps2[:, None], eps4)
     ds = hw.to_xarray(coords={"eps2": eps2[:, None], "eps4": eps4})
     assert ds.V_20.dims == ("eps2", "eps4") and ds.V_20.attrs["units"] == "m^3"
     _equal_fields(ds, hw._asdict())

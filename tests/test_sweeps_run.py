@@ -13,10 +13,10 @@ import pytest
 from tolerance import assert_close
 
 import jaxsusp
-from jaxsusp import sweeping
+from jaxsusp import load_spec, load_sweep, parse_spec, run_spec, sweep
+from jaxsusp.studies import sweeps
 from jaxsusp.studies.sweeps import spec_names, spec_path
 from jaxsusp.studies.sweeps._checkpoint import open_checkpoint
-from jaxsusp.sweeping import load_spec, load_sweep, parse_spec, run_spec, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,7 +39,7 @@ SMALL = {
 
 
 def _open_checkpoint(ckpt, spec, chunk_size, resume=False):
-    return open_checkpoint(Path(ckpt), spec, chunk_size, resume, sweeping.DEFAULT_CHUNK_SIZE)
+    return open_checkpoint(Path(ckpt), spec, chunk_size, resume, sweeps.DEFAULT_CHUNK_SIZE)
 
 
 def _no_temp_files(directory):
@@ -105,12 +105,12 @@ def test_save_load_round_trip(tmp_path):
     assert back.axes == r.axes and back.shape == r.shape
     for name in ("U", "Phi", "gamma"):
         assert np.array_equal(getattr(back, name), getattr(r, name))
-    for name in sweeping.EPS:
+    for name in sweeps.EPS:
         assert np.array_equal(back.coords[name], r.coords[name])
         assert back.coords[name].ndim == (1 if name in r.axes else 0)
     assert back.metadata == r.metadata
     with np.load(path, allow_pickle=False) as raw:
-        assert sorted(raw.files) == sorted([*sweeping.EPS, "U", "Phi", "gamma", "axes", "metadata"])
+        assert sorted(raw.files) == sorted([*sweeps.EPS, "U", "Phi", "gamma", "axes", "metadata"])
     _no_temp_files(tmp_path)
 
 
@@ -293,7 +293,7 @@ TWO_DEVICES = textwrap.dedent(
     import sys
     import jax
     import numpy as np
-    from jaxsusp.sweeping import sweep
+    from jaxsusp import sweep
     assert len(jax.devices()) == 2, jax.devices()
     r = sweep({"eps2": np.geomspace(1.05, 20.0, 13), "eps4": np.geomspace(0.02, 20.0, 11)},
               {"eps1": 0.15, "eps3": 0.2}, chunk_size=37, progress=False)

@@ -8,8 +8,8 @@ import pytest
 from matplotlib.figure import Figure
 
 import jaxsusp
-from jaxsusp import plots
-from jaxsusp.figures import figure_names
+from jaxsusp.views import plots
+from jaxsusp.views.figures import figure_names
 
 
 @pytest.fixture(scope="module")

@@ -44,6 +44,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _xarray
+from .._deprecate import deprecated_function
 from .._jit import lazy_jit
 from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
@@ -117,8 +118,8 @@ def road_psd(road_class: str, n):
 
     Examples
     --------
-    >>> import jaxsusp.road as road
-    >>> float(road.road_psd("C", 0.1))
+    >>> from jaxsusp import criteria
+    >>> float(criteria.road_psd("C", 0.1))
     0.000256
     """
     gd0 = _check_class(road_class)
@@ -153,8 +154,8 @@ def road_velocity_psd(road_class: str, speed):
 
     Examples
     --------
-    >>> import jaxsusp.road as road
-    >>> round(float(road.road_velocity_psd("B", 20.0)), 8)
+    >>> from jaxsusp import criteria
+    >>> round(float(criteria.road_velocity_psd("B", 20.0)), 8)
     0.00050532
     """
     gd0 = _check_class(road_class)
@@ -310,9 +311,10 @@ def road_response(design: Design, car: QuarterCar, road_class: str, speed) -> Ro
 
     Examples
     --------
-    >>> import jaxsusp, jaxsusp.road as road
+    >>> import jaxsusp
+    >>> from jaxsusp import criteria
     >>> car = jaxsusp.QuarterCar.paper_table1()
-    >>> r = road.road_response(car.design(8e6), car, "B", 20.0)
+    >>> r = criteria.road_response(car.design(8e6), car, "B", 20.0)
     >>> round(float(r.acc_wk_rms), 3)
     1.239
     """
@@ -323,26 +325,17 @@ def road_response(design: Design, car: QuarterCar, road_class: str, speed) -> Ro
     return restore(_road_response(design, car, g_v))
 
 
-def random_road_response(car: QuarterCar, R_F, road_class: str, speed) -> RoadResponse:
-    """`road_response` of the car itself with orifice resistance R_F (Pa/(kg/s)).
-
-    Uses `QuarterCar.design(R_F)`: the car's own m_u, k_t and reservoir.
-
-    Raises
-    ------
-    ValueError
-        as `road_response`, and for R_F not positive and finite.
-
-    Examples
-    --------
-    >>> import jaxsusp, jaxsusp.road as road
-    >>> car = jaxsusp.QuarterCar.paper_table1()
-    >>> r = road.random_road_response(car, 0.5e6, "C", 20.0)
-    >>> round(float(r.travel_rms) * 1e3, 2)
-    24.48
-    """
+def _random_road_response(car: QuarterCar, R_F, road_class: str, speed) -> RoadResponse:
     check_positive("R_F", R_F)
     return road_response(car.design(R_F), car, road_class, speed)
+
+
+random_road_response = deprecated_function(
+    _random_road_response,
+    "jaxsusp.criteria.random_road_response",
+    "jaxsusp.criteria.road_response",
+    " of the car's own design: road_response(car.design(R_F), car, road_class, speed)",
+)
 
 
 def _check_criterion(name) -> str:
@@ -368,9 +361,10 @@ def road_criterion(name: str, car: QuarterCar, road_class: str, speed):
 
     Examples
     --------
-    >>> import jaxsusp, jaxsusp.road as road
+    >>> import jaxsusp
+    >>> from jaxsusp import criteria
     >>> car = jaxsusp.QuarterCar.paper_table1()
-    >>> f = road.road_criterion("comfort_iso2631", car, "B", 20.0)
+    >>> f = criteria.road_criterion("comfort_iso2631", car, "B", 20.0)
     >>> round(float(f(car.design(8e6))), 3)
     1.239
     """

@@ -89,8 +89,8 @@ def wk_weighting(f):
 
     Examples
     --------
-    >>> import jaxsusp.road as road
-    >>> round(float(road.wk_weighting(6.3)), 3)
+    >>> from jaxsusp import criteria
+    >>> round(float(criteria.wk_weighting(6.3)), 3)
     1.054
     """
     check_interval("f (frequency, Hz)", f, 0.0, closed_lo=True, unit="Hz")

@@ -1,17 +1,19 @@
 """The linear model: the car and its air spring, the dimensionless design, hardware sizing,
 transfer functions, poles and step responses (docs/model.md §1-§5, §8)."""
 
+from .._deprecate import deprecated_attributes as _deprecated_attributes
 from .car import QuarterCar as QuarterCar
 from .design import ConventionalDesign as ConventionalDesign
 from .design import Design as Design
 from .hardware import B_STAR as B_STAR
 from .hardware import MAX_VOLUME_RATIO as MAX_VOLUME_RATIO
-from .hardware import Hardware as Hardware
+from .hardware import HardwareSizing as HardwareSizing
 from .hardware import ImplausibleHardwareWarning as ImplausibleHardwareWarning
 from .hardware import conductance as conductance
-from .hardware import hardware as hardware
+from .hardware import hardware as hardware  # deprecated: size_hardware
 from .hardware import orifice_resistance as orifice_resistance
 from .hardware import physical_designs as physical_designs
+from .hardware import size_hardware as size_hardware
 from .hardware import volume_check as volume_check
 from .loads import reachable_loads as reachable_loads
 from .loads import spring_force as spring_force
@@ -31,3 +33,7 @@ from .step import step_response as step_response
 from .transfer import CRITERIA_NUMERATORS as CRITERIA_NUMERATORS
 from .transfer import Transmissibility as Transmissibility
 from .transfer import transmissibility as transmissibility
+
+__getattr__ = _deprecated_attributes(
+    __name__, {"Hardware": (lambda: HardwareSizing, "jaxsusp.model.HardwareSizing")}
+)

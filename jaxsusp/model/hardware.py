@@ -18,15 +18,15 @@ B_STAR = 0.9526
 """The secant factor b* of paper eq. 21 that reproduces both of the paper's (C, R_F) pairs."""
 
 MAX_VOLUME_RATIO = 10.0
-"""Reservoir-to-spring volume ratio V_20 / V_1(h_0) above which `hardware` warns (implausible)."""
+"""Reservoir-to-spring volume ratio V_20 / V_1(h_0) above which `size_hardware` warns (implausible)."""
 
 
 class ImplausibleHardwareWarning(UserWarning):
     """A sized reservoir is larger than the stated multiple of the spring volume."""
 
 
-class Hardware(NamedTuple):
-    """Reservoir and orifice that realise a design on a given car (SI units)."""
+class HardwareSizing(NamedTuple):
+    """Reservoir and orifice that realise a design on a given car (SI units): `size_hardware`."""
 
     V_20: float | np.ndarray
     """Reservoir volume, m³."""
@@ -99,13 +99,14 @@ def _check_b_star(b_star):
         raise ValueError(f"b_star must lie in (0, 1); got {b_star!r}")
 
 
-def hardware(
+def size_hardware(
     car: QuarterCar,
     eps2,
     eps4,
+    *,
     b_star: float = B_STAR,
     max_volume_ratio: float = MAX_VOLUME_RATIO,
-) -> Hardware:
+) -> HardwareSizing:
     """Reservoir volume and orifice that give `car` the dimensionless eps2 and eps4.
 
     eps2 fixes k_v12 = k_s / eps2 - k_a and so V_20 = n P_0 v A_0 / k_v12 - V_10;
@@ -129,8 +130,8 @@ def hardware(
 
     Returns
     -------
-    Hardware
-        `Hardware(V_20 [m³], R_F [Pa/(kg/s)], C [m³/(s Pa)], volume_ratio, plausible)`,
+    HardwareSizing
+        `HardwareSizing(V_20 [m³], R_F [Pa/(kg/s)], C [m³/(s Pa)], volume_ratio, plausible)`,
         NumPy values.
 
     Warns
@@ -148,7 +149,7 @@ def hardware(
     --------
     >>> import jaxsusp
     >>> car = jaxsusp.QuarterCar.paper_table1()
-    >>> hw = jaxsusp.hardware(car, 2.10972, 4.68092)
+    >>> hw = jaxsusp.size_hardware(car, 2.10972, 4.68092)
     >>> round(float(hw.V_20), 4), round(float(hw.R_F) / 1e6, 3), round(float(hw.volume_ratio), 2)
     (0.012, 8.0, 4.11)
     """
@@ -169,7 +170,18 @@ def hardware(
     omega_s = math.sqrt(k_s / float(car.m_s))
     R_F = eps4 * float(car.k_v1) / (omega_s * C_2 * k_v12 * eps2)
     C = (1.0 - b_star) / (float(car.rho_ANR) * R_F)
-    return Hardware(V_20, R_F, C, *volume_check(V_20, car.V_10, max_volume_ratio))
+    return HardwareSizing(V_20, R_F, C, *volume_check(V_20, car.V_10, max_volume_ratio))
+
+
+def hardware(car, eps2, eps4, b_star=B_STAR, max_volume_ratio=MAX_VOLUME_RATIO):
+    """Deprecated: `size_hardware` (this name goes in the next release)."""
+    warnings.warn(
+        "jaxsusp.hardware is deprecated and will be removed in the next release; use "
+        "jaxsusp.size_hardware (it returns a HardwareSizing, the former Hardware).",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return size_hardware(car, eps2, eps4, b_star=b_star, max_volume_ratio=max_volume_ratio)
 
 
 def volume_check(V_20, V_10, max_volume_ratio: float = MAX_VOLUME_RATIO):

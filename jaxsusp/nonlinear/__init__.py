@@ -1,6 +1,6 @@
 """The nonlinear quarter car of docs/model.md §7, integrated with diffrax.
 
-ISO 6358 orifice (`orifice`), road profiles (`roads`), the vector field on
+ISO 6358 orifice (`orifice`), road profiles (`profiles`), the vector field on
 scaled states (`field`), time histories (`simulate`), linearisations
 (`linearised`), periodic steady states (`periodic`) and the orifice optimised
 through them (`optimum`). Every solve uses
@@ -9,6 +9,7 @@ through them (`optimum`). Every solve uses
 case) and ``ok``. One bad case never aborts a batch.
 """
 
+from .._deprecate import deprecated_attributes as _deprecated_attributes
 from ..model.hardware import B_STAR as B_STAR
 from ._steady import FrequencyResponse as FrequencyResponse
 from .contacts import Contacts as Contacts
@@ -29,10 +30,11 @@ from .profiles import harmonic as harmonic
 from .profiles import step as step
 from .random_road import RandomRoadResponse as RandomRoadResponse
 from .random_road import random_road_response as random_road_response
+from .simulate import SimulatedStep as SimulatedStep
 from .simulate import Simulation as Simulation
-from .simulate import StepResponse as StepResponse
 from .simulate import simulate as simulate
-from .simulate import step_response as step_response
+from .simulate import simulate_step as simulate_step
+from .simulate import step_response as step_response  # deprecated: simulate_step
 
 __all__ = [
     "B_STAR",
@@ -44,9 +46,9 @@ __all__ = [
     "OrificeOptimum",
     "RandomRoadResponse",
     "RoadFunction",
+    "SimulatedStep",
     "Simulation",
     "Step",
-    "StepResponse",
     "describing_resistance",
     "frequency_response",
     "harmonic",
@@ -56,7 +58,11 @@ __all__ = [
     "random_road_response",
     "secant_resistance",
     "simulate",
+    "simulate_step",
     "step",
-    "step_response",
     "tangent_resistance",
 ]
+
+__getattr__ = _deprecated_attributes(
+    __name__, {"StepResponse": (lambda: SimulatedStep, "jaxsusp.nonlinear.SimulatedStep")}
+)

@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._deprecate import deprecated_function
 from .._jit import batch_width, lazy_filter_jit, pad_batch, pad_repeating
 from .._validate import as_array, check_positive, is_traced
 from ..model.car import QuarterCar
@@ -236,8 +237,8 @@ def _padded_simulate(car, orifice, road, t1, ts, cfg):
     return restore(out, steps=n)
 
 
-class StepResponse(NamedTuple):
-    """Step-response histories of `step_response`, shape batch + (len(ts),)."""
+class SimulatedStep(NamedTuple):
+    """Step-response histories of `simulate_step`, shape batch + (len(ts),)."""
 
     ts: jax.Array
     """Save times, s."""
@@ -253,10 +254,11 @@ class StepResponse(NamedTuple):
     """Successful and physical, per case."""
 
 
-def step_response(
+def simulate_step(
     car: QuarterCar, orifice: Orifice, height, t1, ts=None, *, rise_time=0.0, **kwargs
-) -> StepResponse:
-    """Response to a road step of ``height`` (smoothed over ``rise_time``), batched.
+) -> SimulatedStep:
+    """Response of the nonlinear car to a road step of ``height`` (smoothed over
+    ``rise_time``), batched; the linear model's step response is `jaxsusp.step_response`.
 
     Parameters
     ----------
@@ -277,16 +279,21 @@ def step_response(
 
     Returns
     -------
-    StepResponse
+    SimulatedStep
 
     Examples
     --------
     >>> import jaxsusp, jax.numpy as jnp
-    >>> from jaxsusp.nonlinear import Orifice, step_response
-    >>> r = step_response(jaxsusp.QuarterCar(), Orifice(jnp.array([5e-9, 80e-9])), 0.01, 1.0,
+    >>> from jaxsusp.nonlinear import Orifice, simulate_step
+    >>> r = simulate_step(jaxsusp.QuarterCar(), Orifice(jnp.array([5e-9, 80e-9])), 0.01, 1.0,
     ...                   ts=jnp.linspace(0, 1, 41))
     >>> r.z_s.shape
     (2, 41)
     """
     sim = simulate(car, orifice, step(height, rise_time), t1, ts, **kwargs)
-    return StepResponse(sim.ts, sim.z_s, sim.acceleration, sim.tyre_force, sim.result, sim.ok)
+    return SimulatedStep(sim.ts, sim.z_s, sim.acceleration, sim.tyre_force, sim.result, sim.ok)
+
+
+step_response = deprecated_function(
+    simulate_step, "jaxsusp.nonlinear.step_response", "jaxsusp.nonlinear.simulate_step"
+)

@@ -1,7 +1,7 @@
-"""Optimisation of the air suspension in the (eps2, eps4) plane (docs/model.md §6, §8).
+"""Optimisation of the air suspension: the studies that use the optimisers (docs/model.md §6, §8-§11).
 
-Lines of minima (`minima_line`), Pareto fronts of a criterion against wheel travel
-(`pareto_front`), the paper's alternatives of an off-optimal design
+In the (eps2, eps4) plane: lines of minima (`minima_line`), Pareto fronts of a
+criterion against wheel travel (`pareto_front`), the paper's alternatives of an off-optimal design
 (`alternatives`), the ride-and-handling optimum and its locus over eps3
 (`ride_handling_optimum`, `optimum_locus`), the best conventional damper
 (`conventional_optimum`) and the closed-form ride optimum over all frequencies
@@ -20,6 +20,9 @@ and the optimality condition of a line of minima is stated in log eps4:
 (gamma), ``"travel"`` (Phi), or a callable ``f(design) -> scalar`` on one scalar
 `Design`, which must be JAX traceable and differentiable (twice for
 ``refine="optax"`` lines; e.g. a road-comfort criterion).
+
+On a car in SI units: the orifice that minimises a road criterion (`comfort_optimum`)
+and the reservoir and orifice for every load case of a car (`design_hardware`).
 """
 
 from ._common import CON_TOL as CON_TOL
@@ -27,11 +30,15 @@ from ._common import CRITERIA as CRITERIA
 from ._common import GRAD_TOL as GRAD_TOL
 from .alternatives import Alternatives as Alternatives
 from .alternatives import alternatives as alternatives
+from .comfort import ComfortOptimum as ComfortOptimum
+from .comfort import comfort_optimum as comfort_optimum
 from .conventional import ConventionalOptimum as ConventionalOptimum
 from .conventional import conventional_optimum as conventional_optimum
 from .crossing import RideHandlingOptimum as RideHandlingOptimum
 from .crossing import optimum_locus as optimum_locus
 from .crossing import ride_handling_optimum as ride_handling_optimum
+from .hardware_design import HardwareDesign as HardwareDesign
+from .hardware_design import design_hardware as design_hardware
 from .minima import MinimaLine as MinimaLine
 from .minima import minima_line as minima_line
 from .minima import ride_eps4_limit as ride_eps4_limit

@@ -115,9 +115,10 @@ def comfort_optimum(
 
     Examples
     --------
-    >>> import jaxsusp, jaxsusp.road as road
+    >>> import jaxsusp
+    >>> from jaxsusp import optimise
     >>> car = jaxsusp.QuarterCar.paper_table1()
-    >>> o = road.comfort_optimum(car, "C", [10.0, 30.0])
+    >>> o = optimise.comfort_optimum(car, "C", [10.0, 30.0])
     >>> bool(abs(o.eps4[0] - o.eps4[1]) < 1e-6 * o.eps4[0])
     True
     """

@@ -252,7 +252,7 @@ def ride_handling_optimum(
     >>> import jaxsusp, jaxsusp.optimise as opt
     >>> car = jaxsusp.QuarterCar.paper_table1()
     >>> o = opt.ride_handling_optimum(float(car.eps1), float(car.eps3))
-    >>> hw = jaxsusp.hardware(car, o.eps2, o.eps4)  # reservoir m³, orifice Pa/(kg/s)
+    >>> hw = jaxsusp.size_hardware(car, o.eps2, o.eps4)  # reservoir m³, orifice Pa/(kg/s)
     >>> bool(o.converged), round(float(o.eps2), 4), round(float(hw.V_20) * 1e3, 3)
     (True, 1.1108, 0.526)
     """

@@ -31,7 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._jit import LazyJit
-from ..criteria.road import ROAD_CLASSES, RoadResponse, random_road_response
+from ..criteria.road import ROAD_CLASSES, RoadResponse, road_response
 from ..model.car import QuarterCar
 from ..model.hardware import MAX_VOLUME_RATIO, orifice_resistance, volume_check
 from ._hardware_refine import around, least_violation, refine, refine_restarts
@@ -85,10 +85,11 @@ def _raw_kernel(car, loads, speed, log_lo, log_w, u, *, road_class, objective, l
 
 
 def _per_load(car, loads, R_F, road_class, speed, levelled):
-    """`random_road_response` of the car at each load (K,): fields shaped (K,)."""
+    """`road_response` of the car's own design at each load (K,): fields shaped (K,)."""
 
     def one(m_s):
-        return random_road_response(car.with_load(m_s, levelled=levelled), R_F, road_class, speed)
+        loaded = car.with_load(m_s, levelled=levelled)
+        return road_response(loaded.design(R_F), loaded, road_class, speed)
 
     return jax.vmap(one)(loads)
 
@@ -215,7 +216,7 @@ def design_hardware(
     """Reservoir volume V_20 and orifice conductance C for every load case of a car on a road.
 
     Minimises the worst case over the loads (or the ``weights``-weighted mean)
-    of the `RoadResponse` field ``objective`` of `random_road_response`, with
+    of the `RoadResponse` field ``objective`` of `road_response`, with
     ``travel_rms <= travel_limit`` and ``tyre_load_ratio <= tyre_load_limit`` in
     every load case, V_20 and C in their bounds (searched in log scale). A
     ``grid`` x ``grid`` search finds the region; Newton on the KKT conditions,

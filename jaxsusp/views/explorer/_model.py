@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ... import optimise
-from ...model import Design, QuarterCar, hardware, orifice_resistance
+from ...model import Design, QuarterCar, orifice_resistance, size_hardware
 from ...model.polynomials import check_design
 from . import _program
 from ._program import R as R
@@ -285,7 +285,7 @@ def physical(car_fields: Mapping[str, float], V_20: float, C: float) -> Physical
 def hardware_for(car: QuarterCar, design: Design) -> tuple[float, float] | None:
     """(V_20 in m³, C in m³/(s Pa)) that give ``car`` the design's eps2 and eps4, if reachable."""
     try:
-        hw = hardware(car, design.eps2, design.eps4)
+        hw = size_hardware(car, design.eps2, design.eps4)
     except ValueError:
         return None
     return float(hw.V_20), float(hw.C)
