@@ -163,7 +163,7 @@ def _cmd_figures(args) -> int:
 
 
 def _add_explore_parser(subparsers) -> argparse.ArgumentParser:
-    from .views.explore import add_parser
+    from .views.explorer import add_parser
 
     return add_parser(subparsers)
 

@@ -1,7 +1,7 @@
 """The design explorer in the browser (Panel on Bokeh): ``app()``, `serve`, and the CLI parser."""
 
-from .. import explore as _explore
-from ..explore import add_parser as add_parser
+from . import _cli as _explore
+from ._cli import add_parser as add_parser
 from . import _program
 
 if _explore.START_EARLY:  # `jaxsusp explore`: load or lower the program before Panel loads

@@ -2,7 +2,7 @@
 
 import sys
 
-from ..explore import main
+from ._cli import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -44,11 +44,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def _cmd_explore(args) -> int:
     global START_EARLY
-    from .. import enable_compilation_cache
+    from ... import enable_compilation_cache
 
     enable_compilation_cache()  # before the program starts: it is stored beside the cache
     START_EARLY = True
-    from .explorer import serve
+    from ._serve import serve
 
     serve(args.port, open_browser=not args.no_browser)
     return 0
