@@ -1,12 +1,35 @@
-"""The design explorer in the browser (Panel on Bokeh): ``app()``, `serve`, and the CLI parser."""
+"""The design explorer in the browser (Panel on Bokeh): ``app()``, `serve`, and the CLI parser.
 
-from . import _cli as _explore
+`add_parser` and `main` (the ``jaxsusp explore`` command) import neither Panel nor
+Bokeh, so that building the ``jaxsusp`` command line stays fast; `Explorer`, `app`
+and `serve` load them on first use. ``jaxsusp explore`` starts the explorer's
+compiled program before it loads Panel (see `main`), whatever was imported before.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 from ._cli import add_parser as add_parser
-from . import _program
+from ._cli import main as main
 
-if _explore.START_EARLY:  # `jaxsusp explore`: load or lower the program before Panel loads
-    _program.start()
+if TYPE_CHECKING:  # loaded on first use (Panel and Bokeh): see __getattr__
+    from ._app import Explorer as Explorer
+    from ._app import app as app
+    from ._serve import serve as serve
 
-from ._app import Explorer as Explorer  # noqa: E402
-from ._app import app as app  # noqa: E402
-from ._serve import serve as serve  # noqa: E402
+__all__ = ["Explorer", "add_parser", "app", "main", "serve"]
+
+_PANEL = {"Explorer": "._app", "app": "._app", "serve": "._serve"}
+
+
+def __getattr__(name):
+    if name in _PANEL:
+        import importlib
+
+        return getattr(importlib.import_module(_PANEL[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_PANEL))

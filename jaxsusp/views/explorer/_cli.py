@@ -1,18 +1,13 @@
 """The ``jaxsusp explore [--port N] [--no-browser]`` subcommand.
 
-Only its parser lives here, free of Panel and Bokeh, so that building the
-``jaxsusp`` command line stays fast; the app is imported when the command runs.
+Its parser is free of Panel and Bokeh, so that building the ``jaxsusp`` command
+line stays fast; the app is imported when the command runs.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-
-START_EARLY = False
-"""Set by the ``explore`` command just before it imports the app: the explorer package
-then starts its compiled program (``_program.start``) before it imports Panel, so that
-a first start, with nothing on disk, compiles while Panel loads and the server starts."""
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -43,11 +38,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _cmd_explore(args) -> int:
-    global START_EARLY
     from ... import enable_compilation_cache
+    from . import _program
 
     enable_compilation_cache()  # before the program starts: it is stored beside the cache
-    START_EARLY = True
+    # Load or lower the program before Panel loads: a first start, with nothing on disk,
+    # compiles while Panel loads and the server starts.
+    _program.start()
     from ._serve import serve
 
     serve(args.port, open_browser=not args.no_browser)
