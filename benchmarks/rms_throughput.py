@@ -41,6 +41,7 @@ import numpy as np  # noqa: E402
 
 import jaxsusp  # noqa: E402
 from jaxsusp.model import polynomials as P  # noqa: E402
+from jaxsusp.model.design import broadcast_design  # noqa: E402
 
 RMS = sys.modules["jaxsusp.criteria.rms"]
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -142,7 +143,7 @@ def main():
     k = args.numpy_rows
     t_np = times(lambda: trapezoid_rms(0.15, e2[:k], 0.2, e4[:k]), max(1, args.repeat // 3))
     rows["numpy"] = tuple(x * n / e2[:k].size for x in t_np)
-    q = jax.vmap(lambda d: P.polynomials(d)[0])(P._broadcast_design(design)[0])
+    q = jax.vmap(lambda d: P.polynomials(d)[0])(broadcast_design(design)[0])
     fallback = int(np.sum(~np.asarray(P.poly_roots_status(q)[1])))
     samples = [(0.15, 1.05, 0.2, 0.02), (0.15, 5.18, 0.2, 1.8)]
     samples += [(0.15, a, 0.2, b) for a in (1.05, 20.0) for b in (0.02, 20.0)]

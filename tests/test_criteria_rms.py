@@ -220,7 +220,7 @@ def _batch(rows):
 
 # Batches of _WIDE_BATCH designs or more take the wide layout (certified roots, real pairs).
 _WIDE_ROWS = np.concatenate(
-    [np.array(DESIGNS), _random_designs(jaxsusp.model.polynomials._WIDE_BATCH, seed=11)]
+    [np.array(DESIGNS), _random_designs(jaxsusp.model.polynomials.WIDE_BATCH, seed=11)]
 )
 _wide_integrals = lazy_jit()(sys.modules["jaxsusp.criteria.rms"]._integrals_wide)  # rms' options
 
@@ -268,7 +268,7 @@ def test_wide_batch_conventional_and_invalid_designs():
     numerator as long as Q) against the compact layout and the closed forms' quad
     reference, and an invalid design inside a wide batch gives NaN, never a number."""
     rms_mod = sys.modules["jaxsusp.criteria.rms"]
-    n = jaxsusp.model.polynomials._WIDE_BATCH
+    n = jaxsusp.model.polynomials.WIDE_BATCH
     xi = jnp.geomspace(0.02, 2.0, n)
     d = ConventionalDesign(jnp.full(n, 0.2), jnp.full(n, 0.3), xi)
     got = jaxsusp.rms(d, (0.0, 20.0))

@@ -18,8 +18,10 @@ from scipy.interpolate import CubicSpline
 
 import jaxsusp
 from jaxsusp import QuarterCar
+from jaxsusp.model import _roots  # the root finder's kernels, tested one by one
 from jaxsusp.model import polynomials as P
 from jaxsusp.model.car import FIELDS
+from jaxsusp.model.design import is_valid
 from jaxsusp.model.loads import reachable_loads
 from jaxsusp.model.spring import AirSpring
 
@@ -70,7 +72,7 @@ def test_polyval_and_polyder_against_numpy():
     np.testing.assert_allclose(P.polyder(jnp.asarray(c)), npp.polyder(c), rtol=1e-15)
     cc = RNG.normal(size=(3, 5))
     np.testing.assert_allclose(
-        P._horner(jnp.asarray(cc), jnp.asarray(np.tile(x, (3, 1)))),
+        _roots._horner(jnp.asarray(cc), jnp.asarray(np.tile(x, (3, 1)))),
         np.array([npp.polyval(x, ci) for ci in cc]),
         rtol=1e-13,
     )
@@ -91,7 +93,7 @@ def test_polynomials_of_both_designs_against_docs_model_4():
 def test_eig_roots_against_numpy(n):
     c = _from_roots(_random_roots(9, n)) * RNG.uniform(0.5, 3.0, (9, 1))
     ref = _np_roots(c)
-    z = P._eig_roots(jnp.asarray(c))
+    z = _roots._eig_roots(jnp.asarray(c))
     np.testing.assert_allclose(_match(z, ref), ref, rtol=1e-11, atol=0)
 
 
@@ -107,7 +109,7 @@ def test_other_degrees_take_the_eigenvalues_and_are_never_certified(n):
 def test_quadratic_roots_pairs_and_reals_without_cancellation():
     u = np.array([2.0, -3.0, 1e4, -1e4, 0.5, 3.0])
     v = np.array([5.0, 1.0, 1.0, 1.0, -2.0, 2.0])
-    z = np.stack(P._quadratic_roots(jnp.asarray(u), jnp.asarray(v)), axis=-1)
+    z = np.stack(_roots._quadratic_roots(jnp.asarray(u), jnp.asarray(v)), axis=-1)
     ref = np.array([np.roots([1.0, a, b]) for a, b in zip(u, v)])
     np.testing.assert_allclose(_match(z, ref), ref, rtol=1e-13)
     assert np.all(z[1:5].imag == 0)  # real roots are exactly real
@@ -115,7 +117,7 @@ def test_quadratic_roots_pairs_and_reals_without_cancellation():
 
 def test_squared_limits_against_numpy():
     c = np.array([[1.0, 5.0, 2.0], [3.0, 1e4, 1e-3], [0.2, 1.7, 1.1]])
-    lo, hi = P._squared_limits(*(jnp.asarray(c[:, k]) for k in range(3)))
+    lo, hi = _roots._squared_limits(*(jnp.asarray(c[:, k]) for k in range(3)))
     for i, (a, b, h) in enumerate(c):
         ref = np.sort(np.roots([h, -b, a]).real)
         np.testing.assert_allclose([lo[i], hi[i]], ref, rtol=1e-13)
@@ -127,18 +129,18 @@ def test_cubic_real_root_one_real_root_and_three():
     three = [(-1.0, -2.0, -3.0), (-0.1, -5.0, -20.0), (-0.02, -0.5, -0.6)]
     for x, b, c in one:  # (s - x)(s² + b s + c), b² < 4 c: the real root is x
         a = np.polynomial.polynomial.polymul([-x, 1.0], [c, b, 1.0])
-        got = P._cubic_real_root(*(jnp.asarray(a[k]) for k in (2, 1, 0)))
+        got = _roots._cubic_real_root(*(jnp.asarray(a[k]) for k in (2, 1, 0)))
         np.testing.assert_allclose(got, x, rtol=1e-13)
     for roots in three:  # three real roots: Newton from below reaches the lowest
         a = npp.polyfromroots(roots)
-        got = P._cubic_real_root(*(jnp.asarray(a[k]) for k in (2, 1, 0)))
+        got = _roots._cubic_real_root(*(jnp.asarray(a[k]) for k in (2, 1, 0)))
         np.testing.assert_allclose(got, min(roots), rtol=1e-12)
 
 
 def test_divide_is_polynomial_division():
     a = RNG.normal(size=6)  # descending
     u, v = 0.7, 2.3
-    b = [float(x) for x in P._divide(list(a), u, v)]
+    b = [float(x) for x in _roots._divide(list(a), u, v)]
     quo, rem = np.polydiv(a, [1.0, u, v])
     np.testing.assert_allclose(b[:4], quo, rtol=1e-13)
     r1, r0 = (list(rem) if len(rem) == 2 else [0.0, rem[0]])[-2:]
@@ -148,7 +150,7 @@ def test_divide_is_polynomial_division():
 def test_bairstow_finds_a_quadratic_factor():
     roots = np.array([-0.4 + 1.1j, -0.4 - 1.1j, -3.0 + 9.0j, -3.0 - 9.0j, -2.0])
     a = list(npp.polyfromroots(roots).real[::-1])
-    u, v, cubic = P._bairstow([jnp.asarray(x) for x in a], 6.3, 88.0, 8)
+    u, v, cubic = _roots._bairstow([jnp.asarray(x) for x in a], 6.3, 88.0, 8)
     np.testing.assert_allclose([u, v], [6.0, 90.0], rtol=1e-12)
     np.testing.assert_allclose(
         np.sort_complex(np.roots([float(x) for x in cubic])),
@@ -175,11 +177,11 @@ def test_factorisation_alone_gives_the_roots(kind):
     """The Bairstow factors before any certificate or fallback (which would hide them)."""
     if kind == "quintic":
         c = np.array([transfer_polys(*d)[0].coef for d in _box(40, 1)])
-        z = P._factor_quintic(jnp.asarray(c), P._ITERATIONS)
+        z = _roots._factor_quintic(jnp.asarray(c), _roots._ITERATIONS)
     else:
         designs = [(0.2, 0.3, 0.15), (1 / 3, 0.27, 0.05), (0.1, 0.9, 0.3), (0.15, 0.2, 0.6)]
         c = np.array([conventional_polys(*d)[0].coef for d in designs])
-        z = P._factor_quartic(jnp.asarray(c), P._ITERATIONS)
+        z = _roots._factor_quartic(jnp.asarray(c), _roots._ITERATIONS)
     z, ref = np.stack(z, axis=-1), _np_roots(c)
     rel = np.abs(_match(z, ref) - ref) / np.abs(ref.real)
     assert np.median(rel.max(axis=1)) < 1e-9 and np.mean(rel.max(axis=1) < 1e-6) > 0.9
@@ -189,14 +191,14 @@ def test_certificate_polishes_close_iterates_and_refuses_far_ones():
     c = np.array([transfer_polys(*d)[0].coef for d in _box(12, 2)])
     ref = _np_roots(c)
     close = ref * (1.0 + 1e-7 * RNG.normal(size=ref.shape))
-    z, ok = P._certify(jnp.asarray(c), jnp.asarray(close), P._TOL)
+    z, ok = _roots._certify(jnp.asarray(c), jnp.asarray(close), _roots._TOL)
     assert np.all(ok)  # Weierstrass converges quadratically: two steps from 1e-7 is exact
     np.testing.assert_allclose(_match(z, ref), ref, rtol=1e-12)
     far = ref * (1.0 + 0.2 * RNG.normal(size=ref.shape))
-    assert not np.any(P._certify(jnp.asarray(c), jnp.asarray(far), P._TOL)[1])
+    assert not np.any(_roots._certify(jnp.asarray(c), jnp.asarray(far), _roots._TOL)[1])
     nan = close.copy()
     nan[:, 0] = np.nan
-    assert not np.any(P._certify(jnp.asarray(c), jnp.asarray(nan), P._TOL)[1])
+    assert not np.any(_roots._certify(jnp.asarray(c), jnp.asarray(nan), _roots._TOL)[1])
 
 
 @pytest.mark.parametrize(
@@ -212,7 +214,9 @@ def test_fallback_replaces_exactly_the_uncertified_rows(b, n_bad):
     ok = np.ones(b, dtype=bool)
     ok[rng.choice(b, n_bad, replace=False)] = False
     junk = np.full((b, 5), 7.0 + 3.0j)
-    z = np.asarray(jax.jit(P._with_fallback)(jnp.asarray(c), jnp.asarray(junk), jnp.asarray(ok)))
+    z = np.asarray(
+        jax.jit(_roots._with_fallback)(jnp.asarray(c), jnp.asarray(junk), jnp.asarray(ok))
+    )
     np.testing.assert_array_equal(z[ok], junk[ok])
     if n_bad:
         ref = _np_roots(c[~ok])
@@ -249,10 +253,10 @@ def test_poly_roots_status_under_vmap_of_a_batch_and_its_jvp():
     ],
 )
 def test_is_valid_is_the_documented_open_box(design, valid):
-    assert bool(P.is_valid(jaxsusp.Design(*design))) is valid
+    assert bool(is_valid(jaxsusp.Design(*design))) is valid
     e1, _, e3, e4 = design
     conv_ok = valid or design[1] == 1.0
-    assert bool(P.is_valid(jaxsusp.ConventionalDesign(e1, e3, e4))) is conv_ok
+    assert bool(is_valid(jaxsusp.ConventionalDesign(e1, e3, e4))) is conv_ok
 
 
 # ---------------------------------------------------------------- limit frequencies

@@ -9,6 +9,7 @@ from tolerance import assert_close
 
 import jaxsusp
 from jaxsusp._jit import CPU_QUICK_COMPILE, LazyJit
+from jaxsusp.model import _roots  # the root finder's kernels, tested one by one
 from jaxsusp.model import polynomials as P
 
 EDGES = [
@@ -62,7 +63,7 @@ def _numpy_roots(c):
 @pytest.fixture(scope="module")
 def box():
     c = _q(_box(600, seed=3))
-    z, ok = jax.jit(P._roots_with_status)(jnp.asarray(c))
+    z, ok = jax.jit(_roots._roots_with_status)(jnp.asarray(c))
     return c, np.asarray(z), np.asarray(ok)
 
 
@@ -92,8 +93,8 @@ def test_real_poles_stay_real(box):
 def test_unconverged_is_flagged_and_falls_back(iterations):
     """Too few Bairstow steps: every design is flagged and gets the eigenvalue roots."""
     c = _q(_box(20, seed=4))
-    z, ok = P._roots_with_status(jnp.asarray(c), iterations=iterations)
-    z_eig, _ = P._roots_with_status(jnp.asarray(c), method="eig")
+    z, ok = _roots._roots_with_status(jnp.asarray(c), iterations=iterations)
+    z_eig, _ = _roots._roots_with_status(jnp.asarray(c), method="eig")
     assert not np.any(np.asarray(ok))
     np.testing.assert_array_equal(np.asarray(z), np.asarray(z_eig))
     ref = _numpy_roots(c)
@@ -112,10 +113,10 @@ def test_double_root_is_flagged():
 
 def test_fallback_in_large_batch():
     """A batch over _FALLBACK_SLOTS: a few bad rows (compacted) and all bad (whole batch)."""
-    good = _q(_box(P._FALLBACK_SLOTS + 100, seed=5))
+    good = _q(_box(_roots._FALLBACK_SLOTS + 100, seed=5))
     bad = np.tile(np.polynomial.polynomial.polyfromroots([-1, -1, -2, -3, -4]), (7, 1))
     c = np.concatenate([good[:300], bad, good[300:]])
-    f = jax.jit(P._roots_with_status, static_argnames="iterations")
+    f = jax.jit(_roots._roots_with_status, static_argnames="iterations")
     z, ok = f(jnp.asarray(c))
     ok = np.asarray(ok)
     assert not np.any(ok[300:307]) and ok.mean() > 0.98
@@ -148,7 +149,7 @@ def test_jvp_is_the_implicit_one():
     """d s / d eps4 from the roots against the eigenvalue path and central differences."""
 
     def roots(e4, method):
-        return P._poly_roots(P.polynomials(jaxsusp.Design(0.15, 3.0, 0.2, e4))[0], method, 6)
+        return P.traced_poly_roots(P.polynomials(jaxsusp.Design(0.15, 3.0, 0.2, e4))[0], method)
 
     ds = jax.jacfwd(lambda e4: roots(e4, "iterate").real)(1.3)
     ds_eig = jax.jacfwd(lambda e4: roots(e4, "eig").real)(1.3)

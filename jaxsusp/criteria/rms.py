@@ -16,7 +16,7 @@ This is exact for any finite range, and for r2 = inf when d = 0. The modal
 residues rho_k stay of order one even for lightly damped poles, so nothing large
 cancels; the only error is rounding in the roots.
 
-Two layouts compute the same sums. A batch of ``_WIDE_BATCH`` (4096) designs or more
+Two layouts compute the same sums. A batch of ``WIDE_BATCH`` (4096) designs or more
 takes the wide one (`_integrals_wide`): roots certified to 1e-10 abs(Re s_k) by
 `poly_roots`' Bairstow factorisation (companion-matrix eigenvalues only for the
 designs it cannot certify), then real arithmetic on one array per pole, which the
@@ -38,18 +38,8 @@ import jax.numpy as jnp
 from .._cache import first_call_notice
 from .._jit import lazy_jit
 from .._validate import check_range, is_traced
-from ..model.polynomials import (
-    _ITERATIONS,
-    _WIDE_BATCH,
-    _broadcast_design,
-    _poly_roots,
-    check_design,
-    padded_design,
-    polyder,
-    polynomials,
-    polyval,
-    sanitise,
-)
+from ..model.design import broadcast_design, check_design, padded_design, sanitise
+from ..model.polynomials import WIDE_BATCH, polyder, polynomials, polyval, traced_poly_roots
 
 
 class RMS(NamedTuple):
@@ -174,11 +164,11 @@ def _integrals_one(design, r1, r2, *, roots="auto"):
 
     Compact (complex arrays over the poles): small to trace and compile, for single
     designs, small batches and the optimisers (which vmap it). ``roots`` as in
-    `_roots_with_status`; ``"auto"`` takes eigenvalues for batches under
-    ``_WIDE_BATCH`` designs and the certified factorisation above.
+    `traced_poly_roots`; ``"auto"`` takes eigenvalues for batches under
+    ``WIDE_BATCH`` designs and the certified factorisation above.
     """
     ok, r1, r2, q, nums = _checked(design, r1, r2)
-    z = _poly_roots(q, roots, _ITERATIONS)
+    z = traced_poly_roots(q, roots)
     dq = polyval(polyder(q.astype(z.dtype)), z)
     big_l = jax.lax.complex(*_log_ratio_integrals(-z.real, z.imag, r1, r2))
     gram = -1.0 / (z[:, None] + jnp.conj(z)[None, :])
@@ -241,7 +231,7 @@ def _wide_form(rho, d, form, big_l, r1, r2):
 def _integrals_wide(design, r1, r2):
     """`_integrals_one` for a flat batch (fields (B,)) in the wide layout, certified roots."""
     ok, r1, r2, q, nums = _checked(design, r1, r2)  # q: (m + 1, B), coefficients first
-    z = _poly_roots(q.T, "iterate", _ITERATIONS).T
+    z = traced_poly_roots(q.T, "iterate").T
     z = (z.real, z.imag)
     powers = jnp.arange(1.0, q.shape[0])[:, None]
     dr, di = _horner_at(q[1:] * powers, z)
@@ -258,8 +248,8 @@ def _integrals_wide(design, r1, r2):
 
 @lazy_jit(static_argnames="roots")
 def _integrals(design, r1, r2, *, roots="auto"):
-    flat, shape = _broadcast_design(design)
-    if flat.eps1.shape[0] >= _WIDE_BATCH and roots in ("auto", "iterate"):
+    flat, shape = broadcast_design(design)
+    if flat.eps1.shape[0] >= WIDE_BATCH and roots in ("auto", "iterate"):
         out = _integrals_wide(flat, r1, r2)
     else:
         one = functools.partial(_integrals_one, roots=roots)

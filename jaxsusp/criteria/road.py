@@ -48,8 +48,7 @@ from .._deprecate import deprecated_function
 from .._jit import lazy_jit
 from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
-from ..model.design import Design
-from ..model.polynomials import check_design, padded_design, sanitise
+from ..model.design import Design, check_design, padded_design, sanitise
 from .lyapunov import lyapunov_block
 from .wk import _WK
 

@@ -28,7 +28,9 @@ _ITERATIONS = 6  # Bairstow steps for the wheel-hop factor (5 suffice over the b
 _TOL = 1e-10  # certified root error allowed, relative to abs(Re s_k), a resonance half-width
 _CUBIC_STEPS = 10  # Newton steps on the remaining cubic (overdamped starts are far)
 _FALLBACK_SLOTS = 512  # uncertified designs per batch handled by a compacted eigenvalue call
-_WIDE_BATCH = 4096  # "auto": smaller batches take the eigenvalues (less to compile, fast enough)
+WIDE_BATCH = 4096
+"""Batch size from which ``method="auto"`` (`traced_poly_roots`) takes the certified
+factorisation; smaller batches take the eigenvalues (less to compile, fast enough)."""
 
 
 def _horner(c, z):
@@ -224,7 +226,7 @@ def _batched(method, iterations):
         n = c.shape[-1] - 1
         use = method
         if method == "auto":  # decided on the whole batch, as vmap hands it here
-            use = "iterate" if c.shape[0] >= _WIDE_BATCH else "eig"
+            use = "iterate" if c.shape[0] >= WIDE_BATCH else "eig"
         if use == "eig" or n not in (4, 5):
             return _eig_roots(c), jnp.zeros(c.shape[:1], dtype=bool)
         factor = _factor_quintic if n == 5 else _factor_quartic
@@ -261,6 +263,44 @@ def _poly_roots_jvp(method, iterations, primals, tangents):
     z = _poly_roots(c, method, iterations)
     dp = _horner(polyder(c).astype(z.dtype), z)
     return z, -_horner(dc.astype(z.dtype), z) / dp
+
+
+def traced_poly_roots(c: jax.Array, method: str = "iterate") -> jax.Array:
+    """The roots of `poly_roots`, for a caller that traces them into its own program.
+
+    No program of its own is compiled: under a caller's `jax.jit`, `jax.vmap` or
+    `jax.grad` it traces into the caller's program, with the same implicit JVP.
+
+    Parameters
+    ----------
+    c
+        real coefficients, ascending powers, shape (..., n + 1).
+    method
+        ``"iterate"``: the certified Bairstow factorisation with the eigenvalue fallback
+        (as `poly_roots`); ``"eig"``: companion-matrix eigenvalues polished by Newton
+        steps; ``"auto"``: ``"iterate"`` for a batch (under `jax.vmap`) of `WIDE_BATCH`
+        polynomials or more, else ``"eig"``.
+
+    Returns
+    -------
+    jax.Array
+        complex roots, shape (..., n), in no particular order.
+
+    Raises
+    ------
+    ValueError
+        for an unknown method.
+
+    Examples
+    --------
+    >>> import jax, jax.numpy as jnp
+    >>> z = jax.jit(lambda c: traced_poly_roots(c, "eig"))(jnp.array([2.0, 3.0, 1.0]))
+    >>> sorted(round(float(x.real), 12) for x in z)
+    [-2.0, -1.0]
+    """
+    if method not in ("iterate", "eig", "auto"):
+        raise ValueError(f"method must be 'iterate', 'eig' or 'auto'; got {method!r}")
+    return _poly_roots(c, method, _ITERATIONS)
 
 
 def _iterate_roots(c):

@@ -9,14 +9,8 @@ import jax.numpy as jnp
 
 from .._jit import lazy_jit
 from .._validate import check_greater, check_positive
-from .polynomials import (
-    _broadcast_design,
-    check_design,
-    padded_design,
-    poly_roots,
-    polynomials,
-    sanitise,
-)
+from .design import broadcast_design, check_design, padded_design, sanitise
+from .polynomials import poly_roots, polynomials
 
 
 class LimitFrequencies(NamedTuple):
@@ -38,7 +32,7 @@ def _roots_one(design):
 
 @lazy_jit()
 def _natural_frequencies(design):
-    flat, shape = _broadcast_design(design)
+    flat, shape = broadcast_design(design)
     z = jax.vmap(_roots_one)(flat)
     return z.reshape(shape + z.shape[-1:])
 

@@ -9,16 +9,8 @@ import jax.numpy as jnp
 
 from .._jit import lazy_jit
 from .._validate import check_grid
-from .polynomials import (
-    _broadcast_design,
-    check_design,
-    padded_design,
-    poly_roots,
-    polyder,
-    polynomials,
-    polyval,
-    sanitise,
-)
+from .design import broadcast_design, check_design, padded_design, sanitise
+from .polynomials import poly_roots, polyder, polynomials, polyval
 
 
 class StepResponse(NamedTuple):
@@ -64,7 +56,7 @@ def _step_one(design, t):
 
 @lazy_jit()
 def _step_response(design, t):
-    flat, shape = _broadcast_design(design)
+    flat, shape = broadcast_design(design)
     out = jax.vmap(_step_one, in_axes=(0, None))(flat, t.reshape(-1))
     return jax.tree_util.tree_map(lambda x: x.reshape(shape + t.shape), out)
 

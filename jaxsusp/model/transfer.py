@@ -9,14 +9,8 @@ import jax.numpy as jnp
 
 from .._jit import lazy_jit
 from .._validate import check_grid
-from .polynomials import (
-    _broadcast_design,
-    check_design,
-    padded_design,
-    polynomials,
-    polyval,
-    sanitise,
-)
+from .design import broadcast_design, check_design, padded_design, sanitise
+from .polynomials import polynomials, polyval
 
 CRITERIA_NUMERATORS = ("u", "eta", "tau")
 """Numerators whose squared magnitude the RMS criteria U, Phi, gamma integrate."""
@@ -58,7 +52,7 @@ def _transmissibility_one(design, r):
 
 @lazy_jit()
 def _transmissibility(design, r):
-    flat, shape = _broadcast_design(design)
+    flat, shape = broadcast_design(design)
     out = jax.vmap(_transmissibility_one, in_axes=(0, None))(flat, r)
     return jax.tree_util.tree_map(lambda x: x.reshape(shape + r.shape), out)
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from ... import optimise
 from ...model import Design, QuarterCar, orifice_resistance, size_hardware
-from ...model.polynomials import check_design
+from ...model.design import check_design
 from . import _program
 from ._program import R as R
 from ._program import T as T
