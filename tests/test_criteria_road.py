@@ -286,14 +286,16 @@ def test_comfort_optimum_independent_of_speed_and_class():
 
 
 def test_one_field_of_the_optimiser_is_that_field_of_the_response():
-    # comfort_optimum evaluates only its criterion (`_field_one`, index an input of its
-    # program); each index is the RoadResponse field of that position.
-    from jaxsusp.criteria.road import RoadResponse, _field_one, _response_one
-
+    # comfort_optimum evaluates only its criterion (`traced_road_field`, index an input of
+    # its program); each index is the RoadResponse field of that position.
     d = jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, 0.7)
     g_v = float(criteria.road_velocity_psd("C", 20.0))
-    full = _response_one(d, CAR, g_v)
-    one = jax.jit(lambda k: _field_one(d, CAR, g_v, k))
-    for k, name in enumerate(RoadResponse._fields):
+    full = criteria.road_response(d, CAR, "C", 20.0)
+    one = jax.jit(lambda k: criteria.traced_road_field(d, CAR, g_v, k))
+    for k, name in enumerate(criteria.RoadResponse._fields):
         assert_close(one(k), getattr(full, name), rtol=1e-14, what=name)
-    assert np.isnan(float(_field_one(d, CAR, -1.0, 0)))  # a bad PSD gives NaN, as the response
+        assert criteria.criterion_field(_NAME_OF[name]) == name
+    assert np.isnan(float(criteria.traced_road_field(d, CAR, -1.0, 0)))  # a bad PSD: NaN
+
+
+_NAME_OF = {field: name for name, field in criteria.CRITERIA.items()}

@@ -162,13 +162,11 @@ def test_jvp_is_the_implicit_one():
 
 def test_second_derivatives_match_eig_path():
     """The optimisers' Newton steps need exact Hessians of the criteria through the roots."""
-    import sys
-
-    rms_mod = sys.modules["jaxsusp.criteria.rms"]
+    from jaxsusp.criteria import traced_squared_integrals
 
     def u2(x, roots):
         d = jaxsusp.Design(x[0], x[1], x[2], x[3])
-        return rms_mod._integrals_one(d, 0.0, 20.0, roots=roots).u2
+        return traced_squared_integrals(d, 0.0, 20.0, roots=roots).u2
 
     x = jnp.array([0.15, 3.0, 0.2, 1.3])
     # One program, not op by op, compiled as the optimisers' kernels are (CPU_QUICK_COMPILE).

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from test_nonlinear import ref_constants, ref_flow, ref_rhs
+from test_nonlinear_simulate import ref_constants, ref_flow, ref_rhs
 from tolerance import assert_close
 
 import jaxsusp

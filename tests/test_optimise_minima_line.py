@@ -11,10 +11,10 @@ import math
 import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
-from test_optimise_reference import squared_integral
+from test_optimise_pareto_alternatives import squared_integral
 from tolerance import assert_close
 
-from jaxsusp.criteria.rms import _integrals_one
+from jaxsusp.criteria import traced_squared_integrals
 from jaxsusp.optimise import (
     GRAD_TOL,
     minima_line,
@@ -68,7 +68,7 @@ def test_closed_form_against_scipy(eps1, eps3, eps2):
 
 def test_callable_criterion():
     def ride_u2(design):  # ∫ u², minimised by the same eps4 as U
-        return _integrals_one(design, 0.0, 20.0).u2
+        return traced_squared_integrals(design, 0.0, 20.0).u2
 
     eps2 = np.geomspace(1.05, 20.0, 10)
     line = minima_line(0.15, 0.2, eps2, ride_u2)

@@ -18,7 +18,7 @@ from scipy.optimize import minimize_scalar
 from tolerance import assert_close
 
 import jaxsusp
-from jaxsusp.criteria.rms import _integrals_one
+from jaxsusp.criteria import traced_squared_integrals
 from jaxsusp.optimise import (
     GRAD_TOL,
     alternatives,
@@ -282,7 +282,7 @@ def test_alternatives(design, criterion):
 @pytest.mark.slow
 def test_callable_criterion_and_locus():
     def ride(d):
-        return _integrals_one(d, 0.0, 20.0).u2
+        return traced_squared_integrals(d, 0.0, 20.0).u2
 
     line = minima_line(0.15, 0.2, EPS2, ride)
     ref = minima_line(0.15, 0.2, EPS2, "ride")

@@ -266,6 +266,71 @@ def _rms(design, r1, r2, *, roots="auto"):
     )
 
 
+def traced_rms(design, r1, r2, *, roots: str = "auto") -> RMS:
+    """`rms` for a caller that traces it into its own program (a sweep's chunk, say).
+
+    No eager check and no batch padding: ``design`` may be traced, with fields of any
+    broadcast shape B, and ``r1``, ``r2`` are the range's ends (scalars). An invalid
+    design or range gives NaN in every field, as `rms` under `jax.jit`.
+
+    Parameters
+    ----------
+    design
+        a `Design` or `ConventionalDesign`, fields of broadcast shape B.
+    r1, r2
+        the frequency range, dimensionless, ``0 <= r1 < r2 < inf``.
+    roots
+        as `jaxsusp.model.polynomials.traced_poly_roots`; a batch of
+        `jaxsusp.model.polynomials.WIDE_BATCH` designs or more takes the wide layout.
+
+    Returns
+    -------
+    RMS
+        each field of shape B.
+
+    Examples
+    --------
+    >>> import jax, jaxsusp
+    >>> f = jax.jit(lambda e4: traced_rms(jaxsusp.Design(0.15, 5.18, 0.2, e4), 0.0, 20.0).U)
+    >>> round(float(f(1.8)), 6)
+    2.384622
+    """
+    return _rms(design, r1, r2, roots=roots)
+
+
+def traced_squared_integrals(design, r1, r2, *, roots: str = "auto") -> SquaredIntegrals:
+    """The integrals of `squared_integrals` for ONE scalar design, for a caller's own trace.
+
+    The compact layout of the module doc, small to trace and compile: what an optimiser
+    vmaps over its candidates and differentiates. No eager check; an invalid design or
+    range gives NaN in every field.
+
+    Parameters
+    ----------
+    design
+        a `Design` or `ConventionalDesign` with scalar (possibly traced) fields.
+    r1, r2
+        the frequency range, dimensionless, ``0 <= r1 < r2`` (r2 may be inf where the
+        integral converges).
+    roots
+        as `jaxsusp.model.polynomials.traced_poly_roots`.
+
+    Returns
+    -------
+    SquaredIntegrals
+        scalar fields.
+
+    Examples
+    --------
+    >>> import jax, jaxsusp
+    >>> d = jaxsusp.ConventionalDesign(1 / 3, 0.27, 0.15)
+    >>> i = jax.jit(lambda r2: traced_squared_integrals(d, 0.0, r2))(float("inf"))
+    >>> round(float(i.u2), 9)
+    38.785094489
+    """
+    return _integrals_one(design, r1, r2, roots=roots)
+
+
 def _split_range(r_range, allow_inf=False):
     if not is_traced(r_range):
         r1, r2 = r_range

@@ -50,7 +50,7 @@ from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
 from ..model.design import Design, check_design, padded_design, sanitise
 from .lyapunov import lyapunov_block
-from .wk import _WK
+from .wk import WK
 
 N0 = 0.1
 """ISO 8608 reference spatial frequency n0, cycles/m."""
@@ -206,7 +206,7 @@ def _system(design, car, g_v):
     m_s = jnp.asarray(car.m_s, dtype=float)
     k_s = jnp.asarray(car.k_s, dtype=float)
     a_c, b_c, out, m_u = _car_state_space(design, m_s, k_s)
-    a_f, b_f, c_f, d_f = (jnp.asarray(x) for x in _WK)
+    a_f, b_f, c_f, d_f = (jnp.asarray(x) for x in WK)
     # Time in units of 1/omega_s keeps the Kronecker systems' entries O(1..100).
     omega_s = jnp.sqrt(k_s / m_s)
     w = 0.5 * g_v  # two-sided intensity of the white road velocity
@@ -231,9 +231,37 @@ def _covariance(design, car, g_v):
     return lyapunov_block(a11, a21, a22, q11), out, m_u, ok
 
 
-def _field_one(design, car, g_v, field_index):
-    """The `RoadResponse` field number ``field_index`` (may be traced) of `_response_one`,
-    computing that field only."""
+def traced_road_field(design, car, g_v, field_index):
+    """One `RoadResponse` field of one scalar design, for a caller that traces it into its
+    own program (an optimiser over eps4, say), computing that field only.
+
+    Parameters
+    ----------
+    design
+        a `Design` with scalar (possibly traced) fields.
+    car
+        the `QuarterCar` giving m_s, k_s and g.
+    g_v
+        the one-sided road velocity PSD, (m/s)²/Hz (`road_velocity_psd`), scalar.
+    field_index
+        the position of the field in ``RoadResponse._fields`` (may be traced, so that
+        every field shares one compiled program); `criterion_field` names the field
+        of a criterion.
+
+    Returns
+    -------
+    jax.Array
+        the field's value (SI units), scalar; NaN for an invalid design or PSD.
+
+    Examples
+    --------
+    >>> import jax, jaxsusp
+    >>> car = jaxsusp.QuarterCar.paper_table1()
+    >>> k = RoadResponse._fields.index("acc_wk_rms")
+    >>> g_v = road_velocity_psd("B", 20.0)
+    >>> round(float(jax.jit(traced_road_field)(car.design(8e6), car, g_v, k)), 3)
+    1.239
+    """
     p, out, m_u, ok = _covariance(design, car, g_v)
     rows = jnp.stack([out[k] for k in ("acc", "wk", "travel", "tyre", "tyre")])
     scale = jnp.stack([1.0, 1.0, 1.0, 1.0, 1.0 / ((car.m_s + m_u) * car.g)])
@@ -337,7 +365,19 @@ random_road_response = deprecated_function(
 )
 
 
-def _check_criterion(name) -> str:
+def criterion_field(name: str) -> str:
+    """The `RoadResponse` field of the road criterion ``name`` (`CRITERIA`).
+
+    Raises
+    ------
+    ValueError
+        for a name not in `CRITERIA` (the message lists them).
+
+    Examples
+    --------
+    >>> criterion_field("comfort_iso2631")
+    'acc_wk_rms'
+    """
     if name not in CRITERIA:
         allowed = ", ".join(repr(c) for c in CRITERIA)
         raise ValueError(f"name must be one of {allowed}; got {name!r}")
@@ -367,7 +407,7 @@ def road_criterion(name: str, car: QuarterCar, road_class: str, speed):
     >>> round(float(f(car.design(8e6))), 3)
     1.239
     """
-    field = _check_criterion(name)
+    field = criterion_field(name)
     g_v = road_velocity_psd(road_class, speed)
     if jnp.ndim(g_v) != 0:
         raise ValueError(f"speed must be a scalar for road_criterion; got shape {jnp.shape(g_v)}")

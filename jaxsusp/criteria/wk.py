@@ -63,7 +63,10 @@ def _wk_state_space():
     return sys
 
 
-_WK = _wk_state_space()
+WK = _wk_state_space()
+"""The ISO 2631-1 Wk weighting of `wk_weighting` as one 8-state realisation ``(A, B, C, D)``
+in SI time (rad/s), NumPy arrays of shapes (8, 8), (8,), (8,) and a scalar: the filter
+that `road_response` and the nonlinear random-road simulation run alongside the car."""
 
 
 def wk_weighting(f):
@@ -94,7 +97,7 @@ def wk_weighting(f):
     1.054
     """
     check_interval("f (frequency, Hz)", f, 0.0, closed_lo=True, unit="Hz")
-    a, b, c, d = (jnp.asarray(x) for x in _WK)
+    a, b, c, d = (jnp.asarray(x) for x in WK)
     f = jnp.asarray(f, dtype=float)
     ok = jnp.isfinite(f) & (f >= 0)
 

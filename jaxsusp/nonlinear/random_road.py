@@ -29,7 +29,7 @@ import numpy as np
 from .. import _xarray
 from .._validate import check_interval, check_positive
 from ..criteria.road import road_velocity_psd
-from ..criteria.wk import _WK
+from ..criteria.wk import WK as _WK
 from ..model.car import QuarterCar
 from ._sde import _grid, _solve_paths
 from .field import _physical, _scales, _vector_field

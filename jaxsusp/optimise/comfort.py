@@ -13,7 +13,9 @@ from .. import _xarray
 from .._cache import first_call_notice
 from .._jit import lazy_jit, pad_batch
 from .._validate import is_traced
-from ..criteria.road import RoadResponse, _check_criterion, _field_one, road_velocity_psd
+from ..criteria.road import RoadResponse, road_velocity_psd
+from ..criteria.road import criterion_field as _check_criterion
+from ..criteria.road import traced_road_field as _field_one
 from ..model.car import QuarterCar
 from ..model.design import Design
 
