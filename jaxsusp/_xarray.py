@@ -13,27 +13,33 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._units import UNITS as UNITS
 from ._xarray_base import EXTRA as EXTRA
-from ._xarray_base import UNITS as UNITS
 from ._xarray_base import _array, _plain, _split, dataset
 
-_CRITERION_UNITS = {
-    "comfort_iso2631": "m/s^2",
-    "acceleration": "m/s^2",
-    "travel": "m",
-    "tyre_force": "N",
-    "tyre_load": "1",
+_CRITERION_UNITS = {  # a road criterion's unit is that of its RoadResponse field
+    "comfort_iso2631": UNITS["acc_wk_rms"],
+    "acceleration": UNITS["acc_rms"],
+    "travel": UNITS["travel_rms"],
+    "tyre_force": UNITS["tyre_force_rms"],
+    "tyre_load": UNITS["tyre_load_ratio"],
 }
 
 _HARMONICS = {
-    "z_s": ("1", "sprung-mass first-harmonic amplitude over the road amplitude, |Z_s / Z|"),
-    "z_u": ("1", "wheel first-harmonic amplitude over the road amplitude, |Z_u / Z|"),
-    "travel": ("1", "suspension travel amplitude over the road amplitude, |(Z_s - Z_u) / Z|"),
-    "tyre_force": ("1", "dynamic tyre-force amplitude over k_t Z, |1 - Z_u / Z|"),
-    "phase_z_s": ("rad", "phase of Z_s / Z against z = Z sin(omega t)"),
-    "phase_z_u": ("rad", "phase of Z_u / Z"),
-    "phase_travel": ("rad", "phase of (Z_s - Z_u) / Z"),
-    "phase_tyre_force": ("rad", "phase of 1 - Z_u / Z"),
+    "z_s": (
+        UNITS["z_s"],
+        "sprung-mass first-harmonic amplitude over the road amplitude, |Z_s / Z|",
+    ),
+    "z_u": (UNITS["z_u"], "wheel first-harmonic amplitude over the road amplitude, |Z_u / Z|"),
+    "travel": (
+        UNITS["travel"],
+        "suspension travel amplitude over the road amplitude, |(Z_s - Z_u) / Z|",
+    ),
+    "tyre_force": (UNITS["tyre_force"], "dynamic tyre-force amplitude over k_t Z, |1 - Z_u / Z|"),
+    "phase_z_s": (UNITS["phase_z_s"], "phase of Z_s / Z against z = Z sin(omega t)"),
+    "phase_z_u": (UNITS["phase_z_u"], "phase of Z_u / Z"),
+    "phase_travel": (UNITS["phase_travel"], "phase of (Z_s - Z_u) / Z"),
+    "phase_tyre_force": (UNITS["phase_tyre_force"], "phase of 1 - Z_u / Z"),
 }
 _STEADY = {
     **_HARMONICS,
@@ -44,27 +50,30 @@ _STEADY = {
     "ok": ("1", "successful, physical and converged"),
 }
 _ROAD = {
-    "acc_rms": ("m/s^2", "RMS sprung-mass vertical acceleration"),
-    "acc_wk_rms": ("m/s^2", "RMS sprung-mass acceleration weighted by ISO 2631-1 Wk"),
-    "travel_rms": ("m", "RMS suspension travel z_s - z_u"),
-    "tyre_force_rms": ("N", "RMS dynamic tyre force k_t (z_r - z_u)"),
-    "tyre_load_ratio": ("1", "RMS tyre force over the static wheel load (m_s + m_u) g"),
+    "acc_rms": (UNITS["acc_rms"], "RMS sprung-mass vertical acceleration"),
+    "acc_wk_rms": (UNITS["acc_wk_rms"], "RMS sprung-mass acceleration weighted by ISO 2631-1 Wk"),
+    "travel_rms": (UNITS["travel_rms"], "RMS suspension travel z_s - z_u"),
+    "tyre_force_rms": (UNITS["tyre_force_rms"], "RMS dynamic tyre force k_t (z_r - z_u)"),
+    "tyre_load_ratio": (
+        UNITS["tyre_load_ratio"],
+        "RMS tyre force over the static wheel load (m_s + m_u) g",
+    ),
 }
 _HARDWARE = {
-    "V_20": ("m^3", "reservoir volume"),
-    "R_F": ("Pa/(kg/s)", "linear orifice resistance"),
-    "C": ("m^3/(s Pa)", "ISO 6358 sonic conductance"),
+    "V_20": (UNITS["V_20"], "reservoir volume"),
+    "R_F": (UNITS["R_F"], "linear orifice resistance"),
+    "C": (UNITS["C"], "ISO 6358 sonic conductance"),
     "volume_ratio": ("1", "reservoir-to-spring volume ratio V_20 / V_1(h_0)"),
     "plausible": ("1", "volume_ratio <= the stated max_volume_ratio"),
 }
 _RMS = {
-    "U": ("1", "ride criterion (RMS sprung-mass acceleration, dimensionless)"),
-    "Phi": ("1", "wheel-travel criterion (RMS suspension travel, dimensionless)"),
-    "gamma": ("1", "handling criterion (RMS tyre force, dimensionless)"),
+    "U": (UNITS["U"], "ride criterion (RMS sprung-mass acceleration, dimensionless)"),
+    "Phi": (UNITS["Phi"], "wheel-travel criterion (RMS suspension travel, dimensionless)"),
+    "gamma": (UNITS["gamma"], "handling criterion (RMS tyre force, dimensionless)"),
 }
 _LINE = {
-    "eps2": ("1", "stiffness ratio k_s / k_sv"),
-    "eps4": ("1", "dissipation factor of the minimiser"),
+    "eps2": (UNITS["eps2"], "stiffness ratio k_s / k_sv"),
+    "eps4": (UNITS["eps4"], "dissipation factor of the minimiser"),
     **_RMS,
     "value": ("1", "the criterion minimised"),
     "grad": ("1", "d criterion / d log eps4 at the minimiser"),
@@ -81,8 +90,8 @@ hardware_to_xarray = _plain("HardwareSizing", _HARDWARE)
 _comfort = _plain(
     "ComfortOptimum",
     {
-        "eps4": ("1", "optimal dissipation factor"),
-        "R_F": ("Pa/(kg/s)", "orifice resistance that gives eps4 on the car"),
+        "eps4": (UNITS["eps4"], "optimal dissipation factor"),
+        "R_F": (UNITS["R_F"], "orifice resistance that gives eps4 on the car"),
         "value": ("unknown", "the criterion at the optimum"),
         "interior": ("1", "the grid minimum lay inside eps4_range"),
     },
@@ -90,7 +99,7 @@ _comfort = _plain(
 conventional_optimum_to_xarray = _plain(
     "ConventionalOptimum",
     {
-        "xi": ("1", "damping ratio c / (2 sqrt(k m_s)) of the optimum"),
+        "xi": (UNITS["xi"], "damping ratio c / (2 sqrt(k m_s)) of the optimum"),
         **{k: v for k, v in _LINE.items() if k not in ("eps2", "eps4", "curvature")},
         "grad": ("1", "d criterion / d log xi at the optimum"),
         "on_bound": ("1", "the least value in xi_bounds lies on a bound"),

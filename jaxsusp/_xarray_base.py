@@ -8,23 +8,10 @@ from importlib import metadata
 
 import numpy as np
 
+from ._units import UNITS as UNITS  # the one units table: coordinates with a known name
+
 EXTRA = 'pip install "jaxsusp[distributed]"'
 """The install command that brings xarray (and zarr, dask)."""
-
-UNITS = {
-    "amplitude": "m",
-    "frequency": "Hz",
-    "speed": "m/s",
-    "R_F": "Pa/(kg/s)",
-    "C": "m^3/(s Pa)",
-    "V_20": "m^3",
-    "load": "kg",
-    "m_s": "kg",
-    "b": "1",
-    "level": "1",
-    **{f"eps{i}": "1" for i in range(1, 5)},
-}
-"""Units of the coordinates that have a known name (others are given as ``(values, units)``)."""
 
 
 def _xr():

@@ -7,29 +7,35 @@ import math
 import equinox as eqx
 import numpy as np
 
+from .._units import UNITS, display
 from .._validate import check_interval, is_traced
 from .design import Design
 from .loads import reachable_loads, static_height
 from .spring import AirSpring, LinearAirSpring
 
+
+def _u(name: str) -> str:
+    return display(UNITS[name])
+
+
 FIELDS = {
-    # name: (meaning, unit, lower bound, upper bound, lower bound included)
-    "P_A": ("atmospheric pressure", "Pa", 0.0, math.inf, False),
-    "g": ("gravitational acceleration", "m/s²", 0.0, math.inf, False),
-    "n": ("polytropic index, 1 = isothermal, 1.4 = adiabatic", "", 1.0, 2.0, True),
-    "R": ("specific gas constant of air", "J/(kg K)", 0.0, math.inf, False),
-    "T_0": ("gas temperature at rest", "K", 0.0, math.inf, False),
-    "rho_ANR": ("ISO 8778 reference air density", "kg/m³", 0.0, math.inf, False),
-    "T_ANR": ("ISO 8778 reference temperature", "K", 0.0, math.inf, False),
-    "h_0": ("static (trim) spring height", "m", 0.0, math.inf, False),
-    "A_0": ("effective area A_e(h_0) of the spring", "m²", 0.0, math.inf, False),
-    "alpha": ("dA_e/dh at h_0 (negative: area stiffness)", "m", -math.inf, math.inf, False),
-    "v": ("dV_1/dh at h_0", "m²", 0.0, math.inf, False),
-    "V_10": ("spring volume V_1(h_0)", "m³", 0.0, math.inf, False),
-    "V_20": ("reservoir volume", "m³", 0.0, math.inf, False),
-    "m_s": ("sprung mass", "kg", 0.0, math.inf, False),
-    "m_u": ("unsprung mass", "kg", 0.0, math.inf, False),
-    "k_t": ("tyre stiffness", "N/m", 0.0, math.inf, False),
+    # name: (meaning, unit (from jaxsusp._units), lower bound, upper bound, lower bound included)
+    "P_A": ("atmospheric pressure", _u("P_A"), 0.0, math.inf, False),
+    "g": ("gravitational acceleration", _u("g"), 0.0, math.inf, False),
+    "n": ("polytropic index, 1 = isothermal, 1.4 = adiabatic", _u("n"), 1.0, 2.0, True),
+    "R": ("specific gas constant of air", _u("R"), 0.0, math.inf, False),
+    "T_0": ("gas temperature at rest", _u("T_0"), 0.0, math.inf, False),
+    "rho_ANR": ("ISO 8778 reference air density", _u("rho_ANR"), 0.0, math.inf, False),
+    "T_ANR": ("ISO 8778 reference temperature", _u("T_ANR"), 0.0, math.inf, False),
+    "h_0": ("static (trim) spring height", _u("h_0"), 0.0, math.inf, False),
+    "A_0": ("effective area A_e(h_0) of the spring", _u("A_0"), 0.0, math.inf, False),
+    "alpha": ("dA_e/dh at h_0 (negative: area stiffness)", _u("alpha"), -math.inf, math.inf, False),
+    "v": ("dV_1/dh at h_0", _u("v"), 0.0, math.inf, False),
+    "V_10": ("spring volume V_1(h_0)", _u("V_10"), 0.0, math.inf, False),
+    "V_20": ("reservoir volume", _u("V_20"), 0.0, math.inf, False),
+    "m_s": ("sprung mass", _u("m_s"), 0.0, math.inf, False),
+    "m_u": ("unsprung mass", _u("m_u"), 0.0, math.inf, False),
+    "k_t": ("tyre stiffness", _u("k_t"), 0.0, math.inf, False),
 }
 """Every `QuarterCar` quantity: meaning, SI unit and allowed range (checked on construction).
 

@@ -20,23 +20,10 @@ from typing import Any
 
 import numpy as np
 
+from jaxsusp._units import UNITS  # the one units table
+
 from ._kinds import MODELS
 from .spec import SweepSpec
-
-UNITS = {
-    "C": "m^3/(s Pa)",
-    "R_F": "Pa/(kg/s)",
-    "V_20": "m^3",
-    "m_s": "kg",
-    "h_0": "m",
-    "amplitude": "m",
-    "frequency": "Hz",
-    "z_s": "1 (|Z_s|/Z)",
-    "z_u": "1 (|Z_u|/Z)",
-    "travel": "1 (|Z_s - Z_u|/Z)",
-    "tyre_force": "1 (|F_t|/(k_t Z))",
-}
-"""Units of the variables and outputs that have one (the others are dimensionless)."""
 
 
 class _Grid:
