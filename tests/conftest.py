@@ -8,13 +8,23 @@ other loads. Concurrent use is safe: JAX writes each entry once under a key of i
 and an entry read while another process writes it fails to load, with a warning, and is
 compiled again; it is never run half-read.
 
-Each test file is one xdist work unit, so its module fixtures and the programs its tests
-trace stay in one process. Files that call the same jitted programs with the same static
-arguments and shapes form one unit (`_FAMILIES`), and tests whose work happens in their own
-subprocesses or notebook kernels are units of their own (`_ALONE`). The units known to take
-longest start first (`_LONGEST_FIRST`), so that no worker is left with a long one at the
-end. ``python -m pytest -n 0`` runs the suite serially in collection order.
+Work units are derived from the layout, never from a list of file names (`_unit`):
+
+- a test file is one unit, so its module fixtures and the programs its tests trace stay
+  in one process; a file whose name extends another's (``test_optimise_hardware_design_
+  restarts.py`` extends ``test_optimise_hardware_design.py``) joins that file's unit, as it
+  calls the same programs;
+- the doctests of ``jaxsusp/<sub>/<mod>.py`` join ``tests/test_<sub>_<mod>.py`` where it
+  exists (the same programs; those holding host callbacks cannot be shared on disk);
+- a test marked ``alone`` (its work runs in subprocesses or notebook kernels of its own)
+  is a unit of its own, and an explicit ``xdist_group`` mark names its unit.
+
+The units that took longest in the last run (kept in pytest's cache) start first, so that
+no worker is left with a long one at the end; without a cache, collection order.
+``python -m pytest -n 0`` runs the suite serially in collection order.
 """
+
+import pathlib
 
 import jax
 import pytest
@@ -26,79 +36,69 @@ import jaxsusp  # noqa: E402  (after the float64 switch)
 # Compiled programs are shared across test files, xdist workers, subprocesses and notebook kernels.
 jaxsusp.enable_compilation_cache()
 
-# Files that compile the same programs: design_hardware with the same static setting
-# (road class, objective, levelled) and the same batch shapes in all three; simulate and
-# random_road below.
-_FAMILIES = {
-    "tests/test_optimise_hardware_design.py": "design_hardware",
-    "tests/test_optimise_hardware_design_restarts.py": "design_hardware",
-    "tests/test_optimise_hardware_design_unlevelled.py": "design_hardware",
-    # the doctests run the tests' simulation and random-road programs (these hold host
-    # callbacks, so the on-disk cache cannot share them between workers)
-    "tests/test_nonlinear_simulate.py": "simulate",
-    "tests/test_nonlinear_flow_and_inputs.py": "simulate",
-    "jaxsusp/nonlinear/simulate.py": "simulate",
-    "tests/test_nonlinear_random_road.py": "random_road",
-    "jaxsusp/nonlinear/random_road.py": "random_road",
-}
+_TESTS = pathlib.Path(__file__).resolve().parent
+_STEMS = sorted((p.stem for p in _TESTS.glob("test_*.py")), key=len)
+_DURATIONS = "jaxsusp/test_seconds"  # pytest cache key: seconds per test in the last run
 
-# Node-id prefixes of tests that are one work unit each (their work is in subprocesses
-# or kernels of their own, and they share nothing in-process with their neighbours).
-_ALONE = (
-    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots",
-    "tests/test_package_no_deadlock.py::test_",
-)
 
-# Work units by decreasing duration (an empty-cache run with `--durations=0 --junitxml`, summed
-# per unit); the rest follow in collection order.
-_LONGEST_FIRST = (
-    "tests/test_views_figures.py",
-    "tests/test_criteria_rms.py",
-    "simulate",
-    "design_hardware",
-    "tests/test_package_no_deadlock.py::test_new_users_study_loop_finishes",
-    "tests/test_sweeps_distributed.py",
-    "tests/test_nonlinear_cacheable.py",
-    "tests/test_package_input_errors.py",
-    "tests/test_package_first_call_notice.py",
-    "tests/test_nonlinear_optimum.py",
-    "tests/test_package_properties.py",
-    "random_road",
-    "tests/test_optimise_studies.py",
-    "tests/test_views_explorer_session.py",
-    "tests/test_model_roots.py",
-    "tests/test_nonlinear_contacts.py",
-    "tests/test_nonlinear_tabulated_spring.py",
-    "tests/test_criteria_road.py",
-    "tests/test_model_polynomials.py",
-    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[05_nonlinear_vs_linear]",
-    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[07_datasheet_to_hardware]",
-    "tests/test_views_explorer_browser.py",
-    "tests/test_sweeps_run.py",
-    "tests/test_package_no_deadlock.py::test_two_batched_solves_do_not_deadlock",
-    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[04_ride_and_handling]",
-    "tests/test_nonlinear_flow_and_inputs.py",
-    "tests/test_optimise_minima_line.py",
-    "tests/test_sweeps_si.py",
-    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[01_linear_model]",
-    "tests/test_package_notebooks.py::test_notebook_runs_and_shows_its_plots[02_ride_optimisation]",
-)
+def _file_unit(path: str) -> str:
+    """The unit of a test file or doctest module, from its path (see the module doc)."""
+    p = pathlib.PurePosixPath(path)
+    if p.parts[:1] == ("jaxsusp",) and len(p.parts) == 3:  # jaxsusp/<sub>/<mod>.py
+        stem = f"test_{p.parts[1]}_{p.stem}"
+        if stem not in _STEMS:
+            return path
+    elif p.parts[:1] == ("tests",):
+        stem = p.stem
+    else:
+        return path
+    base = next((s for s in _STEMS if stem == s or stem.startswith(s + "_")), stem)
+    return f"tests/{base}.py"
 
 
 def _unit(item) -> str:
-    """The xdist work unit of a collected test: its family, itself, or its file."""
-    path = item.nodeid.split("::")[0]
-    if path in _FAMILIES:
-        return _FAMILIES[path]
-    if item.nodeid.startswith(_ALONE):
+    """The xdist work unit of a collected test."""
+    group = item.get_closest_marker("xdist_group")
+    if group is not None:
+        return group.args[0] if group.args else group.kwargs["name"]
+    if item.get_closest_marker("alone") is not None:
         return item.nodeid
-    return path
+    return _file_unit(item.nodeid.split("::")[0])
+
+
+_SECONDS: dict[str, float] = {}  # this run: seconds per test (setup, call and teardown)
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "alone: a work unit of its own (its work runs in its own subprocesses)"
+    )
 
 
 def pytest_collection_modifyitems(config, items):
-    rank = {name: k for k, name in enumerate(_LONGEST_FIRST)}
+    units = {item.nodeid: _unit(item) for item in items}
     for item in items:
-        if not any(item.iter_markers("xdist_group")):  # an explicit group wins
-            item.add_marker(pytest.mark.xdist_group(_unit(item)))
-    if hasattr(config, "workerinput"):  # an xdist worker: the longest units first
-        items.sort(key=lambda item: rank.get(_unit(item), len(rank)))
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(units[item.nodeid]))
+    cache = getattr(config, "cache", None)
+    if hasattr(config, "workerinput") and cache is not None:  # an xdist worker
+        last = cache.get(_DURATIONS, {})
+        total: dict[str, float] = {}
+        for nodeid, unit in units.items():
+            total[unit] = total.get(unit, 0.0) + last.get(nodeid, 0.0)
+        items.sort(key=lambda item: -total[units[item.nodeid]])  # stable: ties keep order
+
+
+def pytest_runtest_logreport(report):
+    # In the controller (xdist forwards every worker's reports) or in a serial run.
+    _SECONDS[report.nodeid] = _SECONDS.get(report.nodeid, 0.0) + report.duration
+
+
+def pytest_sessionfinish(session, exitstatus):
+    config = session.config
+    cache = getattr(config, "cache", None)
+    if hasattr(config, "workerinput") or cache is None or not _SECONDS:
+        return
+    known = cache.get(_DURATIONS, {})
+    known.update(_SECONDS)  # a partial run keeps the other tests' last durations
+    cache.set(_DURATIONS, known)

@@ -11,12 +11,24 @@ the static equilibrium of §11 by `scipy.optimize.brentq`.
 from __future__ import annotations
 
 import numpy as np
+from constants import (  # the paper's Table 1, typed in once
+    A_0,
+    ALPHA,
+    B_STAR,
+    H_0,
+    K_T,
+    M_U,
+    P_A,
+    R_GAS,
+    RHO_ANR,
+    T_0,
+    V_10,
+    V_SLOPE,
+    G,
+    N,
+)
 from scipy.integrate import quad
 from scipy.optimize import brentq
-
-P_A, G, N, R_GAS, T_0 = 1e5, 9.81, 1.4, 287.05, 293.15
-H_0, A_0, ALPHA, V_SLOPE, V_10 = 0.165, 0.01667, -0.1138, 0.01686, 0.00292
-M_U, K_T, RHO_ANR, B_STAR = 50.0, 80000.0, 1.185, 0.9526
 
 
 def area(h):

@@ -1,4 +1,5 @@
-"""Tests written against the survivors of tools/mutation.py in jaxsusp/criteria.
+"""The exact RMS integrals' kernels (atan, atan2, the log-ratio integrals, squared integrals)
+and the block Lyapunov solve.
 
 References: numpy's arctan / arctan2 / complex log, scipy.integrate.quad, scipy.linalg
 (solve_continuous_lyapunov, eigenvalues); no jaxsusp code on the reference side.

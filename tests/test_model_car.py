@@ -2,6 +2,7 @@
 
 import warnings
 
+import constants as c
 import numpy as np
 import pytest
 from tolerance import assert_close
@@ -108,14 +109,14 @@ def test_physical_designs_match_cars_built_by_hand():
     d, xy = physical_designs(car, V_20=V, C=C, m_s=m)
     assert d.eps2.shape == (3, 2, 2) and xy["R_F"].shape == (3, 2, 2)
     for i, j, k in [(0, 0, 0), (1, 0, 0), (2, 1, 1)]:
-        P_0 = 1e5 + m[k] * 9.81 / 0.01667
-        k_v1 = 1.4 * P_0 * 0.01686 * 0.01667 / 0.00292
-        k_v12 = 1.4 * P_0 * 0.01686 * 0.01667 / (0.00292 + V[i])
-        k_s = k_v1 + 0.1138 * (P_0 - 1e5)
-        R_F = (1 - 0.9526) / (1.185 * C[j])
-        T = R_F * V[i] / (1.4 * 287.05 * 293.15) * k_v12 / k_v1
-        eps2 = k_s / (k_v12 + 0.1138 * (P_0 - 1e5))
-        expect = [50.0 / m[k], eps2, k_s / 80000.0, np.sqrt(k_s / m[k]) * T * eps2]
+        P_0 = c.P_A + m[k] * c.G / c.A_0
+        k_v1 = c.N * P_0 * c.V_SLOPE * c.A_0 / c.V_10
+        k_v12 = c.N * P_0 * c.V_SLOPE * c.A_0 / (c.V_10 + V[i])
+        k_s = k_v1 - c.ALPHA * (P_0 - c.P_A)
+        R_F = (1 - c.B_STAR) / (c.RHO_ANR * C[j])
+        T = R_F * V[i] / (c.N * c.R_GAS * c.T_0) * k_v12 / k_v1
+        eps2 = k_s / (k_v12 - c.ALPHA * (P_0 - c.P_A))
+        expect = [c.M_U / m[k], eps2, k_s / c.K_T, np.sqrt(k_s / m[k]) * T * eps2]
         assert_close(
             [d.eps1[i, j, k], d.eps2[i, j, k], d.eps3[i, j, k], d.eps4[i, j, k]], expect, rtol=1e-12
         )

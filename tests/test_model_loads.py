@@ -4,6 +4,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from constants import P_A, G
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 from tolerance import assert_close
@@ -14,7 +15,6 @@ from jaxsusp.model.spring import AirSpring
 H = np.linspace(0.10, 0.23, 30)  # m
 A_TAB = 0.0167 - 0.11 * (H - 0.165) + 0.8 * (H - 0.165) ** 2  # m²
 V_TAB = 0.0029 + 0.0169 * (H - 0.165) + 0.05 * (H - 0.165) ** 2  # m³
-P_A, G = 1e5, 9.81
 
 
 def reference_height(area, volume, h_0, m_ref, V_20, m_new, lo, hi):

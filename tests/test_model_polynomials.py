@@ -1,4 +1,5 @@
-"""Tests written against the survivors of tools/mutation.py in jaxsusp/model.
+"""The model's building blocks: polynomials and the root finder's kernels, validity of a design,
+limit frequencies, the car's fields and defaults, reachable loads and the spring laws.
 
 Every check is against an independent reference: numpy.roots / numpy.polynomial,
 scipy.linalg.eigh, scipy's CubicSpline, closed forms of docs/model.md, or the
@@ -12,6 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 import scipy.linalg
+from constants import M_S, P_A, TABLE1, V_20, G, N
 from numpy.polynomial import polynomial as npp
 from reference import conventional_polys, transfer_polys
 from scipy.interpolate import CubicSpline
@@ -296,17 +298,15 @@ def test_polytropic_index_is_the_closed_interval_one_to_two():
 
 def test_car_defaults_are_table1_and_repr_shows_scalars_and_shapes():
     car = QuarterCar()
-    assert (car.P_A, car.g, car.n, car.R, car.T_0) == (1.0e5, 9.81, 1.4, 287.05, 293.15)
-    assert (car.rho_ANR, car.T_ANR, car.h_0) == (1.185, 293.15, 0.165)
-    assert (car.V_20, car.m_s, car.m_u, car.k_t) == (0.012, 285.0, 50.0, 80000.0)
+    assert {k: float(getattr(car, k)) for k in TABLE1} == TABLE1
     assert "m_s=285," in repr(car) and "P_A=100000," in repr(car)
     assert "spring=" not in repr(car)  # the linear laws are shown as fields
     batch = QuarterCar(m_s=jnp.array([250.0, 300.0]))
     assert "m_s=array(shape=(2,))" in repr(batch) and "m_u=50," in repr(batch)
     # Derived quantities from docs/model.md §2 by hand.
-    P_0 = 1.0e5 + 285.0 * 9.81 / float(car.A_0)
+    P_0 = P_A + M_S * G / float(car.A_0)
     np.testing.assert_allclose(car.P_0, P_0, rtol=1e-15)
-    k_v12 = 1.4 * P_0 * float(car.v * car.A_0) / float(car.V_10 + 0.012)
+    k_v12 = N * P_0 * float(car.v * car.A_0) / float(car.V_10 + V_20)
     np.testing.assert_allclose(car.k_v12, k_v12, rtol=1e-14)
 
 

@@ -7,6 +7,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from constants import TABLE1
 from tolerance import assert_close
 
 from jaxsusp import QuarterCar
@@ -18,7 +19,7 @@ from jaxsusp.model.spring import (
 )
 
 H = np.linspace(0.10, 0.23, 30)  # m
-LAW = dict(h_0=0.165, A_0=0.01667, alpha=-0.1138, V_10=0.00292, v=0.01686)
+LAW = {k: TABLE1[k] for k in ("h_0", "A_0", "alpha", "V_10", "v")}
 
 
 def linear_area(h):

@@ -16,6 +16,9 @@ from jaxsusp import nonlinear as nl
 CAR = jaxsusp.QuarterCar()
 
 
+# The simulation programs of tests/test_nonlinear_simulate.py (host callbacks: not shared on disk).
+pytestmark = pytest.mark.xdist_group("tests/test_nonlinear_simulate.py")
+
 # ----------------------------------------------------------------- flow and linearisations
 
 

@@ -4,6 +4,7 @@ import diffrax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from constants import TABLE1
 from scipy.integrate import solve_ivp
 from tolerance import assert_close
 
@@ -22,27 +23,10 @@ _N_SAVE = 61
 
 
 def ref_constants():
-    P_A, g, n, R, T_0 = 1.0e5, 9.81, 1.4, 287.05, 293.15
-    m_s, m_u, A_0 = 285.0, 50.0, 0.01667
-    return dict(
-        P_A=P_A,
-        g=g,
-        n=n,
-        R=R,
-        T_0=T_0,
-        rho=1.185,
-        T_ANR=293.15,
-        h_0=0.165,
-        A_0=A_0,
-        alpha=-0.1138,
-        v=0.01686,
-        V_10=0.00292,
-        V_20=0.012,
-        m_s=m_s,
-        m_u=m_u,
-        k_t=80000.0,
-        P_0=P_A + m_s * g / A_0,
-    )
+    """Table 1 (tests/constants.py) under the reference's names, and the rest pressure P_0."""
+    c = dict(TABLE1)
+    c["rho"] = c.pop("rho_ANR")
+    return dict(c, P_0=c["P_A"] + c["m_s"] * c["g"] / c["A_0"])
 
 
 def ref_flow(P_1, P_2, C, b, a, k):

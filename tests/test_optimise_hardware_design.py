@@ -2,6 +2,7 @@
 
 import time
 
+import constants as c
 import numpy as np
 import pytest
 from hardware_reference import log_neighbours
@@ -19,14 +20,14 @@ ROAD = ("C", 20.0)
 
 def phasors(m_s, V_20, C, f):
     """Sprung and unsprung displacement per unit road displacement, written from docs/model.md §2-§4."""
-    P_A, g, n, R, T_0 = 1e5, 9.81, 1.4, 287.05, 293.15
-    A_0, alpha, v, V_10, m_u, k_t = 0.01667, -0.1138, 0.01686, 0.00292, 50.0, 80000.0
+    P_A, g, n, R, T_0 = c.P_A, c.G, c.N, c.R_GAS, c.T_0
+    A_0, alpha, v, V_10, m_u, k_t = c.A_0, c.ALPHA, c.V_SLOPE, c.V_10, c.M_U, c.K_T
     P_0 = P_A + m_s * g / A_0
     k_v1 = n * P_0 * v * A_0 / V_10
     k_v12 = n * P_0 * v * A_0 / (V_10 + V_20)
     k_a = -alpha * (P_0 - P_A)
     C_2 = V_20 / (n * R * T_0)
-    R_F = (1 - 0.9526) / (1.185 * C)
+    R_F = (1 - c.B_STAR) / (c.RHO_ANR * C)
     T = R_F * C_2 * k_v12 / k_v1
     s = 2j * np.pi * f
     K = k_a + k_v12 * (1 + s * R_F * C_2) / (1 + s * T)
@@ -97,8 +98,8 @@ def test_optimum_is_feasible_and_no_feasible_neighbour_is_better(optimum):
 def test_result_reports_hardware_and_constraints(optimum):
     TRAVEL, d = optimum
     assert d.responses.travel_rms.shape == (2,)
-    assert_close(d.R_F, (1 - 0.9526) / (1.185 * d.C), rtol=1e-14, what="R_F of C")
-    assert_close(d.volume_ratio, d.V_20 / 0.00292, rtol=1e-14)
+    assert_close(d.R_F, (1 - c.B_STAR) / (c.RHO_ANR * d.C), rtol=1e-14, what="R_F of C")
+    assert_close(d.volume_ratio, d.V_20 / c.V_10, rtol=1e-14)
     assert d.on_bound == ("V_20 upper",) and set(d.on_bound) <= set(d.active)
     assert any(a.startswith("travel_rms") for a in d.active) == (TRAVEL < 0.015), d.active
     for name in d.active:

@@ -11,6 +11,7 @@ import re
 
 import numpy as np
 import pytest
+from constants import B_STAR, P_A, R_GAS, RHO_ANR, T_0, TABLE1, G, N
 from hardware_reference import _integral, log_neighbours, phasors, road_rms, unlevelled_trim
 from tolerance import assert_close
 
@@ -18,8 +19,6 @@ import jaxsusp
 from jaxsusp import QuarterCar
 from jaxsusp.model.spring import AirSpring
 from jaxsusp.optimise.hardware_design import design_hardware
-
-P_A, G, N, R_GAS, T_0, RHO_ANR, B_STAR = 1e5, 9.81, 1.4, 287.05, 293.15, 1.185, 0.9526
 
 
 def wk(f):
@@ -94,7 +93,8 @@ def datasheet():
 
 def test_the_references_agree_with_the_standard_and_the_table1_reference():
     assert_close(abs(wk(6.3)), 1.054, rtol=2e-3, what="|Wk| at 6.3 Hz (ISO 2631-1 table)")
-    table1 = dict(A=0.01667, alpha=-0.1138, V=0.00292, v=0.01686, m_u=50.0, k_t=80000.0)
+    table1 = {k: TABLE1[j] for k, j in dict(A="A_0", alpha="alpha", V="V_10", v="v").items()}
+    table1.update(m_u=TABLE1["m_u"], k_t=TABLE1["k_t"])
     for f in (0.7, 3.0, 40.0):
         mine = general_phasors(table1, 350.0, 8e-3, 2e-8, f)
         ref = phasors(350.0, 8e-3, 2e-8, f, (0.165, P_A + 350.0 * G / 0.01667))

@@ -14,7 +14,11 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
+
+pytestmark = pytest.mark.alone  # each test's work runs in subprocesses of its own
 
 _WATCHDOG = """
 import faulthandler, sys

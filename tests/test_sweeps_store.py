@@ -1,6 +1,6 @@
-"""Tests written against the survivors of tools/mutation.py in the sweep store.
+"""The sweep store: its file contract and its failure modes.
 
-The store's failure modes and its file contract: atomic writes (mode from the umask,
+Atomic writes (mode from the umask,
 nothing left behind on failure, the old file kept), output paths checked before any
 work, and a round trip read back with numpy alone.
 """

@@ -44,6 +44,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
+
+def _store(root: Path) -> Path:
+    """The sweep store module, wherever the layout puts it (jaxsusp/**/sweeps/store.py)."""
+    return next(iter(sorted(root.glob("jaxsusp/**/sweeps/store.py"))))
+
+
+_STORE = str(_store(ROOT).relative_to(ROOT))
+
 # The fast test subset per source file (first matching prefix wins); -x stops at the
 # first failure, so the files that kill most mutants fastest come first. Files that do
 # not exist in the snapshot are dropped (so a run on an older snapshot measures the suite
@@ -115,7 +123,7 @@ SUBSETS = [
     # test_chunking_does_not_change_a_bit fails on the unmutated tree (the root finder's
     # fallback batch depends on the chunk): deselected until model/polynomials.py is fixed.
     (
-        "jaxsusp/studies/sweeps/store.py",
+        _STORE,
         [
             _MS,
             "tests/test_sweeps_run.py",
@@ -124,7 +132,6 @@ SUBSETS = [
             "--deselect=tests/test_sweeps_run.py::test_chunking_does_not_change_a_bit",
         ],
     ),
-    ("jaxsusp/sweeping.py", ["tests/test_sweeps_run.py"]),
     ("jaxsusp/model/", [_MM, *_MODEL]),
 ]
 
@@ -177,7 +184,7 @@ QUICK = [
     ("jaxsusp/model/hardware.py", [_MM, *_CAR, _C]),
     ("jaxsusp/model/", _POLY),
     (
-        "jaxsusp/studies/sweeps/store.py",
+        _STORE,
         [_MS, "tests/test_sweeps_files.py"]
         + _ids(
             "tests/test_sweeps_run.py",
@@ -399,8 +406,7 @@ def target_files(root: Path, only: list[str] | None) -> list[str]:
         for p in (root / d).glob("*.py")
         if p.name != "__init__.py"
     )
-    store = "jaxsusp/studies/sweeps/store.py"
-    files.append(store if (root / store).exists() else "jaxsusp/sweeping.py")
+    files.append(str(_store(root).relative_to(root)))
     return files
 
 
