@@ -76,7 +76,8 @@ nav:
       - jaxsusp.model: api-model.md
       - jaxsusp.criteria: api-criteria.md
       - jaxsusp.nonlinear: api-nonlinear.md
-      - jaxsusp.studies: api-studies.md
+      - jaxsusp.optimise: api-optimise.md
+      - jaxsusp.studies.sweeps: api-sweeps.md
       - jaxsusp.views: api-views.md
       - jaxsusp.cli: api-cli.md
   - Changelog: changelog.md

@@ -34,6 +34,39 @@ from .transfer import CRITERIA_NUMERATORS as CRITERIA_NUMERATORS
 from .transfer import Transmissibility as Transmissibility
 from .transfer import transmissibility as transmissibility
 
+__all__ = [
+    "AirSpring",
+    "B_STAR",
+    "CRITERIA_NUMERATORS",
+    "ConventionalDesign",
+    "DatasheetFit",
+    "Design",
+    "HardwareSizing",
+    "ImplausibleHardwareWarning",
+    "ImplausibleSpringWarning",
+    "LimitFrequencies",
+    "LinearAirSpring",
+    "MAX_VOLUME_RATIO",
+    "QuarterCar",
+    "StepResponse",
+    "TabulatedAirSpring",
+    "Transmissibility",
+    "VOLUME_SLOPE_RANGE",
+    "conductance",
+    "limit_frequencies",
+    "natural_frequencies",
+    "orifice_resistance",
+    "physical_designs",
+    "poly_roots",
+    "reachable_loads",
+    "size_hardware",
+    "spring_force",
+    "static_height",
+    "step_response",
+    "transmissibility",
+    "volume_check",
+]
+
 __getattr__ = _deprecated_attributes(
     __name__, {"Hardware": (lambda: HardwareSizing, "jaxsusp.model.HardwareSizing")}
 )

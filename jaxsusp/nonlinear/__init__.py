@@ -37,7 +37,6 @@ from .simulate import simulate_step as simulate_step
 from .simulate import step_response as step_response  # deprecated: simulate_step
 
 __all__ = [
-    "B_STAR",
     "Contacts",
     "FrequencyResponse",
     "Harmonic",
