@@ -6,6 +6,7 @@ that disappears fails here). The alias modules of 0.1.0 are gone (CHANGELOG,
 """
 
 import importlib
+import pathlib
 import pkgutil
 import subprocess
 import sys
@@ -267,3 +268,14 @@ def test_import_loads_neither_matplotlib_nor_panel_nor_diffrax():
         "assert figures.make_figures"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_version_has_one_source():
+    import tomllib
+    from importlib import metadata
+
+    import jaxsusp
+
+    pyproject = pathlib.Path(__file__).resolve().parents[1] / "pyproject.toml"
+    declared = tomllib.loads(pyproject.read_text())["project"]["version"]
+    assert jaxsusp.__version__ == metadata.version("jaxsusp") == declared
