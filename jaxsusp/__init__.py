@@ -12,18 +12,23 @@ _jax.config.update("jax_enable_x64", True)
 
 
 def _warn_if_deadlocking_jaxlib() -> None:
-    # jaxlib 0.10.x runs batched LAPACK kernels (LU, eig) with ParallelBatchMap on the
-    # XLA intra-op pool and blocks the calling pool thread until the split is done; two
-    # such kernels in one program can take every pool thread and wait forever.
+    # jaxlib 0.10.0 to 0.11.1 run batched LAPACK kernels (LU, eig) with ParallelBatchMap
+    # on the XLA intra-op pool and block the calling pool thread until the split is
+    # done; two such kernels in one program can take every pool thread and wait
+    # forever. jaxlib 0.11.2 no longer parallelises them (jax-ml/jax#36927).
     import warnings
+    from importlib.metadata import PackageNotFoundError, version
 
-    import jaxlib
-
-    major_minor = tuple(int(p) for p in jaxlib.__version__.split(".")[:2])
-    if major_minor >= (0, 10):
+    try:
+        jaxlib_version = version("jaxlib")
+    except PackageNotFoundError:
+        return
+    release = tuple(int(p) if p.isdigit() else 0 for p in jaxlib_version.split(".")[:3])
+    if (0, 10) <= release < (0, 11, 2):
         warnings.warn(
-            f"jaxlib {jaxlib.__version__} can deadlock on batched linear algebra on the CPU "
-            "(jaxsusp is tested with 0.9.2: pip install 'jax==0.9.2' 'jaxlib==0.9.2')",
+            f"jaxlib {jaxlib_version} can deadlock on batched linear algebra on the CPU; "
+            "install a jaxlib without the deadlock: pip install 'jax>=0.11.2' 'jaxlib>=0.11.2' "
+            "(Python >= 3.12), or 'jax==0.9.2' 'jaxlib==0.9.2' (Python 3.11)",
             RuntimeWarning,
             stacklevel=3,
         )
@@ -37,7 +42,7 @@ from . import optimise as optimise
 from . import params as params
 from . import road as road
 from . import sweeping as sweeping
-from ._cache import enable_compilation_cache as enable_compilation_cache
+from ._jit import enable_compilation_cache as enable_compilation_cache
 from ._status import Status as Status
 from .criteria.rms import RMS as RMS
 from .criteria.rms import SquaredIntegrals as SquaredIntegrals

@@ -1,57 +1,76 @@
-"""`jax.jit` built at its first call, with compiler options for the backend it runs on.
+"""The compile policy, in one place: the jit wrapper, batch padding and the on-disk cache.
 
-XLA's CPU compiler spends most of its time on jaxsusp's small, deep programs in its
-MLIR fusion emitters; without them a program compiles in about two thirds of the time
-and runs at the same speed (benchmarks/rms_throughput.py, benchmarks/first_call.py).
-The options are CPU flags, so they are chosen when the backend is known: at the
-first call, not at import. Other backends keep their defaults.
+- `lazy_jit` / `lazy_filter_jit` (`LazyJit`): `jax.jit` or `equinox.filter_jit`, built
+  at the first call, with XLA's default options; ``lazy_jit(quick=True)`` compiles
+  with `QUICK_COMPILE` on a CPU (the one XLA option the package sets, and where).
+- One padding rule and one table: a concrete batch of n cases runs at the first of
+  `BATCH_WIDTHS` that holds it (`batch_width`), padded by repeating a case. Every
+  entry point uses it: `pad_batch` for the flat batches of the linear programs and
+  `simulate`'s save times, `chunks` for the outer loop of the periodic solves
+  (widths up to `CHUNK_WIDTH`), `piece_width` for a sweep's per-device pieces. A new
+  batch shape then reuses a program already compiled, and each case's result is the
+  same at every width (the programs are vmaps of one case).
+- `enable_compilation_cache`: JAX's persistent compilation cache, the only cache of
+  compiled programs. From jax 0.11 it also keeps programs that hold host callbacks
+  (the runtime checks of diffrax and ``equinox.error_if``); an older jax compiles those
+  again in each process.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+import os
+from pathlib import Path
 
 import jax
 import numpy as np
 
-CPU_FAST_COMPILE: dict = {}
-"""CPU options for programs that run often or on large batches (the criteria)."""
+QUICK_COMPILE = {"xla_backend_optimization_level": 0}
+"""XLA's CPU options for the programs that run once per call of a study, so that their
+compile time dominates: the optimisers' kernels and the explorer's program. With jax
+0.12.1 on a CPU, a 200-point line of minima compiles in 2.9 CPU s instead of 4.5 and a
+64-point Pareto front in 2.6 instead of 3.9, and runs in 0.17 s instead of 0.04 s
+(benchmarks/first_call.py). jax takes compiler options only on a jit called outside
+any other trace, so only programs that are never traced (they take and return NumPy)
+use them. Other backends keep their defaults."""
 
-CPU_QUICK_COMPILE: dict = {}
-"""CPU options for small, deep programs whose compile time dominates their run time
-(the optimisers' kernels, the explorer's snapshot): about 2-4x less to compile."""
+
+def _options(quick: bool):
+    """`QUICK_COMPILE` for a quick program on a CPU, else None (XLA's defaults)."""
+    return QUICK_COMPILE if quick and jax.default_backend() == "cpu" else None
 
 
 class LazyJit:
-    """`jax.jit(fun, static_argnames=..., compiler_options=...)`, built at the first call.
+    """`jax.jit(fun, static_argnames=...)`, built at the first call.
 
     With ``filter=True`` it is `equinox.filter_jit` instead (every non-array argument
-    static), for the diffrax programs, whose arguments hold solvers and settings.
+    static), for the diffrax programs, whose arguments hold solvers and settings. With
+    ``quick=True`` it compiles with `QUICK_COMPILE` on a CPU (the backend is known at
+    the first call, not at import); such a program must not be called inside a trace.
     """
 
-    def __init__(self, fun, static_argnames=(), cpu_options=None, filter=False):
+    def __init__(self, fun, static_argnames=(), filter=False, quick=False):
         self.__wrapped__ = fun
         self.__doc__ = fun.__doc__
         self.__name__ = getattr(fun, "__name__", "jitted")
         self._static = static_argnames
-        self._cpu_options = CPU_FAST_COMPILE if cpu_options is None else cpu_options
         self._filter = filter
+        self._quick = quick
         self._jitted = None
 
     def _build(self):
         if self._jitted is None:
-            opts = (self._cpu_options or None) if jax.default_backend() == "cpu" else None
             if self._filter:
                 import equinox as eqx
 
-                self._jitted = eqx.filter_jit(self.__wrapped__, compiler_options=opts)
-                self._nested = eqx.filter_jit(self.__wrapped__)
+                self._jitted = eqx.filter_jit(self.__wrapped__)
             else:
                 self._jitted = jax.jit(
-                    self.__wrapped__, static_argnames=self._static, compiler_options=opts
+                    self.__wrapped__,
+                    static_argnames=self._static,
+                    compiler_options=_options(self._quick),
                 )
-                self._nested = jax.jit(self.__wrapped__, static_argnames=self._static)
         return self._jitted
 
     def __call__(self, *args, **kwargs):
@@ -65,8 +84,8 @@ class LazyJit:
         return 0 if self._jitted is None else self._jitted._cache_size()
 
 
-def lazy_jit(*, static_argnames=(), cpu_options=None):
-    """Decorator: a `LazyJit` with these static arguments and CPU compiler options.
+def lazy_jit(*, static_argnames=(), quick=False):
+    """Decorator: a `LazyJit` with these static arguments (and `QUICK_COMPILE` if ``quick``).
 
     Examples
     --------
@@ -78,11 +97,11 @@ def lazy_jit(*, static_argnames=(), cpu_options=None):
     >>> float(double(jnp.asarray(1.5)))
     3.0
     """
-    return lambda fun: LazyJit(fun, static_argnames, cpu_options)
+    return lambda fun: LazyJit(fun, static_argnames, quick=quick)
 
 
-def lazy_filter_jit(*, cpu_options=None):
-    """Decorator: `equinox.filter_jit` built at the first call, with CPU compiler options.
+def lazy_filter_jit():
+    """Decorator: `equinox.filter_jit` built at the first call.
 
     Examples
     --------
@@ -94,19 +113,55 @@ def lazy_filter_jit(*, cpu_options=None):
     >>> float(scale(jnp.asarray(1.5), 2.0))
     3.0
     """
-    return lambda fun: LazyJit(fun, cpu_options=cpu_options, filter=True)
+    return lambda fun: LazyJit(fun, filter=True)
 
+
+# --- batch padding --------------------------------------------------------------------------
 
 BATCH_WIDTHS = (4, 16, 64, 256, 1024)
-"""Flat widths a concrete batch of up to 1024 cases is padded to (`pad_batch`): a call
-with a new batch shape then reuses the program of a width already compiled. Larger
-batches keep their size (they are few and run long; padding would cost run time)."""
+"""The widths a concrete batch runs at (`batch_width`): a call with a new batch shape
+then reuses the program of a width already compiled. None is 1: XLA compiles a batch
+of one differently, and its results can then differ in the last bits from those of a
+batch, which agree with each other at every width. Batches above 1024 keep their size
+(they are few and run long; padding would cost run time)."""
+
+CHUNK_WIDTH = 64
+"""The widest chunk of an outer loop over cases (`chunks`): 64 lanes already reach the
+per-lane cost of much larger batches on a CPU, and a narrow chunk lets cases that
+finish early stop costing time."""
+
+REUSE_WIDTH = 4
+"""`chunks` runs a chunk at a width already compiled when that wastes at most this
+factor of lanes: a compile costs seconds, a few wider iterations milliseconds."""
 
 
-def batch_width(n: int) -> int:
-    """The width `pad_batch` gives a flat batch of n cases: the first of `BATCH_WIDTHS`
-    that holds them, or n itself above the last one (and for n = 0)."""
-    return next((w for w in BATCH_WIDTHS if w >= n), n) if n > 0 else n
+def batch_width(n: int, widest: int | None = None) -> int:
+    """The width n cases run at: the first of `BATCH_WIDTHS` (up to ``widest``) that
+    holds them, or n itself above the last one (and for n = 0).
+
+    Examples
+    --------
+    >>> from jaxsusp._jit import batch_width
+    >>> batch_width(1), batch_width(5), batch_width(2000), batch_width(100, widest=64)
+    (4, 16, 2000, 64)
+    """
+    widths = [w for w in BATCH_WIDTHS if widest is None or w <= widest]
+    if n <= 0:
+        return n
+    return next((w for w in widths if w >= n), n if widest is None else widths[-1])
+
+
+def piece_width(n: int, pieces: int) -> int:
+    """The padded size of n cases cut into ``pieces`` equal pieces (one per device), each
+    of a `batch_width`: ``pieces * batch_width(ceil(n / pieces))``.
+
+    Examples
+    --------
+    >>> from jaxsusp._jit import piece_width
+    >>> piece_width(21, 1), piece_width(50, 1), piece_width(20, 2)
+    (64, 64, 32)
+    """
+    return batch_width(-(-max(n, 1) // pieces)) * pieces
 
 
 def flat_columns(leaves):
@@ -129,17 +184,19 @@ def pad_batch(leaves):
     The pad repeats the first case. Returns ``(flat, restore)``: the float64 NumPy
     columns, and ``restore(tree, steps=None)``, which maps every output leaf of
     leading axis `batch_width` back to the batch shape (+ its own trailing axes);
-    with ``steps``, leaves with a second axis keep its first ``steps`` entries.
+    with ``steps``, leaves with a second axis keep its first ``steps`` entries (for a
+    second axis padded by `pad_repeating` to a `batch_width`, such as save times).
     Each case's result is the same at every width (the programs are vmaps of one
     case), so padding changes no value; it only lets one compiled program serve
     batches of 2, 3 or 4 cases, or of 7 x 5 and 60.
 
-    Example:
-        >>> import numpy as np
-        >>> from jaxsusp._jit import pad_batch
-        >>> (a, b), restore = pad_batch([np.ones((2, 1)), np.arange(3.0)])
-        >>> a.shape, restore(a + b).shape
-        ((16,), (2, 3))
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from jaxsusp._jit import pad_batch
+    >>> (a, b), restore = pad_batch([np.ones((2, 1)), np.arange(3.0)])
+    >>> a.shape, restore(a + b).shape
+    ((16,), (2, 3))
     """
     shape, flat = flat_columns(leaves)
     n = math.prod(shape)
@@ -167,3 +224,74 @@ def _unpadder(n, shape, steps):
         return jax.tree_util.tree_map(unpad, tree)
 
     return jax.jit(_unpad)
+
+
+def chunks(order, compiled=frozenset()):
+    """Cut the case indices ``order`` into chunks of `batch_width` widths up to `CHUNK_WIDTH`.
+
+    Each chunk is padded (by repeating its first case) to its width; returns a list of
+    ``(indices, m)``, the padded indices and the number of real cases. A chunk takes
+    the smallest width in ``compiled`` (widths already compiled) that holds its cases
+    when that wastes at most `REUSE_WIDTH` times their lanes; otherwise the width that
+    fits best: the one that holds them, or the widest below them when the padding
+    would outnumber the cases.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from jaxsusp._jit import chunks
+    >>> [len(i) for i, m in chunks(np.arange(3))]  # 3 cases and one of them again
+    [4]
+    >>> [len(i) for i, m in chunks(np.arange(20))]  # the width of the first chunk serves
+    [16, 16]
+    """
+    out, i, total, compiled = [], 0, len(order), set(compiled)
+    while i < total:
+        r = total - i
+        up = batch_width(r, widest=CHUNK_WIDTH)
+        fits = [b for b in BATCH_WIDTHS if b <= min(r, CHUNK_WIDTH)]
+        size = up if up - r <= r or not fits else max(fits)
+        near = [b for b in sorted(compiled) if r <= b <= REUSE_WIDTH * max(r, BATCH_WIDTHS[0])]
+        size = near[0] if near and size not in compiled else size
+        compiled.add(size)
+        idx = order[i : i + size]
+        out.append((pad_repeating(idx, size), len(idx)))
+        i += len(idx)
+    return out
+
+
+# --- the on-disk cache ----------------------------------------------------------------------
+
+
+def default_cache_dir() -> Path:
+    """``$JAXSUSP_CACHE_DIR``, else ``$XDG_CACHE_HOME/jaxsusp/xla``, else ``~/.cache/jaxsusp/xla``."""
+    if os.environ.get("JAXSUSP_CACHE_DIR"):
+        return Path(os.environ["JAXSUSP_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "jaxsusp" / "xla"
+
+
+def enable_compilation_cache(path=None, min_compile_time_s: float = 0.0) -> Path:
+    """Turn on JAX's persistent compilation cache in ``path`` (default `default_cache_dir`).
+
+    The optimisers and the diffrax solves take tens of seconds to compile; with the
+    cache, later processes (notebooks, ``jaxsusp figures``, ``jaxsusp explore``,
+    tests) load them instead. With jax >= 0.11 that includes the programs that hold
+    host callbacks (`jaxsusp.nonlinear.simulate`, `optimum_orifice`, the random-road
+    SDE); an older jax compiles those again in each process. Also sets
+    ``JAX_COMPILATION_CACHE_DIR`` so child processes (Jupyter kernels, subprocesses)
+    share it. The command line and the explorer turn it on themselves. Returns the
+    directory used.
+
+    Examples
+    --------
+    >>> import jaxsusp
+    >>> d = jaxsusp.enable_compilation_cache()
+    """
+    cache = Path(path) if path is not None else default_cache_dir()
+    cache.mkdir(parents=True, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", str(cache))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", min_compile_time_s)
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = str(cache)
+    os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = str(min_compile_time_s)
+    return cache

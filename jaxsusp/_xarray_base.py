@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
+import sys
 from importlib import metadata
 
 import numpy as np
@@ -35,11 +36,40 @@ def _xr():
     return xarray
 
 
+RESULT_NAMES = (
+    "successful", "max_steps_reached", "singular", "breakdown", "stagnation", "conlim",
+    "nonfinite_input", "nonlinear_max_steps_reached", "nonlinear_divergence", "nonfinite",
+    "dt_min_reached", "event_occurred", "max_steps_rejected", "internal_error",
+)  # fmt: skip
+"""The items of `diffrax.RESULTS` a ``result`` field's attributes name (those the
+installed diffrax has)."""
+
+
+def _is_result(x) -> bool:
+    """Whether ``x`` is a `diffrax.RESULTS` item (diffrax is imported once one exists)."""
+    diffrax = sys.modules.get("diffrax")
+    return diffrax is not None and isinstance(x, diffrax.RESULTS)
+
+
+def _code(item) -> np.ndarray:
+    """The int codes of a `diffrax.RESULTS` item: its one pytree leaf."""
+    import jax
+
+    (leaf,) = jax.tree_util.tree_leaves(item)
+    return np.asarray(leaf)
+
+
+def _result_flags() -> list[tuple[int, str]]:
+    """``(code, name)`` of every item of `RESULT_NAMES` in the installed diffrax, by code."""
+    import diffrax
+
+    items = [(n, getattr(diffrax.RESULTS, n, None)) for n in RESULT_NAMES]
+    return sorted((int(_code(it)), n) for n, it in items if it is not None)
+
+
 def _array(x) -> np.ndarray:
-    """A field as a NumPy array; an equinox enumeration (diffrax RESULTS) as its int codes."""
-    if hasattr(x, "_enumeration") and hasattr(x, "_value"):
-        return np.asarray(x._value)
-    return np.asarray(x)
+    """A field as a NumPy array; a `diffrax.RESULTS` item as its int codes."""
+    return _code(x) if _is_result(x) else np.asarray(x)
 
 
 def _attr(out: dict, key: str, v) -> None:
@@ -141,9 +171,8 @@ def dataset(kind, fields, spec, *, shape, coords=None, dims=None, defaults=(), i
             a = np.broadcast_to(a, shape)
         units, long_name = spec[name]
         data[name] = xr.Variable(names if a.ndim else (), a, dict(units=units, long_name=long_name))
-        if name == "result" and hasattr(value, "_enumeration"):
-            items = value._enumeration._name_to_item.items()
-            codes = sorted((int(it._value), n) for n, it in items)
+        if name == "result" and _is_result(value):
+            codes = _result_flags()
             data[name].attrs.update(
                 flag_values=[c for c, _ in codes], flag_meanings=" ".join(n for _, n in codes)
             )

@@ -30,43 +30,18 @@ def test_a_valid_move_after_an_error_clears_it():
     assert abs(float(ex.design.eps3) - 0.3) < 1e-12
 
 
-def test_the_stored_program_gives_the_same_numbers_and_a_damaged_one_is_ignored(tmp_path):
-    import uuid
-
+def test_the_program_gives_the_numbers_of_the_public_functions():
     import numpy as np
 
     from jaxsusp.views.explorer import _program
 
-    # A fresh name: an executable from XLA's on-disk cache cannot be serialized again.
-    lowered = _program._lower(uuid.uuid4().hex)
-    path = tmp_path / "explorer" / "snapshot-test.pkl"
-    (tmp_path / "explorer").mkdir()
-    (tmp_path / "explorer" / "snapshot-old.pkl").write_bytes(b"stale")
-    compiled = _program._compile_and_store(lowered, path)
-    assert [p.name for p in path.parent.iterdir()] == [path.name]  # the stale one went
-    loaded = _program._load(path)
     eps = (0.2, 3.7, 0.15, 0.9)
-    for name, a, b in zip(_program.OUTPUTS, compiled(*eps), loaded(*eps), strict=True):
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(b), err_msg=name)
+    got = dict(zip(_program.OUTPUTS, _program.program()(*eps), strict=True))
     exact = jaxsusp.rms(jaxsusp.Design(*eps))
-    got = dict(zip(_program.OUTPUTS, loaded(*eps), strict=True))
     for q in ("U", "Phi", "gamma"):
         assert float(got[q]) == pytest.approx(float(getattr(exact, q)), rel=1e-12)
-    path.write_bytes(path.read_bytes()[:1000])  # a damaged file: compile again, no error
-    assert _program._load(path) is None
-    assert _program._load(tmp_path / "missing.pkl") is None
-
-
-def test_a_program_from_the_xla_cache_is_not_stored(tmp_path):
-    from jaxsusp.views.explorer import _program
-
-    # The explorer's own program, under a fixed name: XLA's cache (on in the tests)
-    # has it after the first run, and its reloaded executable does not serialize.
-    _program._compile_and_store(_program._lower("test_cached"), None)
-    path = tmp_path / "snapshot-cached.pkl"
-    compiled = _program._compile_and_store(_program._lower("test_cached"), path)
-    assert _program._run(compiled)[_program.OUTPUTS.index("U")] > 0
-    assert not path.exists() or _program._load(path) is not None
+    mu = jaxsusp.transmissibility(jaxsusp.Design(*eps), _program.R).mu
+    np.testing.assert_allclose(np.asarray(got["mu"]), np.asarray(mu), rtol=1e-12)
 
 
 def test_the_program_key_follows_the_source(tmp_path, monkeypatch):

@@ -1,10 +1,11 @@
 """Regression tests for the CPU thread-pool deadlock (issue 11).
 
-jaxlib 0.10.x runs batched LAPACK kernels (LU in ``jnp.linalg.solve``, ``eig``) with
-``ParallelBatchMap`` on XLA's intra-op pool and blocks the pool thread that called
-it until its share of the batch is done. When the thunk executor runs two such
-kernels at once they take every pool thread and wait forever. jaxsusp pins a jaxlib
-without it. Each check runs in fresh subprocesses with a timeout and a faulthandler
+jaxlib 0.10.0 to 0.11.1 run batched LAPACK kernels (LU in ``jnp.linalg.solve``,
+``eig``) with ``ParallelBatchMap`` on XLA's intra-op pool and block the pool thread
+that called it until its share of the batch is done. When the thunk executor runs two
+such kernels at once they take every pool thread and wait forever. jaxsusp's
+dependency specification excludes those releases (0.9.2 for Python 3.11, >= 0.11.2
+for Python >= 3.12). Each check runs in fresh subprocesses with a timeout and a faulthandler
 watchdog, so that a hang fails in bounded time and leaves every thread's stack.
 """
 

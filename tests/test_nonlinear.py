@@ -8,8 +8,9 @@ from scipy.integrate import solve_ivp
 from tolerance import assert_close
 
 import jaxsusp
+from jaxsusp import _jit
 from jaxsusp import nonlinear as nl
-from jaxsusp.nonlinear import _batch, _integrate
+from jaxsusp.nonlinear import _integrate
 from jaxsusp.nonlinear.field import _cfg
 
 CAR = jaxsusp.QuarterCar()
@@ -264,8 +265,9 @@ def test_kvaerno5_agrees_with_default_solver():
 def test_chunks_cover_every_case_once_in_bucket_sizes():
     for m in (1, 3, 4, 5, 17, 40, 64, 65, 130, 256):
         order = np.arange(m)[::-1]
-        chunks = _batch._chunks(order)
-        assert all(len(idx) in _batch._BUCKETS and 1 <= k <= len(idx) for idx, k in chunks)
+        chunks = _jit.chunks(order)
+        widths = [w for w in _jit.BATCH_WIDTHS if w <= _jit.CHUNK_WIDTH]
+        assert all(len(idx) in widths and 1 <= k <= len(idx) for idx, k in chunks)
         real = np.concatenate([idx[:k] for idx, k in chunks])
         assert real.tolist() == order.tolist()
         assert all(set(idx[k:]) <= set(idx[:k]) for idx, k in chunks)  # padding repeats a case
@@ -292,7 +294,7 @@ def test_frequency_response_independent_of_batching():
             for name in fr._fields:
                 got = getattr(fr, name)
                 got, want = (
-                    (got._value, one.result._value)
+                    (np.asarray(got == one.result), True)
                     if name == "result"
                     else (got, getattr(one, name))
                 )

@@ -102,10 +102,10 @@ def test_sensitivity_program_holds_no_host_callback():
 
 
 def test_chunks_reuse_a_compiled_bucket_within_four_times_the_lanes():
-    from jaxsusp.nonlinear._batch import _chunks
+    from jaxsusp._jit import chunks
 
     def sizes(n, ran=frozenset()):
-        out = _chunks(np.arange(n), ran)
+        out = chunks(np.arange(n), ran)
         assert sorted(np.concatenate([idx[:m] for idx, m in out])) == list(range(n))
         return [len(idx) for idx, _ in out]
 

@@ -8,7 +8,7 @@ from reference import conventional_polys, transfer_polys
 from tolerance import assert_close
 
 import jaxsusp
-from jaxsusp._jit import CPU_QUICK_COMPILE, LazyJit
+from jaxsusp._jit import LazyJit
 from jaxsusp.model import polynomials as P
 
 EDGES = [
@@ -170,7 +170,7 @@ def test_second_derivatives_match_eig_path():
         return rms_mod._integrals_one(d, 0.0, 20.0, roots=roots).u2
 
     x = jnp.array([0.15, 3.0, 0.2, 1.3])
-    # One program, not op by op, compiled as the optimisers' kernels are (CPU_QUICK_COMPILE).
-    hessian = LazyJit(jax.hessian(u2), static_argnames="roots", cpu_options=CPU_QUICK_COMPILE)
+    # One program, not op by op, compiled as the optimisers' kernels are.
+    hessian = LazyJit(jax.hessian(u2), static_argnames="roots")
     h_new, h_eig = hessian(x, "iterate"), hessian(x, "eig")
     assert_close(h_new, h_eig, rtol=1e-8, atol=1e-10 * float(jnp.max(jnp.abs(h_eig))))

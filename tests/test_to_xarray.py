@@ -98,11 +98,15 @@ def test_frequency_response_batch_maps_amplitude_and_frequency(tmp_path, solve):
     np.testing.assert_array_equal(ds.frequency.values, F)
     fields = {k: getattr(r, k) for k in r._fields if k != "result"}
     _equal_fields(ds, fields)
-    np.testing.assert_array_equal(ds.result.values, np.asarray(r.result._value))
+    (codes,) = jax.tree_util.tree_leaves(r.result)  # an item's one leaf: its int codes
+    np.testing.assert_array_equal(ds.result.values, np.asarray(codes))
     meanings = ds.result.attrs["flag_meanings"].split()
-    assert meanings[ds.result.attrs["flag_values"].index(0)] == "successful"
-    code = int(np.asarray(diffrax.RESULTS.event_occurred._value))
-    assert meanings[ds.result.attrs["flag_values"].index(code)] == "event_occurred"
+    flag = dict(zip(meanings, ds.result.attrs["flag_values"]))
+    np.testing.assert_array_equal(
+        ds.result.values == flag["successful"], np.asarray(r.result == diffrax.RESULTS.successful)
+    )
+    (code,) = jax.tree_util.tree_leaves(diffrax.RESULTS.event_occurred)
+    assert flag["event_occurred"] == int(code)
     assert ds.amplitude.attrs["units"] == "m" and ds.frequency.attrs["units"] == "Hz"
     assert ds.phase_z_s.attrs["units"] == "rad" and ds.z_s.attrs["units"] == "1"
     assert ds.attrs["car_m_s"] == 285.0 and ds.attrs["orifice_C"] == 5e-9

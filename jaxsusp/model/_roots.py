@@ -268,10 +268,9 @@ def _iterate_roots(c):
     return _poly_roots(jnp.asarray(c), "iterate", _ITERATIONS)
 
 
-# Eager calls run one compiled program per shape, not dozens of operations; with XLA's
-# default options, so that they give the same bits as a call nested under vmap.
-_roots_jit = LazyJit(_iterate_roots, cpu_options={})
-_status_jit = LazyJit(lambda c: _roots_with_status(jnp.asarray(c)), cpu_options={})
+# Eager calls run one compiled program per shape, not dozens of operations.
+_roots_jit = LazyJit(_iterate_roots)
+_status_jit = LazyJit(lambda c: _roots_with_status(jnp.asarray(c)))
 
 
 def poly_roots(c: jax.Array) -> jax.Array:

@@ -3,8 +3,9 @@
 Under vmap a while loop runs until its slowest lane is done, so one batch over
 all cases pays max(iterations) x max(steps per iteration) for every case. The
 outer loop here advances only the cases still running, a few iterations per
-compiled call, sorted by their last solver step count and cut into chunks of a
-`_BUCKETS` size, so cases that finish early stop costing time.
+compiled call, sorted by their last solver step count and cut into chunks of the
+package's batch widths (`jaxsusp._jit.chunks`), so cases that finish early stop
+costing time.
 """
 
 from __future__ import annotations
@@ -13,15 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._jit import flat_columns, pad_repeating
-
-# Chunk sizes of the outer loop: few, so few compilations; 64 lanes already reach
-# the per-lane cost of much larger batches on a CPU. No chunk of 1: XLA compiles a
-# batch of one differently, and its step-size decisions (so its results, at the
-# level of the integration error) then differ from those of the larger chunks,
-# which agree bit for bit with each other; so a case's result does not depend on
-# the batch it came in.
-_BUCKETS = (4, 16, 64)
+from .._jit import BATCH_WIDTHS, chunks, flat_columns
 
 
 def _broadcast_vmap(fn, *trees):
@@ -34,34 +27,8 @@ def _broadcast_vmap(fn, *trees):
     return jax.tree_util.tree_map(lambda x: x.reshape(shape + x.shape[1:]), out)
 
 
-# Bucket sizes each advance program has run at in this process (so it is compiled there).
+# Widths each advance program has run at in this process (so it is compiled there).
 _RAN: dict = {}
-
-# A compiled bucket up to this many times the lanes a chunk needs is used instead of
-# compiling a smaller one: a compile costs seconds, a few wider iterations milliseconds.
-_REUSE_WIDTH = 4
-
-
-def _chunks(order, ran=frozenset()):
-    """Split the case indices `order` into chunks padded (by repeating a case) to a bucket size.
-
-    A chunk takes the smallest bucket in ``ran`` (sizes already compiled) that holds its
-    cases, when that wastes at most `_REUSE_WIDTH` times their lanes; otherwise the
-    bucket that fits best. Results do not depend on the bucket (see `_BUCKETS`).
-    """
-    out, i, m, ran = [], 0, len(order), set(ran)
-    while i < m:
-        r = m - i
-        up = next((b for b in _BUCKETS if b >= r), _BUCKETS[-1])
-        fits = [b for b in _BUCKETS if b <= r]
-        size = up if up - r <= r or not fits else max(fits)
-        near = [b for b in sorted(ran) if r <= b <= _REUSE_WIDTH * max(r, _BUCKETS[0])]
-        size = near[0] if near and size not in ran else size
-        ran.add(size)
-        idx = order[i : i + size]
-        out.append((pad_repeating(idx, size), len(idx)))
-        i += len(idx)
-    return out
 
 
 def _columns(trees):
@@ -101,9 +68,9 @@ def _run_chunked(trees, start, advance, active, cfg):
     advances = advance if isinstance(advance, tuple) else (advance,)
     shape, N, params = _columns(trees)
     s_leaves, s_def = None, None
-    # One chunk size for the start: a sum compiled for 64 lanes can differ from
+    # One chunk width for the start: a sum compiled for 64 lanes can differ from
     # 4 or 16 lanes in the last bits.
-    B = _BUCKETS[1]
+    B = BATCH_WIDTHS[1]
     for i in range(0, N, B):
         idx = np.arange(i, i + B) % N
         m = min(B, N - i)
@@ -123,7 +90,7 @@ def _run_chunked(trees, start, advance, active, cfg):
             run = np.flatnonzero(kind == j)
             order = run[np.argsort(-np.asarray(c.steps)[run], kind="stable")]
             ran = _RAN.setdefault(adv, set())
-            for idx, m in _chunks(order, ran):
+            for idx, m in chunks(order, ran):
                 sub = jax.tree_util.tree_unflatten(s_def, [jnp.asarray(x[idx]) for x in s_leaves])
                 calls.append((idx[:m], m, adv(params(idx), sub, cfg)))
                 ran.add(len(idx))

@@ -27,7 +27,7 @@ def _running(c, cfg):
 
 def _running_now(c, cfg):
     """`_running` of a concrete state, in NumPy (the outer loop's test between calls)."""
-    ok = np.asarray(c.result._value) == np.asarray(_SUCCESS._value)
+    ok = np.asarray(c.result == _SUCCESS)
     return ~np.asarray(c.conv) & (np.asarray(c.k) < cfg["max_periods"]) & ok
 
 

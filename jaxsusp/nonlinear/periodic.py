@@ -7,7 +7,7 @@ import functools
 import jax.numpy as jnp
 
 from .._cache import first_call_notice
-from .._jit import CPU_QUICK_COMPILE, LazyJit, lazy_jit
+from .._jit import LazyJit, lazy_jit
 from .._validate import as_array, check_positive, is_traced
 from ..model.car import QuarterCar
 from . import _integrate, _shooting
@@ -23,7 +23,7 @@ _METHODS = {
 }
 
 
-@lazy_jit(cpu_options=CPU_QUICK_COMPILE)
+@lazy_jit()
 def _good(orifice, Z, f, rtol, atol, tol, max_periods):
     """Per case: the orifice, amplitude, frequency and settings are in range."""
     good = _orifice_valid(orifice) & (Z > 0) & (f > 0) & jnp.isfinite(Z) & jnp.isfinite(f)
@@ -38,7 +38,7 @@ def _finish(result):
     def finish(c, good):
         return result(c, jnp.broadcast_to(good, c.k.shape))
 
-    return LazyJit(finish, cpu_options=CPU_QUICK_COMPILE)
+    return LazyJit(finish)
 
 
 def _check_max_periods(max_periods):

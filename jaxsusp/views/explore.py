@@ -46,7 +46,7 @@ def _cmd_explore(args) -> int:
     global START_EARLY
     from .. import enable_compilation_cache
 
-    enable_compilation_cache()  # before the program starts: it is stored beside the cache
+    enable_compilation_cache()  # before the program starts: it loads from the cache
     START_EARLY = True
     from .explorer import serve
 

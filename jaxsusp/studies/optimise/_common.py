@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..._jit import CPU_QUICK_COMPILE, lazy_jit
+from ..._jit import lazy_jit
 from ..._validate import check_greater, check_positive
 from ...criteria.rms import RMS, _integrals_one
 from ...model.design import Design
@@ -32,12 +32,6 @@ _LINE_CHUNK = 64
 _LINE_GRID = 8
 _REFINE = ("newton", "optax")
 _SOLVE_CHUNK = 16
-
-# XLA's CPU compiler spends most of its time on these small, deep programs in LLVM and
-# in the MLIR fusion emitters; without them a kernel compiles about 4x faster and runs
-# at much the same speed (benchmarks/first_call.py). Other backends keep their defaults.
-_CPU_COMPILE_OPTIONS = CPU_QUICK_COMPILE
-
 
 # --------------------------------------------------------------------------- criteria
 
@@ -142,8 +136,9 @@ def _box(eps2_bounds, eps4_bounds):
 
 
 def _kernel(*, static_argnames=()):
-    """Decorator: `jax.jit` built at the first call, with `_CPU_COMPILE_OPTIONS` on CPU."""
-    return lazy_jit(static_argnames=static_argnames, cpu_options=_CPU_COMPILE_OPTIONS)
+    """Decorator: `jax.jit` built at the first call, compiled with `jaxsusp._jit.QUICK_COMPILE`
+    (the kernels take and return NumPy, so they are never traced)."""
+    return lazy_jit(static_argnames=static_argnames, quick=True)
 
 
 def _bucket(n, size):

@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..._jit import batch_width
+from ..._jit import piece_width
 from ._checkpoint import check_chunk_size, n_chunks, open_checkpoint, read_chunk, write_chunk
 from ._physical import launch_si
 from .spec import SweepSpec, _build_spec, as_spec
@@ -30,8 +30,6 @@ from .store import _Grid, load_sweep, make_result, metadata
 
 DEFAULT_CHUNK_SIZE = 1 << 15
 """Designs per chunk: ~0.2 s of linear work and a working set of ~50 MB (about 1.3 kB a design)."""
-
-_MIN_PIECE = 8
 
 NONLINEAR_CHUNK_SIZE = 256
 """Cases per chunk of a nonlinear sweep (each chunk is one batched `frequency_response`)."""
@@ -135,13 +133,11 @@ _LAUNCH = {"linear": _launch_linear, "nonlinear": _launch_nonlinear, "linear_si"
 
 
 def padded_size(spec: SweepSpec, chunk_size: int) -> int:
-    """The size every linear chunk is padded to: each device's piece has a width of
-    `BATCH_WIDTHS` (to 1024), so sweeps of 21 and of 50 designs run one program."""
+    """The size every linear chunk is padded to (`jaxsusp._jit.piece_width`): each
+    device's piece has a batch width, so sweeps of 21 and of 50 designs run one program."""
     import jax
 
-    n_dev = len(jax.devices())
-    # A piece of one design would run without the batch axis (other last bits): >= 8.
-    return batch_width(max(_MIN_PIECE, -(-min(chunk_size, spec.size) // n_dev))) * n_dev
+    return piece_width(min(chunk_size, spec.size), len(jax.devices()))
 
 
 def evaluate(spec: SweepSpec, chunks, padded: int) -> Iterator[tuple[object, np.ndarray]]:

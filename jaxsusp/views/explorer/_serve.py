@@ -10,10 +10,10 @@ from ._app import app
 
 
 def warm_up():
-    """Start loading (or compiling, in a thread) the program that draws a design.
+    """Start compiling, in a background thread, the program that draws a design.
 
-    Returns at once when the program is stored on disk; otherwise after lowering it,
-    while XLA compiles it in a background thread. The line of minima and the Pareto
+    Returns at once; with JAX's compilation cache filled by an earlier start the thread
+    loads the compiled code instead of compiling it. The line of minima and the Pareto
     front of the first design start once its page has loaded.
 
     Examples
