@@ -1,65 +1,110 @@
-"""The nonlinear programs hold no host callbacks, so the persistent compilation cache keeps them.
+"""The nonlinear programs load from JAX's persistent compilation cache in a second process.
 
-JAX does not write a program with host callbacks (e.g. the runtime checks of
-``equinox.error_if``) to its persistent cache, so every new process compiled the
-shooting iterations of `frequency_response` again. Two fresh processes share one
-empty cache directory: the first fills it, the second loads every program from it.
+Two fresh processes share one empty cache directory (`jaxsusp.enable_compilation_cache`).
+Each runs `simulate`, `frequency_response`, the random-road SDE, `optimum_orifice`
+and the explorer's program, counting JAX's own cache events (`jax.monitoring`:
+``/jax/compilation_cache/cache_hits`` and ``cache_misses``) call by call. The first
+compiles (misses) and fills the directory; the second must compile nothing: every
+program of every call is a cache hit, and the results are the same bits.
+
+Since jax 0.11 the cache also keeps programs that hold host callbacks (diffrax's
+runtime checks, ``equinox.error_if``), which `simulate`, the SDE and `optimum_orifice`
+do; an older jax compiles those again in each process, so there they are skipped.
 """
 
 import json
 import os
-import re
 import subprocess
 import sys
 import textwrap
 
+import jax
+import pytest
+
+_CALLBACKS_CACHED = tuple(int(p) for p in jax.__version__.split(".")[:2]) >= (0, 11)
+_NEEDS_CALLBACKS = ("simulate", "random_road_response", "optimum_orifice")
+
 _SCRIPT = textwrap.dedent(
     """
-    import json, os, sys
+    import json, sys
     import jax
-    jax.config.update("jax_enable_x64", True)
-    jax.config.update("jax_explain_cache_misses", True)
+    import numpy as np
+
+    counts = {"hits": 0, "misses": 0}
+    NAMES = {"/jax/compilation_cache/cache_hits": "hits",
+             "/jax/compilation_cache/cache_misses": "misses"}
+
+    def listen(event, **kwargs):
+        if event in NAMES:
+            counts[NAMES[event]] += 1
+
+    jax.monitoring.register_event_listener(listen)
     import jaxsusp
     from jaxsusp import nonlinear as nl
-    from jaxsusp.model.car import QuarterCar
-    d = jaxsusp.enable_compilation_cache(sys.argv[1])
-    r = nl.frequency_response(QuarterCar(), nl.Orifice(5e-9), 0.01, [1.0, 2.0])
-    print(json.dumps(dict(
-        entries=len(os.listdir(d)),
-        z_s=[float(v) for v in r.z_s],
-        ok=[bool(v) for v in r.ok],
-        result=[int(v) for v in r.result._value],
-    )))
+
+    jaxsusp.enable_compilation_cache(sys.argv[1])
+    car = jaxsusp.QuarterCar.paper_table1()
+
+    def explorer():
+        from jaxsusp.views.explorer import _program
+        return _program.program()(0.15, 5.18, 0.2, 1.8)[6]  # U
+
+    calls = {
+        "simulate": lambda: nl.simulate(car, nl.Orifice(5e-9), nl.step(0.01), 0.3, n_save=11).z_s,
+        "frequency_response": lambda: nl.frequency_response(
+            car, nl.Orifice(5e-9), 2e-3, [1.0, 2.0]).z_s,
+        "random_road_response": lambda: nl.random_road_response(
+            car, nl.Orifice(5e-9), "B", 10.0, duration=1.5, n_paths=2,
+            key=jax.random.key(0), burn_in=0.5).acc_wk_rms,
+        "optimum_orifice": lambda: nl.optimum_orifice(
+            car, 1e-3, [1.0, 2.0], max_iterations=1).C,
+        "explorer": explorer,
+    }
+    out = {}
+    for name in sys.argv[2:]:
+        before = dict(counts)
+        value = np.asarray(jax.block_until_ready(calls[name]()), dtype=float)
+        out[name] = {k: counts[k] - before[k] for k in counts}
+        out[name]["value"] = value.ravel().tolist()
+    print(json.dumps(out))
     """
 )
 
 
-def _run(cache):
-    env = dict(os.environ, JAX_LOG_COMPILES="1", JAX_PLATFORMS="cpu")
+def _run(cache, names):
+    env = dict(os.environ, JAX_PLATFORMS="cpu", JAXSUSP_FIRST_CALL_NOTICE_S="inf")
     env.pop("JAX_COMPILATION_CACHE_DIR", None)
     p = subprocess.run(
-        [sys.executable, "-c", _SCRIPT, str(cache)],
+        [sys.executable, "-c", _SCRIPT, str(cache), *names],
         capture_output=True,
         text=True,
         env=env,
-        timeout=300,
+        timeout=900,
     )
     assert p.returncode == 0, p.stderr[-3000:]
-    return json.loads(p.stdout.strip().splitlines()[-1]), p.stderr
+    return json.loads(p.stdout.strip().splitlines()[-1])
 
 
-def test_frequency_response_programs_are_served_from_the_cache(tmp_path):
-    cache = tmp_path / "xla"
-    first, log1 = _run(cache)
-    assert "because it uses host callbacks" not in log1
-    assert first["entries"] > 0
-    assert all(first["ok"]) and first["result"] == [0, 0]
-    second, log2 = _run(cache)
-    # the Newton and Broyden iterations (each a diffrax solve, ~10 s to compile) load
-    # from the cache in a fraction of a second
-    for name in ("_start_flat", "_advance_newton", "_advance_broyden"):
-        assert f"Persistent compilation cache hit for 'jit_{name}'" in log2
-        took = re.findall(rf"Finished XLA compilation of jit\({name}\) in ([0-9.]+) sec", log2)
-        assert took and max(map(float, took)) < 2.0, (name, took)
-    assert "because it uses host callbacks" not in log2
-    assert second["z_s"] == first["z_s"] and second["ok"] == first["ok"]
+_PROGRAMS = ("frequency_response", "explorer", *_NEEDS_CALLBACKS)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """The two processes' counts and values, for the programs this jax can cache."""
+    pytest.importorskip("panel", reason="the explorer needs the app extra")
+    cache = tmp_path_factory.mktemp("xla")
+    names = [n for n in _PROGRAMS if _CALLBACKS_CACHED or n not in _NEEDS_CALLBACKS]
+    first = _run(cache, names)
+    assert any(cache.iterdir()), "nothing was written to the cache"
+    return first, _run(cache, names)
+
+
+@pytest.mark.parametrize("name", _PROGRAMS)
+def test_a_second_process_loads_the_program_from_the_cache(runs, name):
+    if name in _NEEDS_CALLBACKS and not _CALLBACKS_CACHED:
+        pytest.skip(f"jax {jax.__version__} < 0.11 does not cache programs with host callbacks")
+    first, second = runs[0][name], runs[1][name]
+    assert first["misses"] > 0, first  # compiled in the first process
+    assert second["misses"] == 0 and second["hits"] > 0, second  # loaded in the second
+    assert second["value"] == first["value"]
+    assert all(v == v for v in first["value"]), first  # not NaN
