@@ -2,14 +2,16 @@
 
 Two fresh processes share one empty cache directory (`jaxsusp.enable_compilation_cache`).
 Each runs `simulate`, `frequency_response`, the random-road SDE, `optimum_orifice`
-and the explorer's program, counting JAX's own cache events (`jax.monitoring`:
-``/jax/compilation_cache/cache_hits`` and ``cache_misses``) call by call. The first
-compiles (misses) and fills the directory; the second must compile nothing: every
-program of every call is a cache hit, and the results are the same bits.
+and the explorer's program, counting JAX's own events (`jax.monitoring`) call by
+call: every program JAX compiles or loads (``/jax/core/compile/backend_compile_duration``)
+and the persistent cache's ``cache_hits`` and ``cache_misses``. The first process
+compiles (misses) and fills the directory; in the second every program of every call
+is a cache hit, and the results are the same bits.
 
 Since jax 0.11 the cache also keeps programs that hold host callbacks (diffrax's
-runtime checks, ``equinox.error_if``), which `simulate`, the SDE and `optimum_orifice`
-do; an older jax compiles those again in each process, so there they are skipped.
+runtime checks on traced times, ``equinox.error_if``, ``jax.debug.print``): the
+programs of `simulate` and of the SDE do. An older jax compiles those again in each
+process (they have no cache key, so no hit and no miss), and there they are skipped.
 """
 
 import json
@@ -22,7 +24,7 @@ import jax
 import pytest
 
 _CALLBACKS_CACHED = tuple(int(p) for p in jax.__version__.split(".")[:2]) >= (0, 11)
-_NEEDS_CALLBACKS = ("simulate", "random_road_response", "optimum_orifice")
+_NEEDS_CALLBACKS = ("simulate", "random_road_response")
 
 _SCRIPT = textwrap.dedent(
     """
@@ -30,15 +32,17 @@ _SCRIPT = textwrap.dedent(
     import jax
     import numpy as np
 
-    counts = {"hits": 0, "misses": 0}
+    counts = {"programs": 0, "hits": 0, "misses": 0}
     NAMES = {"/jax/compilation_cache/cache_hits": "hits",
-             "/jax/compilation_cache/cache_misses": "misses"}
+             "/jax/compilation_cache/cache_misses": "misses",
+             "/jax/core/compile/backend_compile_duration": "programs"}
 
-    def listen(event, **kwargs):
+    def listen(event, *args, **kwargs):
         if event in NAMES:
             counts[NAMES[event]] += 1
 
     jax.monitoring.register_event_listener(listen)
+    jax.monitoring.register_event_duration_secs_listener(listen)
     import jaxsusp
     from jaxsusp import nonlinear as nl
 
@@ -85,12 +89,14 @@ def _run(cache, names):
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
-_PROGRAMS = ("frequency_response", "explorer", *_NEEDS_CALLBACKS)
+_PROGRAMS = (
+    "simulate", "frequency_response", "random_road_response", "optimum_orifice", "explorer"
+)  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """The two processes' counts and values, for the programs this jax can cache."""
+    """The two processes' counts and values, by program."""
     pytest.importorskip("panel", reason="the explorer needs the app extra")
     cache = tmp_path_factory.mktemp("xla")
     names = [n for n in _PROGRAMS if _CALLBACKS_CACHED or n not in _NEEDS_CALLBACKS]
@@ -105,6 +111,8 @@ def test_a_second_process_loads_the_program_from_the_cache(runs, name):
         pytest.skip(f"jax {jax.__version__} < 0.11 does not cache programs with host callbacks")
     first, second = runs[0][name], runs[1][name]
     assert first["misses"] > 0, first  # compiled in the first process
-    assert second["misses"] == 0 and second["hits"] > 0, second  # loaded in the second
+    # every program of the call in the second process came from the cache
+    assert second["programs"] > 0 and second["hits"] == second["programs"], second
+    assert second["misses"] == 0, second
     assert second["value"] == first["value"]
     assert all(v == v for v in first["value"]), first  # not NaN
