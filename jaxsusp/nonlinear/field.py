@@ -109,9 +109,9 @@ def _event(t, y, args, **kwargs):
 def _in_phase(field):
     """``field(t, y, args)`` in the phase ``s = t / T`` of the period ``T = args[-1]``.
 
-    A solve of one period then runs over the constant interval [0, 1]: diffrax
-    checks ``(t1 - t0) dt0 >= 0`` at trace time, so the program holds no host
-    callback and JAX's persistent compilation cache can store it.
+    A solve of one period is then the period map over the constant interval [0, 1]
+    with a first step of a fixed fraction of the period: diffrax checks
+    ``(t1 - t0) dt0 >= 0`` when it traces the program, not at run time.
     """
 
     def phase_field(s, y, args):
@@ -127,9 +127,7 @@ _phase_field = _in_phase(_vector_field)
 def _solve(car, orifice, road, sc, omega, y0, t0, t1, saveat, dt0, cfg, adjoint=None, period=None):
     """One diffrax solve of the scaled field; ``throw=False``, the event stops bad states.
 
-    With ``period`` T, t0, t1 and dt0 are phases ``t / T`` (plain floats): diffrax then
-    checks ``(t1 - t0) dt0 >= 0`` at trace time, so the program holds no host callback
-    of a runtime check and JAX's persistent compilation cache can store it.
+    With ``period`` T, t0, t1 and dt0 are phases ``t / T`` (plain floats, see `_in_phase`).
     """
     rtol, atol = _safe_tolerances(cfg)
     kwargs = {} if adjoint is None else dict(adjoint=adjoint)

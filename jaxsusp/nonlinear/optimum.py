@@ -92,7 +92,7 @@ def _aug_field(t, Y, args):
     return jnp.concatenate([dy, dS.reshape(-1)])
 
 
-_aug_phase_field = _in_phase(_aug_field)  # one period over [0, 1]: no host callback
+_aug_phase_field = _in_phase(_aug_field)  # the period map over the phase [0, 1]
 
 
 def _sensitivity_one(car, b, a, Z, f, y, theta, cfg):
