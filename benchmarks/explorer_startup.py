@@ -15,7 +15,7 @@ system Chromium driven by Playwright (launched beforehand, so not in the time), 
   (the app is usable, not only shown; the redraw target is < 0.3 s once warm).
 
 After each run the server is left until it is idle (a user's session lasts long enough
-for it to store its program and references), then stopped. Each version gets a fresh
+for it to store its references), then stopped. Each version gets a fresh
 compilation cache (``JAXSUSP_CACHE_DIR`` = a new temporary
 directory): its first run starts from the empty cache and fills it, the ``--repeat``
 runs after it load it (``warm``). ``--baseline DIR`` times another copy of the
