@@ -7,7 +7,7 @@
   `BATCH_WIDTHS` that holds it (`batch_width`), padded by repeating a case. Every
   entry point uses it: `pad_batch` for the flat batches of the linear programs and
   `simulate`'s save times, `chunks` for the outer loop of the periodic solves
-  (widths up to `CHUNK_WIDTH`), `piece_width` for a sweep's per-device pieces. A new
+  (the widths `CHUNK_WIDTHS`), `piece_width` for a sweep's per-device pieces. A new
   batch shape then reuses a program already compiled, and each case's result is the
   same at every width (the programs are vmaps of one case).
 - `enable_compilation_cache`: JAX's persistent compilation cache, the only cache of
@@ -125,30 +125,35 @@ of one differently, and its results can then differ in the last bits from those 
 batch, which agree with each other at every width. Batches above 1024 keep their size
 (they are few and run long; padding would cost run time)."""
 
-CHUNK_WIDTH = 64
-"""The widest chunk of an outer loop over cases (`chunks`): 64 lanes already reach the
-per-lane cost of much larger batches on a CPU, and a narrow chunk lets cases that
-finish early stop costing time."""
+CHUNK_WIDTHS = (16, 64)
+"""The widths of `BATCH_WIDTHS` a chunk of an outer loop over cases runs at (`chunks`).
+64 lanes already reach the per-lane cost of much larger batches on a CPU, and a
+narrower chunk lets cases that finish early stop costing time. None is narrower than
+16: with jax 0.12 on a CPU the shooting programs give other bits at 4 or 8 lanes than
+at 16 or 64 (which agree with each other), differences at the level of the
+integration error (2e-7 relative); at 16 lanes and up a case has the same bits in
+every batch."""
 
 REUSE_WIDTH = 4
 """`chunks` runs a chunk at a width already compiled when that wastes at most this
 factor of lanes: a compile costs seconds, a few wider iterations milliseconds."""
 
 
-def batch_width(n: int, widest: int | None = None) -> int:
-    """The width n cases run at: the first of `BATCH_WIDTHS` (up to ``widest``) that
-    holds them, or n itself above the last one (and for n = 0).
+def batch_width(n: int, widths=BATCH_WIDTHS) -> int:
+    """The width n cases run at: the first of ``widths`` (default `BATCH_WIDTHS`) that
+    holds them, or n itself above the last of `BATCH_WIDTHS` (and for n = 0), the
+    last of ``widths`` above a shorter table.
 
     Examples
     --------
-    >>> from jaxsusp._jit import batch_width
-    >>> batch_width(1), batch_width(5), batch_width(2000), batch_width(100, widest=64)
+    >>> from jaxsusp._jit import CHUNK_WIDTHS, batch_width
+    >>> batch_width(1), batch_width(5), batch_width(2000), batch_width(100, CHUNK_WIDTHS)
     (4, 16, 2000, 64)
     """
-    widths = [w for w in BATCH_WIDTHS if widest is None or w <= widest]
     if n <= 0:
         return n
-    return next((w for w in widths if w >= n), n if widest is None else widths[-1])
+    last = n if widths == BATCH_WIDTHS else widths[-1]
+    return next((w for w in widths if w >= n), last)
 
 
 def piece_width(n: int, pieces: int) -> int:
@@ -227,7 +232,7 @@ def _unpadder(n, shape, steps):
 
 
 def chunks(order, compiled=frozenset()):
-    """Cut the case indices ``order`` into chunks of `batch_width` widths up to `CHUNK_WIDTH`.
+    """Cut the case indices ``order`` into chunks of the widths `CHUNK_WIDTHS`.
 
     Each chunk is padded (by repeating its first case) to its width; returns a list of
     ``(indices, m)``, the padded indices and the number of real cases. A chunk takes
@@ -240,18 +245,18 @@ def chunks(order, compiled=frozenset()):
     --------
     >>> import numpy as np
     >>> from jaxsusp._jit import chunks
-    >>> [len(i) for i, m in chunks(np.arange(3))]  # 3 cases and one of them again
-    [4]
-    >>> [len(i) for i, m in chunks(np.arange(20))]  # the width of the first chunk serves
+    >>> [len(i) for i, m in chunks(np.arange(3))]  # 3 cases and 13 repeats of the first
+    [16]
+    >>> [len(i) for i, m in chunks(np.arange(20))]  # 16, then 4 cases at the same width
     [16, 16]
     """
     out, i, total, compiled = [], 0, len(order), set(compiled)
     while i < total:
         r = total - i
-        up = batch_width(r, widest=CHUNK_WIDTH)
-        fits = [b for b in BATCH_WIDTHS if b <= min(r, CHUNK_WIDTH)]
+        up = batch_width(r, CHUNK_WIDTHS)
+        fits = [b for b in CHUNK_WIDTHS if b <= r]
         size = up if up - r <= r or not fits else max(fits)
-        near = [b for b in sorted(compiled) if r <= b <= REUSE_WIDTH * max(r, BATCH_WIDTHS[0])]
+        near = [b for b in sorted(compiled) if r <= b <= REUSE_WIDTH * max(r, CHUNK_WIDTHS[0])]
         size = near[0] if near and size not in compiled else size
         compiled.add(size)
         idx = order[i : i + size]

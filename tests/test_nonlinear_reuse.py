@@ -109,11 +109,11 @@ def test_chunks_reuse_a_compiled_bucket_within_four_times_the_lanes():
         assert sorted(np.concatenate([idx[:m] for idx, m in out])) == list(range(n))
         return [len(idx) for idx, _ in out]
 
-    assert sizes(5) == [4, 4]  # nothing compiled yet: the best fit
-    assert sizes(5, {16}) == [16]  # 16 lanes for 5 cases rather than compile 4 lanes
-    assert sizes(2, {16}) == [16]  # a chunk of up to 4 cases may take 16 lanes
-    assert sizes(2, {64}) == [4]  # but not 64 (more than 4 x 4)
-    assert sizes(10, {64}) == [16]  # nor 64 lanes for 10 cases
+    assert sizes(5) == [16]  # no chunk is narrower than 16 lanes
+    assert sizes(10, {64}) == [64]  # 64 lanes (4 x 16) rather than compile 16 lanes
+    assert sizes(20) == [16, 16]  # 20 cases: 16 lanes twice rather than 64 once
+    assert sizes(17, {64}) == [64]
+    assert sizes(40, {16}) == [64]  # 40 cases fill most of 64 lanes: the best fit
     assert sizes(16, {64}) == [64]
     assert sizes(70, {16}) == [64, 16]
     assert sizes(18) == [16, 16]  # a bucket chosen for the first chunk serves the rest

@@ -95,7 +95,9 @@ def test_unconverged_is_flagged_and_falls_back(iterations):
     z, ok = P._roots_with_status(jnp.asarray(c), iterations=iterations)
     z_eig, _ = P._roots_with_status(jnp.asarray(c), method="eig")
     assert not np.any(np.asarray(ok))
-    np.testing.assert_array_equal(np.asarray(z), np.asarray(z_eig))
+    # the same eigenvalue roots; with jax 0.12 the gathered fallback and the direct call
+    # are differently compiled programs, which can differ in the last bit
+    np.testing.assert_allclose(np.asarray(z), np.asarray(z_eig), rtol=1e-15, atol=0)
     ref = _numpy_roots(c)
     assert_close(np.abs(_match(z, ref) - ref) / np.abs(ref), 0.0, rtol=0, atol=1e-12)
 

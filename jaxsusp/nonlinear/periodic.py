@@ -121,7 +121,7 @@ def frequency_response(
     FrequencyResponse
         Every field of the broadcast batch shape. The batch advances a step
         (an iteration or two periods) per compiled call for the cases not yet
-        converged, in chunks of 4, 16 or 64 cases of similar cost, so early
+        converged, in chunks of 16 or 64 cases of similar cost, so early
         cases stop costing time; each case's result is the same, bit for bit,
         as when solved alone. Under `jax.jit` (traced inputs) it is one
         compiled loop over all cases, and invalid inputs give NaN.
