@@ -88,7 +88,7 @@ from .studies.sweeps import parse_spec as parse_spec
 from .studies.sweeps import run_spec as run_spec
 from .studies.sweeps import sweep as sweep
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 
 _LAZY = ("plots", "figures", "explorer", "nonlinear")
