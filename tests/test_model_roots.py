@@ -8,7 +8,7 @@ from reference import conventional_polys, transfer_polys
 from tolerance import assert_close
 
 import jaxsusp
-from jaxsusp._jit import CPU_QUICK_COMPILE, LazyJit
+from jaxsusp._jit import LazyJit
 from jaxsusp.model import _roots  # the root finder's kernels, tested one by one
 from jaxsusp.model import polynomials as P
 
@@ -96,7 +96,9 @@ def test_unconverged_is_flagged_and_falls_back(iterations):
     z, ok = _roots._roots_with_status(jnp.asarray(c), iterations=iterations)
     z_eig, _ = _roots._roots_with_status(jnp.asarray(c), method="eig")
     assert not np.any(np.asarray(ok))
-    np.testing.assert_array_equal(np.asarray(z), np.asarray(z_eig))
+    # the same eigenvalue roots; with jax 0.12 the gathered fallback and the direct call
+    # are differently compiled programs, which can differ in the last bit
+    np.testing.assert_allclose(np.asarray(z), np.asarray(z_eig), rtol=1e-15, atol=0)
     ref = _numpy_roots(c)
     assert_close(np.abs(_match(z, ref) - ref) / np.abs(ref), 0.0, rtol=0, atol=1e-12)
 
@@ -169,7 +171,7 @@ def test_second_derivatives_match_eig_path():
         return traced_squared_integrals(d, 0.0, 20.0, roots=roots).u2
 
     x = jnp.array([0.15, 3.0, 0.2, 1.3])
-    # One program, not op by op, compiled as the optimisers' kernels are (CPU_QUICK_COMPILE).
-    hessian = LazyJit(jax.hessian(u2), static_argnames="roots", cpu_options=CPU_QUICK_COMPILE)
+    # One program, not op by op, compiled as the optimisers' kernels are.
+    hessian = LazyJit(jax.hessian(u2), static_argnames="roots")
     h_new, h_eig = hessian(x, "iterate"), hessian(x, "eig")
     assert_close(h_new, h_eig, rtol=1e-8, atol=1e-10 * float(jnp.max(jnp.abs(h_eig))))

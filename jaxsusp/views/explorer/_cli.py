@@ -41,7 +41,7 @@ def _cmd_explore(args) -> int:
     from ... import enable_compilation_cache
     from . import _program
 
-    enable_compilation_cache()  # before the program starts: it is stored beside the cache
+    enable_compilation_cache()  # before the program starts: it loads from the cache
     # Load or lower the program before Panel loads: a first start, with nothing on disk,
     # compiles while Panel loads and the server starts.
     _program.start()
