@@ -32,7 +32,10 @@ def _sweep_epilog() -> str:
         "OUT.zarr is written chunk by chunk, in-process or by Dask workers (--workers N\n"
         "starts a local cluster, --scheduler tcp://HOST:PORT uses a running one), and\n"
         "opens with xarray.open_zarr. After an interruption rerun with --resume: only\n"
-        "the missing chunks are computed, and the result is bit for bit the same."
+        "the missing chunks are computed, and the result is bit for bit the same.\n"
+        "An existing OUT is never replaced unless --overwrite is given; then the new\n"
+        "result is built beside it (OUT.npz.ckpt/, OUT.zarr.partial/) and replaces it\n"
+        "only once complete."
     )
 
 
@@ -58,6 +61,11 @@ def _add_sweep_parser(subparsers) -> argparse.ArgumentParser:
         "--resume",
         action="store_true",
         help="continue the checkpoint or store of an interrupted run",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing OUT, once the new result is complete (never before)",
     )
     p.add_argument(
         "--chunk-size",
@@ -109,18 +117,34 @@ def _cmd_sweep(args) -> int:
             progress=not args.no_progress,
             scheduler=args.scheduler,
             workers=args.workers,
+            overwrite=args.overwrite,
         )
     except (ValueError, OSError) as err:
         print(f"jaxsusp sweep: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(
-            "jaxsusp sweep: interrupted; finished chunks are kept, rerun with --resume",
+            f"jaxsusp sweep: interrupted; finished chunks are kept; resume with: "
+            f"{_resume_command(args)}",
             file=sys.stderr,
         )
         return 130
     _summary(run)
     return 0
+
+
+def _resume_command(args) -> str:
+    """The command line that continues the interrupted sweep of ``args``."""
+    import shlex
+
+    words = ["jaxsusp", "sweep", args.spec, "-o", args.output, "--resume"]
+    if args.overwrite:
+        words.append("--overwrite")
+    if args.scheduler is not None:
+        words += ["--scheduler", args.scheduler]
+    if args.workers is not None:
+        words += ["--workers", str(args.workers)]
+    return shlex.join(words)
 
 
 def _add_figures_parser(subparsers) -> argparse.ArgumentParser:
@@ -139,6 +163,11 @@ def _add_figures_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace figures that exist in DIR (each once the whole set is drawn)",
+    )
+    p.add_argument(
         "--claims",
         action="store_true",
         help="also print the paper's numeric claims beside what jaxsusp computes (Markdown)",
@@ -153,7 +182,17 @@ def _cmd_figures(args) -> int:
     from .figures import make_figures
 
     t0 = time.perf_counter()
-    paths = make_figures(args.out, quick=args.quick, only=args.only, progress=not args.no_progress)
+    try:
+        paths = make_figures(
+            args.out,
+            quick=args.quick,
+            only=args.only,
+            progress=not args.no_progress,
+            overwrite=args.overwrite,
+        )
+    except ValueError as err:
+        print(f"jaxsusp figures: error: {err}", file=sys.stderr)
+        return 2
     print(f"wrote {len(paths) - 1} figures and {paths[-1]} in {time.perf_counter() - t0:.1f} s")
     if args.claims:
         from .figures import claims_table

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from .spec import FORMAT, SweepSpec
 from .store import atomic_write
 
 _CHUNK_RE = re.compile(r"^chunk_(\d{8})\.npy$")
+_TMP_RE = re.compile(r"^\.(chunk_\d{8}\.npy|manifest\.json)\..*\.tmp$")  # atomic_write's
 _MANIFEST_KEYS = ("format", "spec_digest", "chunk_size", "n_designs", "n_chunks")
 
 
@@ -88,7 +90,7 @@ def open_checkpoint(ckpt: Path, spec: SweepSpec, chunk_size, resume: bool, defau
         if not resume:
             raise ValueError(
                 f"checkpoint {ckpt} exists from an interrupted run: pass --resume "
-                f"(resume=True) to continue it, or delete it to start over"
+                f"(resume=True) to continue it, or --overwrite (overwrite=True) to start over"
             )
         if not ckpt.is_dir():
             raise _corrupt(ckpt, "not a directory")
@@ -111,6 +113,20 @@ def open_checkpoint(ckpt: Path, spec: SweepSpec, chunk_size, resume: bool, defau
     text = json.dumps(manifest, indent=1).encode()
     atomic_write(ckpt / "manifest.json", lambda f: f.write(text))
     return chunk_size
+
+
+def discard_checkpoint(ckpt: Path) -> None:
+    """Remove a jaxsusp checkpoint (only one: ValueError, and nothing removed, for anything else)."""
+    if not ckpt.is_dir():
+        raise _corrupt(ckpt, "not a directory")
+    if (ckpt / "manifest.json").exists():
+        _read_manifest(ckpt)
+    if any(
+        not (_CHUNK_RE.match(p.name) or p.name == "manifest.json" or _TMP_RE.match(p.name))
+        for p in ckpt.iterdir()
+    ):
+        raise _corrupt(ckpt, "it holds files other than chunks and manifest.json")
+    shutil.rmtree(ckpt)
 
 
 def chunk_path(ckpt: Path, k: int) -> Path:

@@ -18,11 +18,13 @@ from pathlib import Path
 
 from ._zarr import (
     block_indices,
+    discard_store,
     done_chunks,
     lazy_result,
     mark_complete,
     open_store,
     region,
+    swap_in,
     write_block,
 )
 from .runner import (
@@ -34,7 +36,7 @@ from .runner import (
     padded_size,
 )
 from .spec import SweepSpec
-from .store import metadata
+from .store import existing_output, metadata
 
 _IN_FLIGHT_PER_WORKER = 3
 
@@ -121,10 +123,32 @@ def _on_cluster(path: Path, spec: SweepSpec, layout: dict, todo, bar, scheduler,
         cleanup()
 
 
-def run_zarr(spec, out: Path, resume, chunk_size, progress, scheduler, workers, t0) -> SweepRun:
+def partial_store(out: Path) -> Path:
+    """Where an ``overwrite`` run builds its store before it replaces ``out``."""
+    return out.with_name(out.name + ".partial")
+
+
+def _target(spec: SweepSpec, out: Path, resume: bool, overwrite: bool) -> Path:
+    """The store to write: ``out``, or beside it when an existing ``out`` is to be replaced."""
+    partial = partial_store(out)
+    if not out.exists():
+        return out
+    if not overwrite:
+        if not resume:
+            raise existing_output(out, spec.digest, partial)
+        return out
+    if partial.exists() and not resume:
+        discard_store(partial)
+    return partial
+
+
+def run_zarr(
+    spec, out: Path, resume, chunk_size, progress, scheduler, workers, t0, overwrite=False
+) -> SweepRun:
     """`run_spec` for a ``.zarr`` output (see there)."""
     default = default_chunk_size(spec)
     meta = metadata(spec, chunk_size=chunk_size or default)
+    final, out = out, _target(spec, out, resume, overwrite)
     layout = open_store(out, spec, chunk_size, resume, default, meta)
     done = done_chunks(out)
     todo = [k for k in range(layout["n_chunks"]) if k not in done]
@@ -140,6 +164,9 @@ def run_zarr(spec, out: Path, resume, chunk_size, progress, scheduler, workers, 
     if missing:
         raise RuntimeError(f"{out}: {missing} chunks were not written; rerun with --resume")
     mark_complete(out)
+    if out != final:
+        swap_in(out, final)
+        out = final
     bad += sum(v for k, v in done.items())
     seconds = time.perf_counter() - t0
     n = layout["n_chunks"]

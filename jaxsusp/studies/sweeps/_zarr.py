@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import warnings
 from pathlib import Path
 
@@ -141,7 +142,7 @@ def open_store(path: Path, spec: SweepSpec, chunk_size, resume: bool, default: i
         if not resume:
             raise ValueError(
                 f"store {path} exists: pass --resume (resume=True) to continue it, "
-                f"or delete it to start over"
+                f"or --overwrite (overwrite=True) to replace it"
             )
         layout = read_layout(path)
         if layout["spec_digest"] != spec.digest or layout["format"] != FORMAT:
@@ -192,6 +193,34 @@ def mark_complete(path: Path) -> None:
     atomic_write(path / _MARKERS / "complete", lambda f: f.write(b"1\n"))
 
 
+def is_complete(path: Path) -> bool:
+    """Whether the store at ``path`` is marked finished."""
+    return (path / _MARKERS / "complete").exists()
+
+
+def discard_store(path: Path) -> None:
+    """Remove a jaxsusp store (only one: ValueError, and nothing removed, for anything else)."""
+    read_layout(path)
+    shutil.rmtree(path)
+
+
+def swap_in(new: Path, out: Path) -> None:
+    """Put the finished store ``new`` at ``out``, replacing what is there.
+
+    A directory cannot be renamed onto a non-empty one, so the old store is first
+    renamed aside and removed only once ``new`` is in place: at every moment
+    ``out`` is either the old store or the new one, never a mixture.
+    """
+    old = out.with_name(f".{out.name}.old-{os.getpid()}")
+    if out.exists():
+        os.rename(out, old)
+    os.rename(new, out)
+    if old.is_dir():
+        shutil.rmtree(old, ignore_errors=True)
+    elif old.exists():
+        old.unlink()
+
+
 def _open_result(path: Path, read: bool) -> _Grid:
     import zarr
 
@@ -219,6 +248,6 @@ def lazy_result(path: Path) -> _Grid:
 def load_zarr(path: Path) -> _Grid:
     """Read a finished store whole; ValueError if it is not one."""
     read_layout(path)
-    if not (path / _MARKERS / "complete").exists():
+    if not is_complete(path):
         raise ValueError(f"{path} is an unfinished sweep store: finish it with --resume")
     return _open_result(path, read=True)

@@ -23,10 +23,17 @@ from typing import NamedTuple
 import numpy as np
 
 from ..._jit import batch_width
-from ._checkpoint import check_chunk_size, n_chunks, open_checkpoint, read_chunk, write_chunk
+from ._checkpoint import (
+    check_chunk_size,
+    discard_checkpoint,
+    n_chunks,
+    open_checkpoint,
+    read_chunk,
+    write_chunk,
+)
 from ._physical import launch_si
 from .spec import SweepSpec, _build_spec, as_spec
-from .store import _Grid, load_sweep, make_result, metadata
+from .store import _Grid, existing_output, load_sweep, make_result, metadata
 
 DEFAULT_CHUNK_SIZE = 1 << 15
 """Designs per chunk: ~0.2 s of linear work and a working set of ~50 MB (about 1.3 kB a design)."""
@@ -287,10 +294,14 @@ def _finished_npz(spec: SweepSpec, out: Path, ckpt: Path, chunk_size, t0) -> Swe
     return SweepRun(done, out, cs, n, n, 0, time.perf_counter() - t0, -1)
 
 
-def _run_npz(spec: SweepSpec, out: Path, resume, chunk_size, progress, t0) -> SweepRun:
+def _run_npz(spec: SweepSpec, out: Path, resume, chunk_size, progress, t0, overwrite) -> SweepRun:
     ckpt = out.with_name(out.name + ".ckpt")
-    if resume and (done := _finished_npz(spec, out, ckpt, chunk_size, t0)) is not None:
-        return done
+    if out.exists() and not overwrite:
+        if resume and (done := _finished_npz(spec, out, ckpt, chunk_size, t0)) is not None:
+            return done
+        raise existing_output(out, spec.digest, ckpt)
+    if overwrite and not resume and ckpt.exists():
+        discard_checkpoint(ckpt)
     chunk_size = open_checkpoint(ckpt, spec, chunk_size, resume, default_chunk_size(spec))
     n = n_chunks(spec, chunk_size)
     values = np.empty((len(spec.outputs), spec.size))
@@ -312,7 +323,7 @@ def _run_npz(spec: SweepSpec, out: Path, resume, chunk_size, progress, t0) -> Sw
             values[:, start:stop] = v
             bar.update(stop - start)
     result = make_result(spec, _data(spec, values), metadata(spec, chunk_size=chunk_size))
-    result.save(out)
+    result.save(out, overwrite=True)
     import shutil
 
     shutil.rmtree(ckpt, ignore_errors=True)
@@ -330,6 +341,7 @@ def run_spec(
     *,
     scheduler=None,
     workers=None,
+    overwrite=False,
 ) -> SweepRun:
     """Run a sweep spec and write it to ``out``: an ``.npz`` file or a ``.zarr`` store.
 
@@ -346,9 +358,14 @@ def run_spec(
     spec : SweepSpec, Mapping, str or os.PathLike
         A spec, a mapping (as `parse_spec`), a TOML file or a shipped spec's name.
     out : str or os.PathLike
-        Output path; ``.zarr`` selects a Zarr store, anything else ``.npz``.
+        Output path: ``OUT.npz`` (one file) or ``OUT.zarr`` (a Zarr store).
     resume : bool
-        Continue from the checkpoint (or store) of an interrupted run of the same spec.
+        Continue from the checkpoint (or store) of an interrupted run of the same spec;
+        an existing ``.npz`` result of the same spec is returned as it is.
+    overwrite : bool
+        Replace an existing output. The new result is built beside it (``OUT.npz.ckpt/``,
+        ``OUT.zarr.partial/``) and takes its place only once complete, so an interrupted
+        run leaves the old output as it was; with ``resume`` too, it continues there.
     chunk_size : int, optional
         Designs per chunk; on resume, default to the checkpoint's.
     progress : bool
@@ -367,8 +384,10 @@ def run_spec(
     Raises
     ------
     ValueError
-        Before any work: an invalid spec, an output path that cannot be written (a
-        directory, a missing parent, no write permission), a checkpoint or store
+        Before any work: an invalid spec, an output suffix other than ``.npz`` or
+        ``.zarr``, an output path that cannot be written (a directory, a missing
+        parent, no write permission), an existing output while ``overwrite`` is
+        false (naming what it holds and how to proceed), a checkpoint or store
         that exists while ``resume`` is false, or that belongs to another spec or
         chunk size, or is corrupt.
 
@@ -382,12 +401,12 @@ def run_spec(
     >>> run.n_chunks, run.computed_designs, run.result.U.shape
     (1, 3, (3,))
     """
-    from .store import check_output
+    from .store import check_output, output_kind
 
     t0 = time.perf_counter()
-    spec = as_spec(spec)
     out = Path(out)
-    zarr_out = out.suffix == ".zarr"
+    zarr_out = output_kind(out) == "zarr"
+    spec = as_spec(spec)
     check_output(out, zarr_out)
     if (scheduler is not None or workers is not None) and not zarr_out:
         raise ValueError(f"--scheduler/--workers write a .zarr store; got output {out}")
@@ -396,5 +415,5 @@ def run_spec(
     if zarr_out:
         from ._distributed import run_zarr
 
-        return run_zarr(spec, out, resume, chunk_size, progress, scheduler, workers, t0)
-    return _run_npz(spec, out, resume, chunk_size, progress, t0)
+        return run_zarr(spec, out, resume, chunk_size, progress, scheduler, workers, t0, overwrite)
+    return _run_npz(spec, out, resume, chunk_size, progress, t0, overwrite)

@@ -55,20 +55,33 @@ class _Grid:
         """The outputs by name."""
         return {name: getattr(self, name) for name in self.OUTPUTS}
 
-    def save(self, path) -> Path:
+    def save(self, path, *, overwrite: bool = False) -> Path:
         """Write the result to ``path`` (``.npz``) atomically: readers never see a partial file.
 
         Parameters
         ----------
         path : str or os.PathLike
-            The file to write (replaced if it exists).
+            The file to write, ending in ``.npz``.
+        overwrite : bool
+            Replace an existing file (atomically, once the new one is complete).
 
         Returns
         -------
         pathlib.Path
             ``path``.
+
+        Raises
+        ------
+        ValueError
+            If ``path`` does not end in ``.npz``, or exists and ``overwrite`` is false.
         """
         path = Path(path)
+        if output_kind(path) != "npz":
+            raise ValueError(f"{path}: a sweep result is saved as .npz; got suffix {path.suffix!r}")
+        if path.exists() and not overwrite:
+            raise ValueError(
+                f"{path} exists: pass overwrite=True to replace it, or choose another path"
+            )
         arrays = {n: np.asarray(self.coords[n], dtype=np.float64) for n in self.VARIABLES}
         arrays.update({n: np.asarray(v) for n, v in self.data.items()})
         arrays["axes"] = np.array(self.axes, dtype=np.str_)
@@ -361,6 +374,70 @@ def metadata(spec: SweepSpec, **extra) -> dict[str, Any]:
     if commit is not None:
         meta["git_commit"] = commit
     return meta
+
+
+OUTPUT_SUFFIXES = {
+    ".npz": "one file, written whole at the end",
+    ".zarr": "a Zarr store, written chunk by chunk",
+}
+"""The output formats of a sweep, by suffix."""
+
+
+def output_kind(out: Path) -> str:
+    """``"npz"`` or ``"zarr"``: the format an output path names by its suffix.
+
+    Raises
+    ------
+    ValueError
+        If the suffix is not one of `OUTPUT_SUFFIXES`, naming the accepted ones.
+    """
+    suffix = Path(out).suffix
+    if suffix not in OUTPUT_SUFFIXES:
+        accepted = "; ".join(f"{k} ({v})" for k, v in OUTPUT_SUFFIXES.items())
+        raise ValueError(
+            f"output {out}: suffix {suffix or '(none)'!r} is not a sweep format; accepted: {accepted}"
+        )
+    return suffix[1:]
+
+
+def _what_is(out: Path, digest: str) -> tuple[str, bool]:
+    """(what the existing output ``out`` holds, whether it belongs to the spec of ``digest``)."""
+    if out.is_dir():
+        from ._zarr import is_complete, read_layout
+
+        try:
+            layout = read_layout(out)
+        except ValueError:
+            return "not a jaxsusp sweep store", False
+        if layout["spec_digest"] != digest:
+            return "a sweep store of another spec", False
+        state = "finished" if is_complete(out) else "unfinished"
+        return f"this spec's {state} store", True
+    try:
+        done = _load_npz(out)
+    except ValueError:
+        return "not a jaxsusp sweep file", False
+    except OSError as err:
+        return f"unreadable: {err.strerror}", False
+    if done.metadata.get("spec_digest") != digest:
+        return "a jaxsusp sweep of another spec", False
+    return "this spec's finished result", True
+
+
+def existing_output(out: Path, digest: str, partial: Path | None = None) -> ValueError:
+    """The refusal of an existing output: what it is, and how to proceed."""
+    what, same = _what_is(out, digest)
+    how = "pass --overwrite (overwrite=True) to replace it once the new result is complete"
+    if partial is not None and partial.exists():
+        how = (
+            f"an interrupted --overwrite run left {partial}: pass --resume --overwrite to finish "
+            f"it, or --overwrite to start over"
+        )
+    elif same:
+        how += ", or --resume (resume=True) to " + (
+            "keep it" if "finished" in what else "continue it"
+        )
+    return ValueError(f"output {out} exists ({what}); nothing was written: {how}")
 
 
 def check_output(out: Path, store: bool) -> None:
