@@ -77,6 +77,7 @@ nav:
       - jaxsusp.criteria: api-criteria.md
       - jaxsusp.nonlinear: api-nonlinear.md
       - jaxsusp.studies: api-studies.md
+      - jaxsusp.sweeps: api-sweeps.md
       - jaxsusp.views: api-views.md
       - jaxsusp.cli: api-cli.md
   - Changelog: changelog.md

@@ -100,7 +100,7 @@ SUBSETS = [
     # test_chunking_does_not_change_a_bit fails on the unmutated tree (the root finder's
     # fallback batch depends on the chunk): deselected until model/polynomials.py is fixed.
     (
-        "jaxsusp/studies/sweeps/store.py",
+        "jaxsusp/sweeps/store.py",
         [
             _MS,
             "tests/test_sweeping.py",
@@ -159,7 +159,7 @@ QUICK = [
     ("jaxsusp/model/hardware.py", [_MM, *_CAR, _C]),
     ("jaxsusp/model/", _POLY),
     (
-        "jaxsusp/studies/sweeps/store.py",
+        "jaxsusp/sweeps/store.py",
         [_MS, "tests/test_sweeping_files.py"]
         + _ids(
             "tests/test_sweeping.py",
@@ -381,7 +381,7 @@ def target_files(root: Path, only: list[str] | None) -> list[str]:
         for p in (root / d).glob("*.py")
         if p.name != "__init__.py"
     )
-    store = "jaxsusp/studies/sweeps/store.py"
+    store = "jaxsusp/sweeps/store.py"
     files.append(store if (root / store).exists() else "jaxsusp/sweeping.py")
     return files
 

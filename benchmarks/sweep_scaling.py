@@ -66,7 +66,7 @@ def _nonlinear_spec(n: int) -> dict:
 
 
 def _warm_nonlinear(cs: int) -> None:
-    from jaxsusp.studies.sweeps import sweep
+    from jaxsusp.sweeps import sweep
 
     axes = {"C": {"geomspace": [1e-9, 1e-7, 4]}, "frequency": [1.0, 5.0]}
     sweep(axes, {"amplitude": 0.01}, chunk_size=cs, progress=False, model="nonlinear")
@@ -98,7 +98,7 @@ def _warm(cs: int) -> None:
     """Compile the sweep kernel for chunks of ``cs`` designs (the grids' padded size)."""
     import numpy as np
 
-    from jaxsusp.studies.sweeps import sweep
+    from jaxsusp.sweeps import sweep
 
     fixed = {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2}
     sweep({"eps4": np.geomspace(0.02, 20.0, cs)}, fixed, chunk_size=cs, progress=False)
@@ -108,7 +108,7 @@ def child(n: int, mode: str, chunk_size, repeat: int, workers: int) -> None:
     import jax
     import numpy as np
 
-    from jaxsusp.studies.sweeps import DEFAULT_CHUNK_SIZE, NONLINEAR_CHUNK_SIZE, sweep
+    from jaxsusp.sweeps import DEFAULT_CHUNK_SIZE, NONLINEAR_CHUNK_SIZE, sweep
 
     nonlinear = mode.startswith("nl-")
     default = NONLINEAR_CHUNK_SIZE if nonlinear else DEFAULT_CHUNK_SIZE
@@ -138,7 +138,7 @@ def child(n: int, mode: str, chunk_size, repeat: int, workers: int) -> None:
 
 def _nonlinear_run(spec, cs: int, mode: str, workers: int) -> dict:
     """Seconds of a nonlinear sweep in memory (nl-memory) or to .zarr on workers (nl-dask)."""
-    from jaxsusp.studies.sweeps import run_spec, sweep
+    from jaxsusp.sweeps import run_spec, sweep
 
     if mode == "nl-memory":
         _warm_nonlinear(cs)
@@ -168,7 +168,7 @@ def _nonlinear_run(spec, cs: int, mode: str, workers: int) -> dict:
 
 
 def _zarr_run(spec, tmp: str, cs: int, workers) -> dict:
-    from jaxsusp.studies.sweeps import run_spec
+    from jaxsusp.sweeps import run_spec
 
     out = os.path.join(tmp, "out.zarr")
     if workers is None:

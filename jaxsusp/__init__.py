@@ -74,14 +74,14 @@ from .studies.optimise import minima_line as minima_line
 from .studies.optimise import optimum_locus as optimum_locus
 from .studies.optimise import pareto_front as pareto_front
 from .studies.optimise import ride_handling_optimum as ride_handling_optimum
-from .studies.sweeps import PhysicalSweepResult as PhysicalSweepResult
-from .studies.sweeps import SweepResult as SweepResult
-from .studies.sweeps import SweepSpec as SweepSpec
-from .studies.sweeps import load_spec as load_spec
-from .studies.sweeps import load_sweep as load_sweep
-from .studies.sweeps import parse_spec as parse_spec
-from .studies.sweeps import run_spec as run_spec
-from .studies.sweeps import sweep as sweep
+from .sweeps import PhysicalSweepResult as PhysicalSweepResult
+from .sweeps import SweepResult as SweepResult
+from .sweeps import SweepSpec as SweepSpec
+from .sweeps import load_spec as load_spec
+from .sweeps import load_sweep as load_sweep
+from .sweeps import parse_spec as parse_spec
+from .sweeps import run_spec as run_spec
+from .sweeps import sweep as sweep
 
 __version__ = "0.1.0"
 

@@ -23,7 +23,7 @@ from collections.abc import Callable
 
 
 def _sweep_epilog() -> str:
-    from .studies.sweeps import SPEC_FORMAT, spec_names
+    from .sweeps import SPEC_FORMAT, spec_names
 
     return (
         f"SPEC is a TOML file or the name of a shipped spec: {', '.join(spec_names())}.\n\n"
@@ -105,7 +105,7 @@ def _summary(run) -> None:
 
 
 def _cmd_sweep(args) -> int:
-    from .studies.sweeps import load_spec, run_spec
+    from .sweeps import load_spec, run_spec
 
     try:
         spec = load_spec(args.spec)

@@ -75,7 +75,7 @@ def test_bad_spec_fails_before_any_work_naming_the_key(tmp_path, capsys):
 
 
 def test_checkpoint_of_another_spec_is_refused(tmp_path, capsys):
-    from jaxsusp.studies.sweeps._checkpoint import open_checkpoint
+    from jaxsusp.sweeps._checkpoint import open_checkpoint
     from jaxsusp.sweeping import load_spec
 
     out = tmp_path / "out.npz"
@@ -154,7 +154,7 @@ def test_sweep_help_describes_every_spec_key_and_the_shipped_specs(capsys):
 
 
 def test_spec_runs_by_name(tmp_path, monkeypatch, capsys):
-    import jaxsusp.studies.sweeps as sweeps
+    import jaxsusp.sweeps as sweeps
 
     seen = {}
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from jaxsusp import cli
-from jaxsusp.studies.sweeps import load_spec, load_sweep, run_spec
+from jaxsusp.sweeps import load_spec, load_sweep, run_spec
 
 xr = pytest.importorskip("xarray")
 distributed = pytest.importorskip("distributed")

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 import jaxsusp
-from jaxsusp.studies.sweeps import load_sweep, sweep
-from jaxsusp.studies.sweeps import store as S
+from jaxsusp.sweeps import load_sweep, sweep
+from jaxsusp.sweeps import store as S
 
 AXES = {"eps2": {"values": [1.5, 3.0, 6.0]}, "eps4": {"values": [0.5, 2.0]}}
 FIXED = {"eps1": 0.15, "eps3": 0.2}

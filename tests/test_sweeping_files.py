@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from jaxsusp import cli
-from jaxsusp.studies.sweeps import load_sweep, parse_spec, run_spec, sweep
-from jaxsusp.studies.sweeps._checkpoint import open_checkpoint
+from jaxsusp.sweeps import load_sweep, parse_spec, run_spec, sweep
+from jaxsusp.sweeps._checkpoint import open_checkpoint
 
 SPEC = {
     "axes": {"eps2": {"geomspace": [1.05, 20.0, 7]}, "eps4": {"linspace": [0.02, 20.0, 5]}},
@@ -77,7 +77,7 @@ def _no_work(tmp_path):
 
 
 def test_output_that_is_a_directory_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
-    import jaxsusp.studies.sweeps.runner as runner
+    import jaxsusp.sweeps.runner as runner
 
     def no_work(*args, **kwargs):
         raise AssertionError("work started")

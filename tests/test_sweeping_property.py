@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 from tolerance import assert_close
 
 import jaxsusp
-from jaxsusp.studies.sweeps import EPS, sweep
+from jaxsusp.sweeps import EPS, sweep
 
 # The design box of the studies (docs/model.md §3): eps2 > 1, the rest > 0.
 BOX = {"eps1": (0.05, 0.4), "eps2": (1.02, 30.0), "eps3": (0.05, 1.5), "eps4": (0.01, 30.0)}

@@ -19,7 +19,7 @@ from scipy.optimize import brentq
 
 import jaxsusp
 from jaxsusp import cli
-from jaxsusp.studies.sweeps import (
+from jaxsusp.sweeps import (
     PhysicalSweepResult,
     load_spec,
     load_sweep,
@@ -27,7 +27,7 @@ from jaxsusp.studies.sweeps import (
     run_spec,
     sweep,
 )
-from jaxsusp.studies.sweeps._checkpoint import open_checkpoint
+from jaxsusp.sweeps._checkpoint import open_checkpoint
 
 # Table 1 of the paper (docs/model.md §1), written out.
 P_A, G, N, R_GAS, T_0, RHO_ANR = 1.0e5, 9.81, 1.4, 287.05, 293.15, 1.185

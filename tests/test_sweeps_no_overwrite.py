@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from jaxsusp import cli
-from jaxsusp.studies.sweeps import load_sweep, run_spec, sweep
+from jaxsusp.sweeps import load_sweep, run_spec, sweep
 
 SPEC = {
     "axes": {"eps2": {"geomspace": [1.05, 20.0, 6]}, "eps4": {"geomspace": [0.02, 20.0, 5]}},
@@ -151,7 +151,7 @@ def _interrupt_after(monkeypatch, module, name, calls=1):
 def test_an_interrupted_overwrite_keeps_the_old_bytes_and_resumes(
     tmp_path, monkeypatch, suffix, kind
 ):
-    from jaxsusp.studies.sweeps import _distributed, runner
+    from jaxsusp.sweeps import _distributed, runner
 
     if suffix == ".zarr" and kind == "binary":
         out = tmp_path / "out.zarr"

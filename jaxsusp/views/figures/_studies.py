@@ -10,7 +10,7 @@ import numpy as np
 from ...criteria import rms
 from ...model import Design, QuarterCar, step_response, transmissibility
 from ...studies import optimise
-from ...studies.sweeps import sweep
+from ...sweeps import sweep
 
 RIDE = dict(eps1=0.15, eps3=0.2)
 """The paper's ride study (eps1, eps3), docs/model.md §6."""

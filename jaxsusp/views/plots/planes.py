@@ -18,7 +18,7 @@ from ._base import CRITERION_FIELD, CRITERION_LABEL, PHI_LABEL, as_array, legend
 
 def _load(sweep):
     if isinstance(sweep, str | bytes) or hasattr(sweep, "__fspath__"):
-        from ...studies.sweeps import load_sweep
+        from ...sweeps import load_sweep
 
         return load_sweep(sweep)
     return sweep

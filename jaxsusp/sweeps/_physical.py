@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..._validate import check_range
+from .._validate import check_range
 from ._kinds import MODELS, SI_NAMES, _check_names, _number, _resolve
 from .spec import SweepSpec
 from .store import RESULTS, _Grid
@@ -105,8 +105,8 @@ def table_digest(table: Mapping[str, np.ndarray]) -> str:
 
 def make_car(values: Mapping[str, float], table: Mapping[str, np.ndarray] | None):
     """The `QuarterCar` of the fields ``values`` on the tabulated spring ``table`` (or the linear laws)."""
-    from ...model.car import QuarterCar
-    from ...model.spring import AirSpring
+    from ..model.car import QuarterCar
+    from ..model.spring import AirSpring
 
     if table is None:
         return QuarterCar(**values)
@@ -126,7 +126,7 @@ def spec_car(spec: SweepSpec):
 
 def _parse_car(car, base_dir) -> tuple[dict, dict | None, dict, Any]:
     """(fields, table, JSON description, QuarterCar) of a ``[car]`` table of an SI sweep."""
-    from ...model.car import FIELDS
+    from ..model.car import FIELDS
 
     if not isinstance(car, Mapping):
         raise ValueError(f"car must be a table of QuarterCar fields; got {car!r}")
@@ -143,7 +143,7 @@ def _parse_car(car, base_dir) -> tuple[dict, dict | None, dict, Any]:
     if "spring_table" in car:
         table = read_table("car.spring_table", car["spring_table"], base_dir)
         source["spring_table"] = {"path": str(car["spring_table"]), "sha256": table_digest(table)}
-        from ...model.spring import AirSpring
+        from ..model.spring import AirSpring
 
         try:
             AirSpring.from_table(*(table[c] for c in TABLE_COLUMNS))
@@ -172,7 +172,7 @@ def _check_reach(car, axes: dict, fixed: dict, orifice: str, levelled: bool) -> 
     """Eager: every load must be carried by the spring (unlevelled; physical_designs checks)."""
     if levelled:
         return
-    from ...model.hardware import physical_designs
+    from ..model.hardware import physical_designs
 
     def values(n):
         return axes[n] if n in axes else np.array([fixed[n]])
@@ -192,7 +192,7 @@ def _check_reach(car, axes: dict, fixed: dict, orifice: str, levelled: bool) -> 
 
 def build_si_spec(axes, fixed, r_range, range_key, options, car, base_dir) -> SweepSpec:
     """Validate and resolve a spec in SI units (see `SPEC_FORMAT`); messages name the key."""
-    from ...model.hardware import conductance, orifice_resistance
+    from ..model.hardware import conductance, orifice_resistance
 
     model = MODELS["linear_si"]
     _check_names(model, axes, fixed)
@@ -250,10 +250,10 @@ def _kernel(orifice: str, levelled: bool):
     import jax
     import jax.numpy as jnp
 
-    from ..._jit import LazyJit
-    from ...criteria.rms import _rms
-    from ...model.design import Design
-    from ...model.hardware import physical_designs
+    from .._jit import LazyJit
+    from ..criteria.rms import _rms
+    from ..model.design import Design
+    from ..model.hardware import physical_designs
 
     def one(car, V, o, m):
         d, xy = physical_designs(car, V_20=V, m_s=m, levelled=levelled, **{orifice: o})
@@ -296,7 +296,7 @@ class PhysicalSweepResult(_Grid):
 
     Examples
     --------
-    >>> from jaxsusp.studies.sweeps import sweep
+    >>> from jaxsusp.sweeps import sweep
     >>> r = sweep({"V_20": [0.006, 0.012]}, {"R_F": 8e6}, progress=False)
     >>> r.axes, round(float(r.eps4[1]), 4), r.to_xarray().U.dims
     (('V_20',), 4.6809, ('V_20',))

@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..._jit import batch_width
+from .._jit import batch_width
 from ._checkpoint import (
     check_chunk_size,
     discard_checkpoint,
@@ -74,9 +74,9 @@ def default_chunk_size(spec: SweepSpec) -> int:
 @functools.cache
 def _linear_kernel():
     """The compiled evaluator of one piece of a chunk: (U, Phi, gamma) of flat eps arrays."""
-    from ..._jit import LazyJit
-    from ...criteria.rms import _rms
-    from ...model.design import Design
+    from .._jit import LazyJit
+    from ..criteria.rms import _rms
+    from ..model.design import Design
 
     def piece(e1, e2, e3, e4, r1, r2):
         return tuple(_rms(Design(e1, e2, e3, e4), r1, r2))
@@ -121,8 +121,8 @@ def _launch_linear(spec: SweepSpec, idx: np.ndarray, padded: int):
 
 def _launch_nonlinear(spec: SweepSpec, idx: np.ndarray, padded: int):
     """Solve one nonlinear chunk (one batched `frequency_response`); return its fetcher."""
-    from ...model.car import QuarterCar
-    from ...nonlinear import Orifice, frequency_response
+    from ..model.car import QuarterCar
+    from ..nonlinear import Orifice, frequency_response
 
     cols = columns(spec, idx, idx.size)
     car = QuarterCar(**spec.car).with_reservoir(cols["V_20"])
@@ -256,7 +256,7 @@ def sweep(
     Examples
     --------
     >>> import numpy as np
-    >>> from jaxsusp.studies.sweeps import sweep
+    >>> from jaxsusp.sweeps import sweep
     >>> r = sweep({"eps2": [3.0, 5.18], "eps4": np.geomspace(0.1, 10, 3)},
     ...           {"eps1": 0.15, "eps3": 0.2}, progress=False)
     >>> r.U.shape, r.axes, bool(np.all(r.U > 0))
@@ -394,7 +394,7 @@ def run_spec(
     Examples
     --------
     >>> import os, tempfile
-    >>> from jaxsusp.studies.sweeps import run_spec
+    >>> from jaxsusp.sweeps import run_spec
     >>> spec = {"axes": {"eps4": [0.5, 1.0, 2.0]},
     ...         "fixed": {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2}}
     >>> run = run_spec(spec, os.path.join(tempfile.mkdtemp(), "s.npz"), progress=False)

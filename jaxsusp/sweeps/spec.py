@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..._validate import check_range
+from .._validate import check_range
 from ._kinds import EPS as EPS
 from ._kinds import MODELS, SI_FORMAT, _check_names, _number, _resolve
 
@@ -76,7 +76,7 @@ class SweepSpec:
 
     Examples
     --------
-    >>> from jaxsusp.studies.sweeps import parse_spec
+    >>> from jaxsusp.sweeps import parse_spec
     >>> s = parse_spec({"axes": {"eps4": [0.5, 1.0, 2.0]},
     ...                 "fixed": {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2}})
     >>> s.names, s.shape, s.size
@@ -161,7 +161,7 @@ def _car(model_name: str, car: Mapping) -> dict[str, float]:
         raise ValueError(f"car must be a table of QuarterCar fields; got {car!r}")
     if car and model_name != "nonlinear":
         raise ValueError('car: a [car] table needs options.model = "nonlinear" or SI axes')
-    from ...model.car import QuarterCar
+    from ..model.car import QuarterCar
 
     fields = QuarterCar.__dataclass_fields__
     values = {}
@@ -201,7 +201,7 @@ def _build_spec(
     car_values = _car(model_name, car or {})
     resolved, source_axes, fixed_values = _resolve(model, axes, fixed)
     if model_name == "nonlinear":
-        from ...model.car import QuarterCar
+        from ..model.car import QuarterCar
 
         if "b" not in axes:
             fixed_values.setdefault("b", 0.3)
@@ -250,7 +250,7 @@ def parse_spec(data: Mapping, base_dir=None) -> SweepSpec:
 
     Examples
     --------
-    >>> from jaxsusp.studies.sweeps import parse_spec
+    >>> from jaxsusp.sweeps import parse_spec
     >>> s = parse_spec({"axes": {"eps4": {"geomspace": [0.1, 10.0, 5]}},
     ...                 "fixed": {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2}})
     >>> s.shape, s.axes["eps4"][2]
@@ -283,11 +283,11 @@ def spec_names() -> tuple[str, ...]:
     Returns
     -------
     tuple of str
-        Sorted file stems of ``jaxsusp/studies/sweeps/specs/*.toml``.
+        Sorted file stems of ``jaxsusp/sweeps/specs/*.toml``.
 
     Examples
     --------
-    >>> from jaxsusp.studies.sweeps import spec_names
+    >>> from jaxsusp.sweeps import spec_names
     >>> "ride" in spec_names()
     True
     """
@@ -317,7 +317,7 @@ def spec_path(name_or_path) -> Any:
 
     Examples
     --------
-    >>> from jaxsusp.studies.sweeps import spec_path
+    >>> from jaxsusp.sweeps import spec_path
     >>> spec_path("ride").name
     'ride.toml'
     """
@@ -359,7 +359,7 @@ def load_spec(path) -> SweepSpec:
 
     Examples
     --------
-    >>> from jaxsusp.studies.sweeps import load_spec
+    >>> from jaxsusp.sweeps import load_spec
     >>> load_spec("ride").shape
     (256, 256)
     """

@@ -101,7 +101,7 @@ class _Grid:
 
         Examples
         --------
-        >>> from jaxsusp.studies.sweeps import sweep
+        >>> from jaxsusp.sweeps import sweep
         >>> r = sweep({"eps4": [0.5, 1.0]}, {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2},
         ...           progress=False)
         >>> ds = r.to_xarray()
@@ -137,7 +137,7 @@ class SweepResult(_Grid):
 
     Examples
     --------
-    >>> from jaxsusp.studies.sweeps import sweep
+    >>> from jaxsusp.sweeps import sweep
     >>> r = sweep({"eps4": [0.5, 1.0]}, {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2},
     ...           progress=False)
     >>> r.shape, r.axes
@@ -283,7 +283,7 @@ def load_sweep(path) -> _Grid:
     Examples
     --------
     >>> import os, tempfile
-    >>> from jaxsusp.studies.sweeps import load_sweep, sweep
+    >>> from jaxsusp.sweeps import load_sweep, sweep
     >>> r = sweep({"eps4": [0.5, 1.0]}, {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2},
     ...           progress=False)
     >>> p = r.save(os.path.join(tempfile.mkdtemp(), "s.npz"))

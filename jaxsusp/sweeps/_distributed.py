@@ -46,7 +46,7 @@ def _worker_setup() -> None:
     """Once per worker process: float64 (importing jaxsusp) and the compilation cache."""
     import jax
 
-    from ..._cache import enable_compilation_cache
+    from .._cache import enable_compilation_cache
 
     if not jax.config.jax_compilation_cache_dir:
         enable_compilation_cache()
