@@ -109,6 +109,10 @@ SUBSETS = [
             "--deselect=tests/test_sweeping.py::test_chunking_does_not_change_a_bit",
         ],
     ),
+    (
+        "jaxsusp/sweeps/_io.py",
+        [_MS, "tests/test_sweeps_no_overwrite.py", "tests/test_sweeping_files.py"],
+    ),
     ("jaxsusp/sweeping.py", ["tests/test_sweeping.py"]),
     ("jaxsusp/model/", [_MM, *_MODEL]),
 ]
@@ -168,6 +172,7 @@ QUICK = [
             "test_checkpoint_of_another_spec_or_chunk_size_is_refused",
         ),
     ),
+    ("jaxsusp/sweeps/_io.py", [_MS, "tests/test_sweeps_no_overwrite.py"]),
 ]
 
 

@@ -17,6 +17,7 @@ import pytest
 
 import jaxsusp
 from jaxsusp.sweeps import load_sweep, sweep
+from jaxsusp.sweeps import _io
 from jaxsusp.sweeps import store as S
 
 AXES = {"eps2": {"values": [1.5, 3.0, 6.0]}, "eps4": {"values": [0.5, 2.0]}}
@@ -47,7 +48,7 @@ def test_atomic_write_mode_follows_the_umask_and_failure_keeps_the_old_file(tmp_
     old = os.umask(0o027)
     try:
         path = tmp_path / "f.bin"
-        S.atomic_write(path, lambda f: f.write(b"first"))
+        _io.atomic_write(path, lambda f: f.write(b"first"))
         assert stat.S_IMODE(path.stat().st_mode) == 0o640
     finally:
         os.umask(old)
@@ -57,36 +58,36 @@ def test_atomic_write_mode_follows_the_umask_and_failure_keeps_the_old_file(tmp_
         raise RuntimeError("disk full")
 
     with pytest.raises(RuntimeError, match="disk full"):
-        S.atomic_write(path, fail)
+        _io.atomic_write(path, fail)
     assert path.read_bytes() == b"first"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.bin"]
 
 
 def test_check_output_accepts_a_new_file_and_leaves_no_probe(tmp_path):
-    S.check_output(tmp_path / "new.npz", store=False)
-    S.check_output(tmp_path / "new.zarr", store=True)
+    _io.check_output(tmp_path / "new.npz", store=False)
+    _io.check_output(tmp_path / "new.zarr", store=True)
     (tmp_path / "old.npz").write_bytes(b"x")
-    S.check_output(tmp_path / "old.npz", store=False)  # an existing file is replaced
+    _io.check_output(tmp_path / "old.npz", store=False)  # an existing file is replaced
     (tmp_path / "old.zarr").mkdir()
-    S.check_output(tmp_path / "old.zarr", store=True)
+    _io.check_output(tmp_path / "old.zarr", store=True)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["old.npz", "old.zarr"]
 
 
 def test_check_output_refusals_name_the_path(tmp_path):
     with pytest.raises(ValueError, match="does not exist"):
-        S.check_output(tmp_path / "missing" / "x.npz", store=False)
+        _io.check_output(tmp_path / "missing" / "x.npz", store=False)
     (tmp_path / "d.npz").mkdir()
     with pytest.raises(ValueError, match=r"d\.npz is an existing directory"):
-        S.check_output(tmp_path / "d.npz", store=False)
+        _io.check_output(tmp_path / "d.npz", store=False)
     (tmp_path / "f.zarr").write_text("x")
     with pytest.raises(ValueError, match=r"f\.zarr is an existing file"):
-        S.check_output(tmp_path / "f.zarr", store=True)
+        _io.check_output(tmp_path / "f.zarr", store=True)
     if os.geteuid() != 0:  # root may write anywhere
         ro = tmp_path / "ro.npz"
         ro.write_text("x")
         ro.chmod(0o444)
         with pytest.raises(ValueError, match="not writable"):
-            S.check_output(ro, store=False)
+            _io.check_output(ro, store=False)
 
 
 def test_refusals_of_foreign_files_say_why(result, tmp_path):

@@ -2,6 +2,9 @@
 transfer functions, poles and step responses (docs/model.md §1-§5, §8)."""
 
 from .car import QuarterCar as QuarterCar
+from .car_mapping import CarDescription as CarDescription
+from .car_mapping import car_from_mapping as car_from_mapping
+from .car_mapping import parse_car as parse_car
 from .design import ConventionalDesign as ConventionalDesign
 from .design import Design as Design
 from .hardware import B_STAR as B_STAR

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._io import atomic_write
 from .spec import FORMAT, SweepSpec
-from .store import atomic_write
 
 _CHUNK_RE = re.compile(r"^chunk_(\d{8})\.npy$")
 _TMP_RE = re.compile(r"^\.(chunk_\d{8}\.npy|manifest\.json)\..*\.tmp$")  # atomic_write's

@@ -16,6 +16,9 @@ import math
 import time
 from pathlib import Path
 
+from .._cache import enable_compilation_cache
+from ._evaluate import count_nonfinite, default_chunk_size, evaluate, padded_size, progress_bar
+from ._files import existing_output
 from ._zarr import (
     block_indices,
     discard_store,
@@ -27,16 +30,8 @@ from ._zarr import (
     swap_in,
     write_block,
 )
-from .runner import (
-    SweepRun,
-    _progress_bar,
-    count_nonfinite,
-    default_chunk_size,
-    evaluate,
-    padded_size,
-)
 from .spec import SweepSpec
-from .store import existing_output, metadata
+from .store import SweepRun, metadata
 
 _IN_FLIGHT_PER_WORKER = 3
 
@@ -45,8 +40,6 @@ _IN_FLIGHT_PER_WORKER = 3
 def _worker_setup() -> None:
     """Once per worker process: float64 (importing jaxsusp) and the compilation cache."""
     import jax
-
-    from .._cache import enable_compilation_cache
 
     if not jax.config.jax_compilation_cache_dir:
         enable_compilation_cache()
@@ -152,7 +145,7 @@ def run_zarr(
     layout = open_store(out, spec, chunk_size, resume, default, meta)
     done = done_chunks(out)
     todo = [k for k in range(layout["n_chunks"]) if k not in done]
-    with _progress_bar(spec.size, progress) as bar:
+    with progress_bar(spec.size, progress) as bar:
         bar.update(spec.size - _designs(layout, todo))
         if not todo:
             bad = 0

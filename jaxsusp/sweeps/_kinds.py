@@ -82,16 +82,28 @@ in a linear spec): the hardware of a car instead of eps1-eps4 (docs/model.md §3
   [options]   r_range as above; levelled = true (default): a levelling valve keeps
               the trim height (P_0 = P_A + m_s g / A_e(h_0)); false: the air mass
               of the trimmed car is kept and the spring settles (QuarterCar.with_load)
-  [car]       QuarterCar fields in SI units (h_0, m_u, k_t, A_0, alpha, v, V_10, ...),
-              and/or spring_table = "spring.csv": a .csv (header: height, area,
-              volume) or .npz (arrays height, area, volume) of the spring's heights
-              (m), effective areas (m^2) and volumes (m^3), interpolated by
-              AirSpring.from_table; a relative path is taken from the spec's folder.
-              The spec digest covers the table's values.
+  [car]       the car, as for nonlinear sweeps (below)
 Outputs: U, Phi, gamma, the design eps1-eps4 of each point, h_0 (trim height at
 the load, m) and volume_ratio (V_20 / V_1(h_0)); the coordinates are V_20, C,
 R_F and m_s (the orifice quantity not given is derived along the other's axis).
 Shipped example: jaxsusp sweep si_reservoir -o si.zarr
+
+The [car] table (nonlinear and SI sweeps; jaxsusp.model.parse_car reads it, as
+it reads the car of every entry point): QuarterCar fields in SI units that
+differ from the Table 1 car (P_A, g, n, R, T_0, rho_ANR, T_ANR, h_0, A_0, alpha,
+v, V_10, V_20, m_s, m_u, k_t), and at most one spring from data instead of the
+linear laws (A_0, alpha, v, V_10):
+  spring_table = "spring.csv"   a .csv (header: height, area, volume) or .npz
+                                (arrays height, area, volume): heights (m),
+                                effective areas (m^2), volumes (m^3),
+                                interpolated by AirSpring.from_table
+  datasheet = "sheet.csv"       a .csv (header: height, volume, F@P1, F@P2, ...:
+                                a force column (N) per gauge pressure P, in Pa,
+                                or "F@3 bar", "F@300 kPa") or .npz (arrays height,
+                                gauge_pressures, forces (m, n), volume), fitted
+                                by AirSpring.from_datasheet
+A relative path is taken from the spec's folder; the spec digest covers the
+spring's values.
 """
 """`SPEC_FORMAT`'s part on sweeps in SI units."""
 

@@ -21,8 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from ._checkpoint import check_chunk_size
+from ._io import atomic_write
 from .spec import FORMAT, SweepSpec
-from .store import UNITS, _Grid, atomic_write, xarray_attrs
+from .store import RESULTS, UNITS, _Grid, xarray_attrs
 
 _MARKERS = ".jaxsusp"
 
@@ -223,8 +224,6 @@ def swap_in(new: Path, out: Path) -> None:
 
 def _open_result(path: Path, read: bool) -> _Grid:
     import zarr
-
-    from .store import RESULTS
 
     layout = read_layout(path)
     meta = json.loads(zarr.open_group(str(path), mode="r").attrs["jaxsusp_metadata"])

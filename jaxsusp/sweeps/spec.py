@@ -2,6 +2,12 @@
 
 A spec is a TOML file (or the same mapping in Python) with up to four tables.
 The text below is `SPEC_FORMAT`; ``jaxsusp sweep --help`` prints it.
+
+A linear spec whose ``[axes]`` or ``[fixed]`` name ``V_20``, ``C`` or ``R_F``, or
+``m_s`` sweeps the hardware of the car in ``[car]`` in SI units (``linear_si``,
+docs/model.md §3, §11): each grid point is mapped to its design eps1-eps4 by
+`jaxsusp.model.physical_designs`. The ``[car]`` table of every kind is read by
+`jaxsusp.model.parse_car`, the one parser of a car description.
 """
 
 from __future__ import annotations
@@ -16,8 +22,11 @@ from typing import Any
 import numpy as np
 
 from .._validate import check_range
+from ..model.car import QuarterCar
+from ..model.car_mapping import car_from_mapping, parse_car
+from ..model.hardware import conductance, orifice_resistance, physical_designs
 from ._kinds import EPS as EPS
-from ._kinds import MODELS, SI_FORMAT, _check_names, _number, _resolve
+from ._kinds import MODELS, SI_FORMAT, SI_NAMES, _check_names, _number, _resolve
 
 FORMAT = 1
 """Version of the spec digest and of the stores' layout."""
@@ -37,8 +46,9 @@ nonlinear sweeps and sweeps in SI units (below), [car]:
                                   0 <= r1 < r2, r = omega / omega_s (default [0, 20])
               tol = 1e-4          nonlinear: periodicity tolerance (relative, > 0)
               max_periods = 200   nonlinear: periods integrated at most (>= 2)
-  [car]       nonlinear: QuarterCar fields that differ from the Table 1 car
-              (SI units), e.g. m_s = 300.0
+  [car]       nonlinear and SI: the car (QuarterCar fields that differ from
+              the Table 1 car, SI units, e.g. m_s = 300.0, and a spring table
+              or datasheet; see the end of this text)
 
 Variables of model = "linear" (dimensionless, docs/model.md §3): eps1, eps2 (> 1),
 eps3, eps4 (all > 0). Each of them is in [axes] or in [fixed], not both.
@@ -71,7 +81,7 @@ class SweepSpec:
 
     ``r_range`` is the linear sweeps' frequency band (r = omega / omega_s); ``model``
     is ``"linear"`` or ``"nonlinear"``; ``options`` holds the model's other options
-    and ``car`` the QuarterCar fields given (nonlinear). ``source`` is the JSON
+    and ``car`` the QuarterCar fields given (nonlinear, SI). ``source`` is the JSON
     description recorded in every store.
 
     Examples
@@ -91,7 +101,9 @@ class SweepSpec:
     options: dict[str, Any] = dataclasses.field(default_factory=dict)
     car: dict[str, float] = dataclasses.field(default_factory=dict)
     spring_table: dict[str, np.ndarray] | None = None
-    """SI sweeps: the spring table's height, area, volume columns (None: the linear laws)."""
+    """The arrays of the car's spring (``spring_kind``'s, `jaxsusp.model.parse_car`), or None."""
+    spring_kind: str | None = None
+    """``"spring_table"``, ``"datasheet"`` or None (the linear laws)."""
     derived: dict[str, tuple] = dataclasses.field(default_factory=dict)
     """SI sweeps: coordinates that follow from an axis or fixed value, name -> (dims, values)."""
 
@@ -130,6 +142,8 @@ class SweepSpec:
             for table in (self.options, self.car):
                 for name in sorted(table):
                     h.update(f"|{name} {float(table[name]).hex()}|".encode())
+        if self.spring_kind == "datasheet":
+            h.update(b"|datasheet|")
         if self.spring_table is not None:
             for name, values in self.spring_table.items():
                 h.update(f"|table {name} {values.size}|".encode())
@@ -156,24 +170,125 @@ def _options(model_name: str, options: Mapping, range_key: str) -> tuple[tuple, 
     return r_range, {"tol": tol, "max_periods": int(mp)}
 
 
-def _car(model_name: str, car: Mapping) -> dict[str, float]:
+def _car(model_name: str, car: Mapping, base_dir=None):
+    """The `CarDescription` of a ``[car]`` table (`jaxsusp.model.parse_car`)."""
     if not isinstance(car, Mapping):
         raise ValueError(f"car must be a table of QuarterCar fields; got {car!r}")
-    if car and model_name != "nonlinear":
+    if car and model_name not in ("nonlinear", "linear_si"):
         raise ValueError('car: a [car] table needs options.model = "nonlinear" or SI axes')
-    from ..model.car import QuarterCar
+    return parse_car(car, base_dir=base_dir, key="car")
 
-    fields = QuarterCar.__dataclass_fields__
-    values = {}
-    for name, value in car.items():
-        if name not in fields:
-            raise ValueError(f"car.{name}: unknown QuarterCar field; allowed: {', '.join(fields)}")
-        values[name] = _number(f"car.{name}", value)
+
+def is_si(model_name: str, axes, fixed) -> bool:
+    """Whether a spec is a sweep in SI units: model ``linear_si``, or linear over SI names."""
+    if model_name == "linear_si":
+        return True
+    names = [
+        *(axes if isinstance(axes, Mapping) else ()),
+        *(fixed if isinstance(fixed, Mapping) else ()),
+    ]
+    return model_name == "linear" and any(n in SI_NAMES for n in names)
+
+
+def _si_options(options: Mapping, range_key: str) -> tuple[tuple, bool]:
+    allowed = MODELS["linear_si"].options
+    bad = sorted(set(options) - set(allowed))
+    if bad:
+        raise ValueError(f"options.{bad[0]}: unknown option; allowed: {', '.join(allowed)}")
+    r_range = check_range(range_key, options.get("r_range", allowed["r_range"]))
+    levelled = options.get("levelled", True)
+    if not isinstance(levelled, bool | np.bool_):
+        raise ValueError(f"options.levelled must be true or false; got {levelled!r}")
+    return r_range, bool(levelled)
+
+
+def _check_reach(car, axes: dict, fixed: dict, orifice: str, levelled: bool) -> None:
+    """Eager: every load must be carried by the spring (unlevelled; physical_designs checks)."""
+    if levelled:
+        return
+
+    def values(n):
+        return axes[n] if n in axes else np.array([fixed[n]])
+
+    key = "axes.m_s" if "m_s" in axes else "fixed.m_s"
     try:
-        QuarterCar(**values)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"car: {err}") from err
-    return values
+        physical_designs(
+            car,
+            V_20=values("V_20"),
+            m_s=values("m_s"),
+            levelled=False,
+            **{orifice: values(orifice)[:1]},
+        )
+    except ValueError as err:
+        raise ValueError(f"{key} (options.levelled = false): {err}") from err
+
+
+def build_si_spec(axes, fixed, r_range, range_key, options, car, base_dir) -> SweepSpec:
+    """Validate and resolve a spec in SI units (see `SPEC_FORMAT`); messages name the key."""
+    model = MODELS["linear_si"]
+    _check_names(model, axes, fixed)
+    given = [n for n in ("C", "R_F") if n in axes or n in fixed]
+    if len(given) != 1:
+        where = " and ".join(f"{'axes' if n in axes else 'fixed'}.{n}" for n in given)
+        raise ValueError(
+            "the orifice must be given as exactly one of C (sonic conductance, m^3/(s Pa), > 0) "
+            "or R_F (linear resistance, Pa/(kg/s), > 0), in axes or fixed; got "
+            + (where if given else "neither")
+        )
+    orifice = given[0]
+    options = dict(options)
+    if r_range is not None:
+        options.setdefault("r_range", r_range)
+    r_range, levelled = _si_options(options, range_key)
+    described = _car("linear_si", car or {}, base_dir)
+    built = described.car
+    resolved, source_axes, given = _resolve(model, axes, fixed)
+    defaults = {n: float(getattr(built, n)) for n in ("V_20", "m_s") if n not in axes}
+    fixed_values = {n: given.get(n, defaults.get(n)) for n in model.variables}
+    fixed_values = {n: v for n, v in fixed_values.items() if v is not None}
+    _check_reach(built, resolved, fixed_values, orifice, levelled)
+    other = "R_F" if orifice == "C" else "C"
+    convert = orifice_resistance if orifice == "C" else conductance
+    given_values = resolved[orifice] if orifice in resolved else np.array(fixed_values[orifice])
+    dims = (orifice,) if orifice in resolved else ()
+    derived = {other: (dims, np.asarray(convert(given_values, rho_ANR=float(built.rho_ANR))))}
+    opts = {"r_range": [r_range[0], r_range[1]], "levelled": levelled}
+    return SweepSpec(
+        axes=resolved,
+        fixed=fixed_values,
+        r_range=(float(r_range[0]), float(r_range[1])),
+        source={
+            "axes": source_axes,
+            "fixed": fixed_values,
+            "options": {"model": "linear_si", **opts},
+            "car": described.source,
+        },
+        model="linear_si",
+        options={"levelled": levelled},
+        car=described.fields,
+        spring_table=described.spring,
+        spring_kind=described.spring_kind,
+        derived=derived,
+    )
+
+
+def spec_orifice(spec: SweepSpec) -> str:
+    """``"C"`` or ``"R_F"``: how the orifice of an SI spec is given."""
+    return "C" if "C" in spec.axes or "C" in spec.fixed else "R_F"
+
+
+_CARS: dict[str, Any] = {}
+
+
+def spec_car(spec: SweepSpec) -> QuarterCar:
+    """The car of a nonlinear or SI spec (built once per spec digest and process)."""
+    car = _CARS.get(spec.digest)
+    if car is None:
+        mapping = dict(spec.car)
+        if spec.spring_kind is not None:
+            mapping[spec.spring_kind] = spec.spring_table
+        car = _CARS[spec.digest] = car_from_mapping(mapping)
+    return car
 
 
 def _build_spec(
@@ -184,8 +299,6 @@ def _build_spec(
     model_name = options.get("model", "linear")
     if model_name not in MODELS:
         raise ValueError(f"options.model must be one of {', '.join(MODELS)}; got {model_name!r}")
-    from ._physical import build_si_spec, is_si
-
     if is_si(model_name, axes, fixed) and isinstance(axes, Mapping) and isinstance(fixed, Mapping):
         options.pop("model", None)
         return build_si_spec(axes, fixed, r_range, range_key, options, car, base_dir)
@@ -198,21 +311,19 @@ def _build_spec(
         raise ValueError(f"fixed must be a table/dict of variable name -> number; got {fixed!r}")
     _check_names(model, axes, fixed)
     r_range, opts = _options(model_name, options, range_key)
-    car_values = _car(model_name, car or {})
+    described = _car(model_name, car or {}, base_dir)
     resolved, source_axes, fixed_values = _resolve(model, axes, fixed)
     if model_name == "nonlinear":
-        from ..model.car import QuarterCar
-
         if "b" not in axes:
             fixed_values.setdefault("b", 0.3)
         if "V_20" not in axes:
-            fixed_values.setdefault("V_20", float(QuarterCar(**car_values).V_20))
+            fixed_values.setdefault("V_20", float(described.car.V_20))
     source = {"axes": source_axes, "fixed": fixed_values}
     if model_name == "linear":
         source["options"] = {"r_range": [r_range[0], r_range[1]]}
     else:
         source["options"] = {"model": model_name, **opts}
-        source["car"] = car_values
+        source["car"] = described.source
     return SweepSpec(
         axes=resolved,
         fixed=fixed_values,
@@ -220,7 +331,9 @@ def _build_spec(
         source=source,
         model=model_name,
         options=opts,
-        car=car_values,
+        car=described.fields,
+        spring_table=described.spring,
+        spring_kind=described.spring_kind,
     )
 
 

@@ -1,26 +1,24 @@
-"""Sweep results and their files: `SweepResult`, ``.npz`` files, checkpoints, provenance.
+"""Sweep results and their ``.npz`` files: `SweepResult` and its kin, `SweepRun`, provenance.
 
-Every file is written atomically (a temporary file in the same directory,
-fsync, then `os.replace`), so a reader, or a run resumed after a kill, never
-sees half a file. ``.zarr`` stores, written chunk by chunk, are in `._zarr`.
+A result is written atomically (`._io.atomic_write`); ``.zarr`` stores, written
+chunk by chunk, are in `._zarr`; `._files.load_sweep` reads either.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import re
 import subprocess
-import tempfile
 import zipfile
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from ._kinds import MODELS
+from ._io import atomic_write, output_kind
+from ._kinds import MODELS, SI_NAMES
 from .spec import SweepSpec
 
 UNITS = {
@@ -177,8 +175,73 @@ class ResponseSweepResult(_Grid):
     metadata: dict[str, Any]
 
 
-RESULTS = {"linear": SweepResult, "nonlinear": ResponseSweepResult}
+@dataclasses.dataclass(frozen=True, eq=False)
+class PhysicalSweepResult(_Grid):
+    """U, Phi, gamma over the hardware of a car (SI units), with each point's design.
+
+    ``coords`` maps V_20 (m³), C (m³/(s Pa)), R_F (Pa/(kg/s)) and m_s (kg) to
+    arrays: 1-D for an axis, 0-d for a fixed value; the orifice quantity that
+    was not given is derived (eq. 21) and lies along the other's axis. ``U``,
+    ``Phi``, ``gamma`` (docs/model.md §6), ``eps1``-``eps4`` (the design of each
+    point, docs/model.md §3), ``h_0`` (trim height at the load, m) and
+    ``volume_ratio`` (V_20 / V_1(h_0)) have the grid shape.
+
+    Examples
+    --------
+    >>> from jaxsusp.sweeps import sweep
+    >>> r = sweep({"V_20": [0.006, 0.012]}, {"R_F": 8e6}, progress=False)
+    >>> r.axes, round(float(r.eps4[1]), 4), r.to_xarray().U.dims
+    (('V_20',), 4.6809, ('V_20',))
+    """
+
+    OUTPUTS = MODELS["linear_si"].outputs
+    VARIABLES = SI_NAMES
+    coords: dict[str, np.ndarray]
+    axes: tuple[str, ...]
+    U: np.ndarray
+    Phi: np.ndarray
+    gamma: np.ndarray
+    eps1: np.ndarray
+    eps2: np.ndarray
+    eps3: np.ndarray
+    eps4: np.ndarray
+    h_0: np.ndarray
+    volume_ratio: np.ndarray
+    metadata: dict[str, Any]
+
+    def _dims(self, name: str, value) -> tuple[str, ...]:
+        if name in self.axes:
+            return (name,)
+        if np.ndim(value) == 1:  # the derived orifice quantity, along the given one's axis
+            return tuple(n for n in ("C", "R_F") if n != name)
+        return ()
+
+
+RESULTS = {
+    "linear": SweepResult,
+    "nonlinear": ResponseSweepResult,
+    "linear_si": PhysicalSweepResult,
+}
 """The result class of each kind of sweep."""
+
+
+class SweepRun(NamedTuple):
+    """What `run_spec` did: the result, where it went and how much work it took.
+
+    For a ``.zarr`` store ``result`` holds `zarr.Array` fields, read on demand.
+    """
+
+    result: _Grid
+    path: Path
+    chunk_size: int
+    n_chunks: int
+    resumed_chunks: int
+    """Chunks taken from the checkpoint or store rather than computed."""
+    computed_designs: int
+    seconds: float
+    """Wall time of the whole call, s."""
+    nonfinite: int = -1
+    """Designs with a non-finite output (or not converged), or -1 when not counted."""
 
 
 def make_result(spec: SweepSpec, data: dict[str, Any], metadata: dict) -> _Grid:
@@ -257,76 +320,7 @@ def _load_npz(path: Path) -> _Grid:
     return cls(coords=coords, axes=axes, metadata=metadata, **{k: arrays[k] for k in cls.OUTPUTS})
 
 
-def load_sweep(path) -> _Grid:
-    """Read a sweep written by `run_spec` or `SweepResult.save`: an ``.npz`` file or a ``.zarr`` store.
-
-    No pickle is ever loaded. A ``.zarr`` store is read whole into memory (open
-    it with `xarray.open_zarr` to read it lazily).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The ``.npz`` file or ``.zarr`` directory.
-
-    Returns
-    -------
-    SweepResult or ResponseSweepResult
-
-    Raises
-    ------
-    ValueError
-        If it is not a jaxsusp sweep (not an archive, truncated, foreign arrays, a
-        store of another format) or an unfinished ``.zarr`` store.
-    OSError
-        If it cannot be read.
-
-    Examples
-    --------
-    >>> import os, tempfile
-    >>> from jaxsusp.sweeps import load_sweep, sweep
-    >>> r = sweep({"eps4": [0.5, 1.0]}, {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2},
-    ...           progress=False)
-    >>> p = r.save(os.path.join(tempfile.mkdtemp(), "s.npz"))
-    >>> load_sweep(p).U.shape
-    (2,)
-    """
-    path = Path(path)
-    if path.is_dir():
-        from ._zarr import load_zarr
-
-        return load_zarr(path)
-    return _load_npz(path)
-
-
-# --- writing and provenance ---------------------------------------------------------------------
-
-
-def atomic_write(path: Path, write) -> None:
-    """Write via a temporary file in the same directory, fsync, then `os.replace` onto ``path``."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    try:
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
+# --- provenance ----------------------------------------------------------------------------------
 
 
 def _git_commit() -> str | None:
@@ -374,93 +368,3 @@ def metadata(spec: SweepSpec, **extra) -> dict[str, Any]:
     if commit is not None:
         meta["git_commit"] = commit
     return meta
-
-
-OUTPUT_SUFFIXES = {
-    ".npz": "one file, written whole at the end",
-    ".zarr": "a Zarr store, written chunk by chunk",
-}
-"""The output formats of a sweep, by suffix."""
-
-
-def output_kind(out: Path) -> str:
-    """``"npz"`` or ``"zarr"``: the format an output path names by its suffix.
-
-    Raises
-    ------
-    ValueError
-        If the suffix is not one of `OUTPUT_SUFFIXES`, naming the accepted ones.
-    """
-    suffix = Path(out).suffix
-    if suffix not in OUTPUT_SUFFIXES:
-        accepted = "; ".join(f"{k} ({v})" for k, v in OUTPUT_SUFFIXES.items())
-        raise ValueError(
-            f"output {out}: suffix {suffix or '(none)'!r} is not a sweep format; accepted: {accepted}"
-        )
-    return suffix[1:]
-
-
-def _what_is(out: Path, digest: str) -> tuple[str, bool]:
-    """(what the existing output ``out`` holds, whether it belongs to the spec of ``digest``)."""
-    if out.is_dir():
-        from ._zarr import is_complete, read_layout
-
-        try:
-            layout = read_layout(out)
-        except ValueError:
-            return "not a jaxsusp sweep store", False
-        if layout["spec_digest"] != digest:
-            return "a sweep store of another spec", False
-        state = "finished" if is_complete(out) else "unfinished"
-        return f"this spec's {state} store", True
-    try:
-        done = _load_npz(out)
-    except ValueError:
-        return "not a jaxsusp sweep file", False
-    except OSError as err:
-        return f"unreadable: {err.strerror}", False
-    if done.metadata.get("spec_digest") != digest:
-        return "a jaxsusp sweep of another spec", False
-    return "this spec's finished result", True
-
-
-def existing_output(out: Path, digest: str, partial: Path | None = None) -> ValueError:
-    """The refusal of an existing output: what it is, and how to proceed."""
-    what, same = _what_is(out, digest)
-    how = "pass --overwrite (overwrite=True) to replace it once the new result is complete"
-    if partial is not None and partial.exists():
-        how = (
-            f"an interrupted --overwrite run left {partial}: pass --resume --overwrite to finish "
-            f"it, or --overwrite to start over"
-        )
-    elif same:
-        how += ", or --resume (resume=True) to " + (
-            "keep it" if "finished" in what else "continue it"
-        )
-    return ValueError(f"output {out} exists ({what}); nothing was written: {how}")
-
-
-def check_output(out: Path, store: bool) -> None:
-    """Refuse, before any work, an output path that cannot be written.
-
-    Raises
-    ------
-    ValueError
-        If the parent directory is missing or not writable, if an ``.npz`` output
-        is an existing directory, or a ``.zarr`` one an existing file.
-    """
-    parent = out.parent
-    if not parent.is_dir():
-        raise ValueError(f"output directory {parent} does not exist (create it first)")
-    try:
-        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{out.name}.", suffix=".probe")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as err:
-        raise ValueError(f"output directory {parent} is not writable ({err.strerror})") from None
-    if not store and out.is_dir():
-        raise ValueError(f"output {out} is an existing directory; give a file name (OUT.npz)")
-    if store and out.exists() and not out.is_dir():
-        raise ValueError(f"output {out} is an existing file, not a .zarr store")
-    if out.exists() and not os.access(out, os.W_OK):
-        raise ValueError(f"output {out} exists and is not writable")

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...model import Design, QuarterCar, hardware, orifice_resistance
+from ...model import Design, QuarterCar, car_from_mapping, hardware, orifice_resistance
 from ...model.polynomials import check_design
 from ...studies import optimise
 from . import _program
@@ -263,12 +263,15 @@ class Physical(NamedTuple):
 
 
 def physical(car_fields: Mapping[str, float], V_20: float, C: float) -> Physical:
-    """The design of a car (``QuarterCar`` keyword fields) with reservoir V_20 (m³) and conductance C.
+    """The design of a car with reservoir V_20 (m³) and conductance C.
+
+    ``car_fields`` is a car description, as every entry point takes it
+    (`jaxsusp.model.parse_car`: QuarterCar fields, a spring table or a datasheet).
 
     Raises
     ------
     ValueError
-        From `QuarterCar` or `orifice_resistance`, naming the field out of range.
+        From `jaxsusp.model.parse_car` or `orifice_resistance`, naming the field out of range.
 
     Examples
     --------
@@ -276,7 +279,7 @@ def physical(car_fields: Mapping[str, float], V_20: float, C: float) -> Physical
     >>> round(p.R_F)
     8000000
     """
-    car = QuarterCar(**dict(car_fields), V_20=float(V_20))
+    car = car_from_mapping({**dict(car_fields), "V_20": float(V_20)})
     R_F = float(orifice_resistance(float(C)))
     d = car.design(R_F)
     return Physical(car, float(V_20), float(C), R_F, as_design(**fields_of(d)))
