@@ -18,7 +18,10 @@ Examples
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
 from collections.abc import Callable
 
 
@@ -104,28 +107,56 @@ def _summary(run) -> None:
     print(f"output      {run.path}")
 
 
+@contextlib.contextmanager
+def _signals_interrupt():
+    """SIGINT and SIGTERM raise KeyboardInterrupt (named by the signal) in the main thread;
+    once one has, both are ignored while the run stops and says what it saved."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    old = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+
 def _cmd_sweep(args) -> int:
-    from .sweeps import load_spec, run_spec
+    from .sweeps import SweepInterrupted, load_spec, run_spec
 
     try:
-        spec = load_spec(args.spec)
-        run = run_spec(
-            spec,
-            args.output,
-            resume=args.resume,
-            chunk_size=args.chunk_size,
-            progress=not args.no_progress,
-            scheduler=args.scheduler,
-            workers=args.workers,
-            overwrite=args.overwrite,
-        )
+        with _signals_interrupt():
+            spec = load_spec(args.spec)
+            run = run_spec(
+                spec,
+                args.output,
+                resume=args.resume,
+                chunk_size=args.chunk_size,
+                progress=not args.no_progress,
+                scheduler=args.scheduler,
+                workers=args.workers,
+                overwrite=args.overwrite,
+            )
     except (ValueError, OSError) as err:
         print(f"jaxsusp sweep: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except SweepInterrupted as err:
         print(
-            f"jaxsusp sweep: interrupted; finished chunks are kept; resume with: "
-            f"{_resume_command(args)}",
+            f"jaxsusp sweep: interrupted ({err.signal}): {err.saved} of {err.n_chunks} chunks "
+            f"are saved in {err.where}; resume with: {_resume_command(args)}",
+            file=sys.stderr,
+        )
+        return 130
+    except KeyboardInterrupt as err:
+        print(
+            f"jaxsusp sweep: interrupted ({err or 'SIGINT'}) before any chunk was computed",
             file=sys.stderr,
         )
         return 130

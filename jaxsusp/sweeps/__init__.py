@@ -29,5 +29,6 @@ from .spec import spec_names as spec_names
 from .spec import spec_path as spec_path
 from .store import PhysicalSweepResult as PhysicalSweepResult
 from .store import ResponseSweepResult as ResponseSweepResult
+from .store import SweepInterrupted as SweepInterrupted
 from .store import SweepResult as SweepResult
 from .store import SweepRun as SweepRun

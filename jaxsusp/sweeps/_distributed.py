@@ -10,9 +10,14 @@ into the store and then its marker. Dask reruns the tasks of a worker that dies
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import itertools
+import logging
 import math
+import os
+import signal
+import threading
 import time
 from pathlib import Path
 
@@ -31,7 +36,7 @@ from ._zarr import (
     write_block,
 )
 from .spec import SweepSpec
-from .store import SweepRun, metadata
+from .store import SweepInterrupted, SweepRun, metadata
 
 _IN_FLIGHT_PER_WORKER = 3
 
@@ -68,6 +73,39 @@ def _in_process(path: Path, spec: SweepSpec, layout: dict, todo, bar) -> int:
     return bad
 
 
+@contextlib.contextmanager
+def _workers_ignore_sigint():
+    """Start worker processes that ignore SIGINT, so that Ctrl-C, which the terminal sends
+    to the whole process group, interrupts only the client (which then stops them), and
+    that log only errors (their shutdown warnings are not the user's business)."""
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    env = os.environ.get(_WORKER_LOG_ENV)
+    os.environ[_WORKER_LOG_ENV] = "error"
+    try:
+        yield
+    finally:
+        if env is None:
+            os.environ.pop(_WORKER_LOG_ENV, None)
+        else:
+            os.environ[_WORKER_LOG_ENV] = env
+        if main:
+            signal.signal(signal.SIGINT, old)
+
+
+_WORKER_LOG_ENV = "DASK_LOGGING__DISTRIBUTED"
+
+
+@contextlib.contextmanager
+def _quiet_logs():
+    """No log records (of distributed's shutdown after an interrupt) reach the terminal."""
+    logging.disable(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        logging.disable(logging.NOTSET)
+
+
 def _client(scheduler, workers):
     """(client, cleanup) for an address, an existing client, or a new LocalCluster."""
     from distributed import Client, LocalCluster
@@ -75,11 +113,12 @@ def _client(scheduler, workers):
     if workers is not None:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ValueError(f"workers must be an integer >= 1; got {workers!r}")
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        )
+        with _workers_ignore_sigint():
+            cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            )
         client = Client(cluster)
-        return client, lambda: (client.close(), cluster.close())
+        return client, lambda: (client.close(timeout=10), cluster.close(timeout=10))
     if isinstance(scheduler, Client):
         return scheduler, lambda: None
     client = Client(scheduler, timeout="30s")
@@ -90,6 +129,8 @@ def _on_cluster(path: Path, spec: SweepSpec, layout: dict, todo, bar, scheduler,
     from distributed import as_completed
 
     client, cleanup = _client(scheduler, workers)
+    submitted = []
+    interrupted = False
     try:
         n_workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
         window = _IN_FLIGHT_PER_WORKER * n_workers
@@ -97,9 +138,11 @@ def _on_cluster(path: Path, spec: SweepSpec, layout: dict, todo, bar, scheduler,
         tag = spec.digest[:12]
 
         def submit(k):
-            return client.submit(
+            future = client.submit(
                 compute_chunk, str(path), spec, layout, k, key=f"jaxsusp-{tag}-{k}", retries=2
             )
+            submitted.append(future)
+            return future
 
         running = as_completed([submit(k) for k in itertools.islice(pending, window)])
         bad = 0
@@ -112,8 +155,16 @@ def _on_cluster(path: Path, spec: SweepSpec, layout: dict, todo, bar, scheduler,
             if nxt is not None:
                 running.add(submit(nxt))
         return bad
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
-        cleanup()
+        if interrupted:  # stop the work, then the cluster, quietly: the caller says what was saved
+            with _quiet_logs(), contextlib.suppress(Exception):
+                client.cancel(submitted, force=True)
+                cleanup()
+        else:
+            cleanup()
 
 
 def partial_store(out: Path) -> Path:
@@ -145,14 +196,17 @@ def run_zarr(
     layout = open_store(out, spec, chunk_size, resume, default, meta)
     done = done_chunks(out)
     todo = [k for k in range(layout["n_chunks"]) if k not in done]
-    with progress_bar(spec.size, progress) as bar:
-        bar.update(spec.size - _designs(layout, todo))
-        if not todo:
-            bad = 0
-        elif scheduler is None and workers is None:
-            bad = _in_process(out, spec, layout, todo, bar)
-        else:
-            bad = _on_cluster(out, spec, layout, todo, bar, scheduler, workers)
+    try:
+        with progress_bar(spec.size, progress) as bar:
+            bar.update(spec.size - _designs(layout, todo))
+            if not todo:
+                bad = 0
+            elif scheduler is None and workers is None:
+                bad = _in_process(out, spec, layout, todo, bar)
+            else:
+                bad = _on_cluster(out, spec, layout, todo, bar, scheduler, workers)
+    except KeyboardInterrupt as err:
+        raise SweepInterrupted(len(done_chunks(out)), layout["n_chunks"], out, str(err)) from None
     missing = layout["n_chunks"] - len(done_chunks(out))
     if missing:
         raise RuntimeError(f"{out}: {missing} chunks were not written; rerun with --resume")

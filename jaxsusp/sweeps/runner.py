@@ -16,6 +16,7 @@ import numpy as np
 
 from ._checkpoint import (
     check_chunk_size,
+    chunk_path,
     discard_checkpoint,
     n_chunks,
     open_checkpoint,
@@ -36,7 +37,7 @@ from ._evaluate import (
 from ._files import existing_output
 from ._io import check_output, output_kind
 from .spec import SweepSpec, _build_spec, as_spec
-from .store import SweepRun, _Grid, _load_npz, make_result, metadata
+from .store import SweepInterrupted, SweepRun, _Grid, _load_npz, make_result, metadata
 
 
 def sweep(
@@ -147,14 +148,18 @@ def _run_npz(spec: SweepSpec, out: Path, resume, chunk_size, progress, t0, overw
         else:
             values[:, start:stop] = v
     computed = sum(stop - start for start, stop in (flat_bounds(spec, chunk_size, k) for k in todo))
-    with progress_bar(spec.size, progress) as bar:
-        bar.update(spec.size - computed)
-        chunks = flat_chunks(spec, chunk_size, todo)
-        for k, v in evaluate(spec, chunks, padded_size(spec, chunk_size)):
-            start, stop = flat_bounds(spec, chunk_size, k)
-            write_chunk(ckpt, k, v)
-            values[:, start:stop] = v
-            bar.update(stop - start)
+    try:
+        with progress_bar(spec.size, progress) as bar:
+            bar.update(spec.size - computed)
+            chunks = flat_chunks(spec, chunk_size, todo)
+            for k, v in evaluate(spec, chunks, padded_size(spec, chunk_size)):
+                start, stop = flat_bounds(spec, chunk_size, k)
+                write_chunk(ckpt, k, v)
+                values[:, start:stop] = v
+                bar.update(stop - start)
+    except KeyboardInterrupt as err:
+        saved = sum(chunk_path(ckpt, k).exists() for k in range(n))
+        raise SweepInterrupted(saved, n, ckpt, str(err)) from None
     result = make_result(spec, output_data(spec, values), metadata(spec, chunk_size=chunk_size))
     result.save(out, overwrite=True)
     shutil.rmtree(ckpt, ignore_errors=True)

@@ -244,6 +244,22 @@ class SweepRun(NamedTuple):
     """Designs with a non-finite output (or not converged), or -1 when not counted."""
 
 
+class SweepInterrupted(KeyboardInterrupt):
+    """`run_spec` was stopped (Ctrl-C, or SIGTERM in the command line) after saving some chunks.
+
+    The finished chunks are kept where ``where`` says (a checkpoint folder or a
+    store); the same call with ``resume=True`` computes only the others.
+    """
+
+    def __init__(self, saved: int, n_chunks: int, where: Path, signal: str = ""):
+        self.saved, self.n_chunks, self.where = int(saved), int(n_chunks), Path(where)
+        self.signal = signal or "SIGINT"
+        super().__init__(
+            f"interrupted ({self.signal}): {self.saved} of {self.n_chunks} chunks are saved "
+            f"in {self.where}; resume=True (--resume) continues from them"
+        )
+
+
 def make_result(spec: SweepSpec, data: dict[str, Any], metadata: dict) -> _Grid:
     """Wrap flat or shaped output arrays of ``spec`` as its result class."""
     cls = RESULTS[spec.model]
