@@ -53,8 +53,10 @@ def first_call_notice(name: str, after_s: float = 3.0):
     The first call of a study compiles its XLA programs (seconds); later calls, and
     later processes with the compilation cache, reuse them. So that users do not
     wonder whether a silent first call hangs, a line goes to stderr once, while the
-    call runs, if it is still running after `after_s` seconds. A fast first call
-    prints nothing, and no call after the first prints anything. Calls with traced
+    call runs, if it is still running after `after_s` seconds and compiles: with the
+    persistent cache on, a call whose programs all load from it prints nothing
+    (`jax.monitoring`'s cache-miss and backend-compile events tell the two apart).
+    A fast first call prints nothing, and no call after the first prints anything. Calls with traced
     arguments (the user's own `jax.jit`, `jax.vmap` or `jax.grad` around the
     function) pass straight through and do not count as the first call (the user's
     transformation compiles later, outside the function), and a call made inside
@@ -89,14 +91,16 @@ def first_call_notice(name: str, after_s: float = 3.0):
             delay = _delay(after_s)
             if getattr(_ACTIVE, "on", False) or delay is None:
                 return fn(*args, **kwargs)
-            timer = threading.Timer(delay, _say, (name,))
-            timer.daemon = True
+            _listen()
+            done = threading.Event()
+            args_ = (name, delay, done, _COMPILES[0])
+            watch = threading.Thread(target=_watch, args=args_, daemon=True)
             _ACTIVE.on = True
-            timer.start()
+            watch.start()
             try:
                 return fn(*args, **kwargs)
             finally:
-                timer.cancel()
+                done.set()
                 _ACTIVE.on = False
 
         return wrapper
@@ -112,6 +116,49 @@ def _delay(after_s: float):
     except ValueError:
         return None
     return max(delay, 0.0) if math.isfinite(delay) else None
+
+
+_COMPILES = [0]
+"""Real XLA compiles seen in this process, from `jax.monitoring`: +1 at each persistent-cache
+miss (a compile follows), and +1 at the end of each backend step that was not a cache hit
+(jax records that step's event around hits too, so a hit counts -1 +1 = 0)."""
+
+
+def _count(event: str, *args, **kwargs) -> None:
+    if event in (
+        "/jax/compilation_cache/cache_misses",
+        "/jax/core/compile/backend_compile_duration",
+    ):
+        _COMPILES[0] += 1
+    elif event == "/jax/compilation_cache/cache_hits":
+        _COMPILES[0] -= 1
+
+
+@functools.cache
+def _listen() -> None:
+    import jax.monitoring
+
+    jax.monitoring.register_event_listener(_count)
+    jax.monitoring.register_event_duration_secs_listener(_count)
+
+
+def _watch(name: str, delay: float, done: threading.Event, start: int) -> None:
+    """Say `name` is compiling once the call has run ``delay`` s, if it really compiles.
+
+    Without the persistent cache every first call compiles. With it, a call whose
+    programs all load from the cache (tracing them can still take seconds) says
+    nothing; one that misses the cache says so from the moment of the miss.
+    """
+    import jax
+
+    if done.wait(delay):
+        return
+    while True:
+        if not jax.config.jax_compilation_cache_dir or _COMPILES[0] > start:
+            _say(name)
+            return
+        if done.wait(0.1):
+            return
 
 
 def _say(name: str) -> None:

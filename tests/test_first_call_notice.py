@@ -46,6 +46,13 @@ def _unique():
     return f"f_{uuid.uuid4().hex}"
 
 
+def _compile():
+    """Compile a new XLA program (a constant never seen before: a persistent-cache miss)."""
+    c = float(uuid.uuid4().int % 10**9) + 0.5
+    with jax.ensure_compile_time_eval():  # concrete even inside the user's jit or vmap
+        jax.jit(lambda x: x * c + 1.0)(jnp.float64(2.0)).block_until_ready()
+
+
 def _notices(text, name):
     return sum(1 for line in text.splitlines() if line.startswith(f"jaxsusp: {name} {NOTICE}"))
 
@@ -56,6 +63,7 @@ def test_slow_first_call_notices_once(capfd, monkeypatch):
 
     @first_call_notice(name, after_s=0.05)
     def slow(x):
+        _compile()
         time.sleep(0.5)
         return 2 * x
 
@@ -88,6 +96,27 @@ def test_fast_first_call_prints_nothing(capfd, monkeypatch):
     assert NOTICE not in capfd.readouterr().err
 
 
+def test_a_slow_first_call_that_only_loads_from_the_cache_is_silent(capfd, monkeypatch):
+    """With the persistent cache on (conftest), a first call that compiles nothing (its
+    programs load from the cache, or it is slow for other reasons) says nothing; the same
+    call after a cache miss does."""
+    monkeypatch.delenv("JAXSUSP_FIRST_CALL_NOTICE_S", raising=False)
+    assert jax.config.jax_compilation_cache_dir
+    jitted = jax.jit(lambda x: x * 3.0 - 1.0)
+    jitted(jnp.float64(1.0))  # compiled (or loaded) before the decorated call
+    quiet_name, loud_name = _unique(), _unique()
+    quiet = first_call_notice(quiet_name, after_s=0.05)(
+        lambda: (float(jitted(jnp.float64(2.0))), time.sleep(0.4))
+    )
+    quiet()
+    assert NOTICE not in capfd.readouterr().err
+    loud = first_call_notice(loud_name, after_s=0.05)(
+        lambda: (time.sleep(0.2), _compile(), time.sleep(0.3))
+    )
+    loud()  # the miss comes after the threshold: the notice follows it
+    assert _notices(capfd.readouterr().err, loud_name) == 1
+
+
 def test_environment_threshold_and_silence(capfd, monkeypatch):
     monkeypatch.setenv("JAXSUSP_FIRST_CALL_NOTICE_S", "inf")
     quiet = first_call_notice(_unique(), after_s=0.01)(lambda: time.sleep(0.2))
@@ -95,7 +124,7 @@ def test_environment_threshold_and_silence(capfd, monkeypatch):
     assert NOTICE not in capfd.readouterr().err
     monkeypatch.setenv("JAXSUSP_FIRST_CALL_NOTICE_S", "0.01")
     name = _unique()
-    loud = first_call_notice(name, after_s=100.0)(lambda: time.sleep(0.3))
+    loud = first_call_notice(name, after_s=100.0)(lambda: (_compile(), time.sleep(0.3)))
     loud()
     assert _notices(capfd.readouterr().err, name) == 1
 
@@ -106,6 +135,7 @@ def test_nested_and_traced_calls(capfd, monkeypatch):
 
     @first_call_notice(inner_name, after_s=0.05)
     def inner(x):
+        _compile()
         time.sleep(0.3)
         return x * 2.0
 
@@ -117,7 +147,9 @@ def test_nested_and_traced_calls(capfd, monkeypatch):
     assert float(jax.jit(inner)(jnp.float64(1.0))) == 2.0
     assert NOTICE not in capfd.readouterr().err
     traced_name = _unique()
-    traced = first_call_notice(traced_name, after_s=0.05)(lambda x: (time.sleep(0.3), x)[1])
+    traced = first_call_notice(traced_name, after_s=0.05)(
+        lambda x: (_compile(), time.sleep(0.3), x)[2]
+    )
     assert float(jax.vmap(traced)(jnp.ones(2))[0]) == 1.0
     assert NOTICE not in capfd.readouterr().err
     assert traced(1.0) == 1.0  # the first eager call still gets its notice

@@ -32,6 +32,10 @@ NONLINEAR_CHUNK_SIZE = 256
 """Cases per chunk of a nonlinear sweep (each chunk is one batched `frequency_response`)."""
 
 
+PROGRESS_DELAY_S = 2.0
+"""Seconds of work before a progress bar appears."""
+
+
 def default_chunk_size(spec: SweepSpec) -> int:
     """`NONLINEAR_CHUNK_SIZE` for nonlinear sweeps, `DEFAULT_CHUNK_SIZE` for the others."""
     return NONLINEAR_CHUNK_SIZE if spec.model == "nonlinear" else DEFAULT_CHUNK_SIZE
@@ -158,7 +162,8 @@ def evaluate(spec: SweepSpec, chunks, padded: int) -> Iterator[tuple[object, np.
 
 
 def progress_bar(total: int, progress: bool):
-    """A tqdm bar over ``total`` designs, shown only when ``progress`` and stderr is a terminal."""
+    """A tqdm bar over ``total`` designs, shown only when ``progress`` and stderr is a terminal,
+    and only once the work has run `PROGRESS_DELAY_S` (short work shows none)."""
     from tqdm.auto import tqdm
 
     enabled = progress and sys.stderr.isatty()
@@ -169,6 +174,7 @@ def progress_bar(total: int, progress: bool):
         desc="sweep",
         disable=not enabled,
         dynamic_ncols=True,
+        delay=PROGRESS_DELAY_S,
     )
 
 

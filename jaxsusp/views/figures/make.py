@@ -53,7 +53,7 @@ def make_figures(
     only : iterable of str, optional
         Name prefixes, e.g. ``["fig01", "fig12"]``: only those figures.
     progress : bool
-        Show a tqdm bar over the figures.
+        Show a tqdm bar over the figures (once the work has run 2 s).
     dpi : int
         Resolution of the PNG files, dots per inch.
     overwrite : bool
@@ -95,7 +95,7 @@ def make_figures(
     studies = Studies(quick)
     lines = []
     with tempfile.TemporaryDirectory(dir=out, prefix=".figures-") as tmp:
-        for spec in tqdm(specs, desc="figures", disable=not progress):
+        for spec in tqdm(specs, desc="figures", disable=not progress, delay=2.0):
             t0 = time.perf_counter()
             spec.draw(studies).savefig(Path(tmp) / spec.name, dpi=dpi)
             lines.append(
