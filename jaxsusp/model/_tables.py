@@ -37,6 +37,66 @@ def _table(name, x, *, n=None, minimum=4, unit="m"):
     return a
 
 
+MAX_HEIGHT = 2.0
+"""Largest spring height accepted, m: a table that goes higher is in other units."""
+
+P_ATMOSPHERE = (1.0e5, 101325.0)
+"""Atmospheric pressures (Pa) tried when a datasheet's pressures look absolute."""
+
+
+def _check_height_unit(h):
+    """Refuse heights that no air spring has (> `MAX_HEIGHT`), naming the likely unit."""
+    top = float(np.max(h))
+    if top <= MAX_HEIGHT:
+        return
+    unit, factor = "millimetres", 1000.0
+    if top / 1000.0 < 0.05:  # a spring under 5 cm tall: centimetres are likelier
+        unit, factor = "centimetres", 100.0
+    raise ValueError(
+        f"height goes up to {top:g} m, but an air spring is shorter than {MAX_HEIGHT:g} m: "
+        f"the heights look like {unit}; give them in metres (divide by {factor:g})"
+    )
+
+
+def _check_absolute_pressures(p, f, rel_residual):
+    """Warn if the forces fit far better once the atmosphere is taken off the pressures."""
+    for p_a in P_ATMOSPHERE:
+        q = p - p_a
+        if np.min(q) <= 0.0:
+            continue
+        a = q @ f / (q @ q)
+        rel = float(np.sqrt(np.mean((f - q[:, None] * a[None, :]) ** 2) / np.mean(f**2)))
+        if rel_residual > 1e-3 and rel < 0.5 * rel_residual:
+            warnings.warn(
+                f"gauge_pressures look absolute: the forces fit F = p A_e with a relative "
+                f"residual of {rel_residual:.2%} as given, but {rel:.2%} with P_A = {p_a:g} Pa "
+                f"subtracted (and areas {float(np.median(a / (p @ f / (p @ p)))) - 1:.0%} "
+                f"larger); give gauge pressures p - P_A, Pa",
+                ImplausibleSpringWarning,
+                stacklevel=3,
+            )
+            return
+
+
+def _unit_hint(a, v, ratio, datasheet):
+    """The unit slip that a volume slope ``ratio`` times the area most likely comes from."""
+    if ratio > 100.0 and float(np.max(v)) > 0.2:
+        return f"; the volumes (up to {float(np.max(v)):g} m³) look like litres: divide by 1000"
+    if float(np.max(a)) > 1.0:
+        if datasheet:
+            return (
+                f"; the fitted areas (up to {float(np.max(a)):g} m²) are far above a car "
+                "spring's (0.005-0.05 m²): the pressures look like bar or kPa, give Pa"
+            )
+        return f"; the areas (up to {float(np.max(a)):g} m²) look like cm²: divide by 10000"
+    if float(np.max(a)) < 1e-3 and datasheet:
+        return (
+            f"; the fitted areas (up to {float(np.max(a)):g} m²) are far below a car "
+            "spring's (0.005-0.05 m²): the forces look like kN, give N (multiply by 1000)"
+        )
+    return ""
+
+
 def _check_increasing(h):
     bad = np.flatnonzero(np.diff(h) <= 0.0)
     if bad.size:
@@ -47,7 +107,7 @@ def _check_increasing(h):
         )
 
 
-def _check_volume_slope(h, a, v):
+def _check_volume_slope(h, a, v, datasheet=False):
     """Warn for a volume table that no bellows has (see `ImplausibleSpringWarning`).
 
     For a bellows at constant gauge pressure the work p dV_1 equals the work of the
@@ -70,7 +130,7 @@ def _check_volume_slope(h, a, v):
         warnings.warn(
             f"volume slope dV_1/dh is {ratio:.3g} times the effective area A_e (median over the "
             f"table; a bellows has about 1, allowed {lo}-{hi}): check the units of area (m²) "
-            "and volume (m³)",
+            f"and volume (m³){_unit_hint(a, v, ratio, datasheet)}",
             ImplausibleSpringWarning,
             stacklevel=3,
         )

@@ -28,7 +28,13 @@ import numpy as np
 from .._validate import check_interval, is_traced
 from ._tables import VOLUME_SLOPE_RANGE as VOLUME_SLOPE_RANGE
 from ._tables import ImplausibleSpringWarning as ImplausibleSpringWarning
-from ._tables import _check_increasing, _check_volume_slope, _table
+from ._tables import (
+    _check_absolute_pressures,
+    _check_height_unit,
+    _check_increasing,
+    _check_volume_slope,
+    _table,
+)
 
 
 class DatasheetFit(NamedTuple):
@@ -137,7 +143,14 @@ class AirSpring(eqx.Module):
         ValueError
             naming the array and its first offending row: a wrong shape, fewer
             than 4 points, a non-finite value, heights not strictly increasing,
-            or a non-positive height, area or volume.
+            or a non-positive height, area or volume; or heights above 2 m
+            (millimetres or centimetres, the message says which).
+
+        Warns
+        -----
+        ImplausibleSpringWarning
+            for a volume that falls as the spring extends, or a volume slope far
+            from the area, naming the likely slip (litres, cm²).
 
         Examples
         --------
@@ -152,6 +165,7 @@ class AirSpring(eqx.Module):
         a = _table("area", area, n=h.size, unit="m²")
         v = _table("volume", volume, n=h.size, unit="m³")
         _check_increasing(h)
+        _check_height_unit(h)
         _check_volume_slope(h, a, v)
         return TabulatedAirSpring._build(h, a, v, fit=None)
 
@@ -186,6 +200,13 @@ class AirSpring(eqx.Module):
             naming the array and its first offending row (as `from_table`, and
             for forces not shaped (len(gauge_pressures), len(height))).
 
+        Warns
+        -----
+        ImplausibleSpringWarning
+            as `from_table` (and forces in kN, pressures in bar or kPa), and for
+            pressures that look absolute: the forces fit far better (residual
+            halved) with the atmosphere subtracted.
+
         Examples
         --------
         >>> import numpy as np
@@ -209,11 +230,13 @@ class AirSpring(eqx.Module):
             _table(f"forces[{i}]", f[i], n=h.size, unit="N")
         v = _table("volume", volume, n=h.size, unit="m³")
         _check_increasing(h)
+        _check_height_unit(h)
         a = p @ f / (p @ p)
         r = f - p[:, None] * a[None, :]
         rms = float(np.sqrt(np.mean(r**2)))
         fit = DatasheetFit(rms, float(np.max(np.abs(r))), rms / float(np.sqrt(np.mean(f**2))))
-        _check_volume_slope(h, a, v)
+        _check_absolute_pressures(p, f, fit.relative_residual)
+        _check_volume_slope(h, a, v, datasheet=True)
         return TabulatedAirSpring._build(h, a, v, fit=fit)
 
 
