@@ -25,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -146,7 +147,7 @@ def _read_file(key: str, kind: str, value, base_dir) -> dict[str, Any]:
         try:
             with np.load(path, allow_pickle=False) as f:
                 return {k: f[k] for k in f.files}
-        except (OSError, ValueError, EOFError) as err:
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as err:
             raise ValueError(f"{key}: {path.name} is not a readable .npz archive ({err})") from None
     if suffix != ".csv":
         what = "a spring table" if kind == "spring_table" else "a datasheet"

@@ -135,7 +135,7 @@ def _numbers(key: str, x) -> np.ndarray:
 
 
 def _triple(key: str, arg) -> tuple[float, float, int]:
-    if isinstance(arg, str | bytes) or not hasattr(arg, "__len__") or len(arg) != 3:
+    if isinstance(arg, str | bytes | Mapping) or not hasattr(arg, "__len__") or len(arg) != 3:
         raise ValueError(f"{key} must be [start, stop, n]; got {arg!r}")
     a, b, n = _number(f"{key}[0]", arg[0]), _number(f"{key}[1]", arg[1]), arg[2]
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
