@@ -75,7 +75,7 @@ def test_bad_spec_fails_before_any_work_naming_the_key(tmp_path, capsys):
 
 def test_checkpoint_of_another_spec_is_refused(tmp_path, capsys):
     from jaxsusp import load_spec
-    from jaxsusp.studies.sweeps._checkpoint import open_checkpoint
+    from jaxsusp.sweeps._checkpoint import open_checkpoint
 
     out = tmp_path / "out.npz"
     spec = load_spec(_spec(tmp_path, "a.toml"))
@@ -153,7 +153,7 @@ def test_sweep_help_describes_every_spec_key_and_the_shipped_specs(capsys):
 
 
 def test_spec_runs_by_name(tmp_path, monkeypatch, capsys):
-    import jaxsusp.studies.sweeps as sweeps
+    import jaxsusp.sweeps as sweeps
 
     seen = {}
 

@@ -161,7 +161,7 @@ PUBLIC = {
         "ride_eps4_limit",
         "ride_handling_optimum",
     ],
-    "jaxsusp.studies.sweeps": [
+    "jaxsusp.sweeps": [
         "AXIS_KINDS",
         "DEFAULT_CHUNK_SIZE",
         "EPS",
@@ -225,6 +225,7 @@ REMOVED_ALIASES = [
     "jaxsusp.params",
     "jaxsusp.plots",
     "jaxsusp.road",
+    "jaxsusp.studies",
     "jaxsusp.sweeping",
 ]
 

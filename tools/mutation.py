@@ -132,6 +132,10 @@ SUBSETS = [
             "--deselect=tests/test_sweeps_run.py::test_chunking_does_not_change_a_bit",
         ],
     ),
+    (
+        "jaxsusp/sweeps/_io.py",
+        [_MS, "tests/test_sweeps_no_overwrite.py", "tests/test_sweeps_files.py"],
+    ),
     ("jaxsusp/model/", [_MM, *_MODEL]),
 ]
 
@@ -193,6 +197,7 @@ QUICK = [
             "test_checkpoint_of_another_spec_or_chunk_size_is_refused",
         ),
     ),
+    ("jaxsusp/sweeps/_io.py", [_MS, "tests/test_sweeps_no_overwrite.py"]),
 ]
 
 

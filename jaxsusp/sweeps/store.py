@@ -1,28 +1,25 @@
-"""Sweep results and their files: `SweepResult`, ``.npz`` files, checkpoints, provenance.
+"""Sweep results and their ``.npz`` files: `SweepResult` and its kin, `SweepRun`, provenance.
 
-Every file is written atomically (a temporary file in the same directory,
-fsync, then `os.replace`), so a reader, or a run resumed after a kill, never
-sees half a file. ``.zarr`` stores, written chunk by chunk, are in `._zarr`.
+A result is written atomically (`._io.atomic_write`); ``.zarr`` stores, written
+chunk by chunk, are in `._zarr`; `._files.load_sweep` reads either.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import re
 import subprocess
-import tempfile
 import zipfile
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from jaxsusp._units import UNITS  # the one units table
-
-from ._kinds import MODELS
+from .._units import UNITS  # the one units table
+from ._io import atomic_write, output_kind
+from ._kinds import MODELS, SI_NAMES
 from .spec import SweepSpec
 
 
@@ -42,20 +39,33 @@ class _Grid:
         """The outputs by name."""
         return {name: getattr(self, name) for name in self.OUTPUTS}
 
-    def save(self, path) -> Path:
+    def save(self, path, *, overwrite: bool = False) -> Path:
         """Write the result to ``path`` (``.npz``) atomically: readers never see a partial file.
 
         Parameters
         ----------
         path : str or os.PathLike
-            The file to write (replaced if it exists).
+            The file to write, ending in ``.npz``.
+        overwrite : bool
+            Replace an existing file (atomically, once the new one is complete).
 
         Returns
         -------
         pathlib.Path
             ``path``.
+
+        Raises
+        ------
+        ValueError
+            If ``path`` does not end in ``.npz``, or exists and ``overwrite`` is false.
         """
         path = Path(path)
+        if output_kind(path) != "npz":
+            raise ValueError(f"{path}: a sweep result is saved as .npz; got suffix {path.suffix!r}")
+        if path.exists() and not overwrite:
+            raise ValueError(
+                f"{path} exists: pass overwrite=True to replace it, or choose another path"
+            )
         arrays = {n: np.asarray(self.coords[n], dtype=np.float64) for n in self.VARIABLES}
         arrays.update({n: np.asarray(v) for n, v in self.data.items()})
         arrays["axes"] = np.array(self.axes, dtype=np.str_)
@@ -75,7 +85,7 @@ class _Grid:
 
         Examples
         --------
-        >>> from jaxsusp.studies.sweeps import sweep
+        >>> from jaxsusp.sweeps import sweep
         >>> r = sweep({"eps4": [0.5, 1.0]}, {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2},
         ...           progress=False)
         >>> ds = r.to_xarray()
@@ -111,7 +121,7 @@ class SweepResult(_Grid):
 
     Examples
     --------
-    >>> from jaxsusp.studies.sweeps import sweep
+    >>> from jaxsusp.sweeps import sweep
     >>> r = sweep({"eps4": [0.5, 1.0]}, {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2},
     ...           progress=False)
     >>> r.shape, r.axes
@@ -151,8 +161,89 @@ class ResponseSweepResult(_Grid):
     metadata: dict[str, Any]
 
 
-RESULTS = {"linear": SweepResult, "nonlinear": ResponseSweepResult}
+@dataclasses.dataclass(frozen=True, eq=False)
+class PhysicalSweepResult(_Grid):
+    """U, Phi, gamma over the hardware of a car (SI units), with each point's design.
+
+    ``coords`` maps V_20 (m³), C (m³/(s Pa)), R_F (Pa/(kg/s)) and m_s (kg) to
+    arrays: 1-D for an axis, 0-d for a fixed value; the orifice quantity that
+    was not given is derived (eq. 21) and lies along the other's axis. ``U``,
+    ``Phi``, ``gamma`` (docs/model.md §6), ``eps1``-``eps4`` (the design of each
+    point, docs/model.md §3), ``h_0`` (trim height at the load, m) and
+    ``volume_ratio`` (V_20 / V_1(h_0)) have the grid shape.
+
+    Examples
+    --------
+    >>> from jaxsusp.sweeps import sweep
+    >>> r = sweep({"V_20": [0.006, 0.012]}, {"R_F": 8e6}, progress=False)
+    >>> r.axes, round(float(r.eps4[1]), 4), r.to_xarray().U.dims
+    (('V_20',), 4.6809, ('V_20',))
+    """
+
+    OUTPUTS = MODELS["linear_si"].outputs
+    VARIABLES = SI_NAMES
+    coords: dict[str, np.ndarray]
+    axes: tuple[str, ...]
+    U: np.ndarray
+    Phi: np.ndarray
+    gamma: np.ndarray
+    eps1: np.ndarray
+    eps2: np.ndarray
+    eps3: np.ndarray
+    eps4: np.ndarray
+    h_0: np.ndarray
+    volume_ratio: np.ndarray
+    metadata: dict[str, Any]
+
+    def _dims(self, name: str, value) -> tuple[str, ...]:
+        if name in self.axes:
+            return (name,)
+        if np.ndim(value) == 1:  # the derived orifice quantity, along the given one's axis
+            return tuple(n for n in ("C", "R_F") if n != name)
+        return ()
+
+
+RESULTS = {
+    "linear": SweepResult,
+    "nonlinear": ResponseSweepResult,
+    "linear_si": PhysicalSweepResult,
+}
 """The result class of each kind of sweep."""
+
+
+class SweepRun(NamedTuple):
+    """What `run_spec` did: the result, where it went and how much work it took.
+
+    For a ``.zarr`` store ``result`` holds `zarr.Array` fields, read on demand.
+    """
+
+    result: _Grid
+    path: Path
+    chunk_size: int
+    n_chunks: int
+    resumed_chunks: int
+    """Chunks taken from the checkpoint or store rather than computed."""
+    computed_designs: int
+    seconds: float
+    """Wall time of the whole call, s."""
+    nonfinite: int = -1
+    """Designs with a non-finite output (or not converged), or -1 when not counted."""
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """`run_spec` was stopped (Ctrl-C, or SIGTERM in the command line) after saving some chunks.
+
+    The finished chunks are kept where ``where`` says (a checkpoint folder or a
+    store); the same call with ``resume=True`` computes only the others.
+    """
+
+    def __init__(self, saved: int, n_chunks: int, where: Path, signal: str = ""):
+        self.saved, self.n_chunks, self.where = int(saved), int(n_chunks), Path(where)
+        self.signal = signal or "SIGINT"
+        super().__init__(
+            f"interrupted ({self.signal}): {self.saved} of {self.n_chunks} chunks are saved "
+            f"in {self.where}; resume=True (--resume) continues from them"
+        )
 
 
 def make_result(spec: SweepSpec, data: dict[str, Any], metadata: dict) -> _Grid:
@@ -231,76 +322,7 @@ def _load_npz(path: Path) -> _Grid:
     return cls(coords=coords, axes=axes, metadata=metadata, **{k: arrays[k] for k in cls.OUTPUTS})
 
 
-def load_sweep(path) -> _Grid:
-    """Read a sweep written by `run_spec` or `SweepResult.save`: an ``.npz`` file or a ``.zarr`` store.
-
-    No pickle is ever loaded. A ``.zarr`` store is read whole into memory (open
-    it with `xarray.open_zarr` to read it lazily).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The ``.npz`` file or ``.zarr`` directory.
-
-    Returns
-    -------
-    SweepResult or ResponseSweepResult
-
-    Raises
-    ------
-    ValueError
-        If it is not a jaxsusp sweep (not an archive, truncated, foreign arrays, a
-        store of another format) or an unfinished ``.zarr`` store.
-    OSError
-        If it cannot be read.
-
-    Examples
-    --------
-    >>> import os, tempfile
-    >>> from jaxsusp.studies.sweeps import load_sweep, sweep
-    >>> r = sweep({"eps4": [0.5, 1.0]}, {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2},
-    ...           progress=False)
-    >>> p = r.save(os.path.join(tempfile.mkdtemp(), "s.npz"))
-    >>> load_sweep(p).U.shape
-    (2,)
-    """
-    path = Path(path)
-    if path.is_dir():
-        from ._zarr import load_zarr
-
-        return load_zarr(path)
-    return _load_npz(path)
-
-
-# --- writing and provenance ---------------------------------------------------------------------
-
-
-def atomic_write(path: Path, write) -> None:
-    """Write via a temporary file in the same directory, fsync, then `os.replace` onto ``path``."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    try:
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
+# --- provenance ----------------------------------------------------------------------------------
 
 
 def _git_commit() -> str | None:
@@ -348,29 +370,3 @@ def metadata(spec: SweepSpec, **extra) -> dict[str, Any]:
     if commit is not None:
         meta["git_commit"] = commit
     return meta
-
-
-def check_output(out: Path, store: bool) -> None:
-    """Refuse, before any work, an output path that cannot be written.
-
-    Raises
-    ------
-    ValueError
-        If the parent directory is missing or not writable, if an ``.npz`` output
-        is an existing directory, or a ``.zarr`` one an existing file.
-    """
-    parent = out.parent
-    if not parent.is_dir():
-        raise ValueError(f"output directory {parent} does not exist (create it first)")
-    try:
-        fd, probe = tempfile.mkstemp(dir=parent, prefix=f".{out.name}.", suffix=".probe")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as err:
-        raise ValueError(f"output directory {parent} is not writable ({err.strerror})") from None
-    if not store and out.is_dir():
-        raise ValueError(f"output {out} is an existing directory; give a file name (OUT.npz)")
-    if store and out.exists() and not out.is_dir():
-        raise ValueError(f"output {out} is an existing file, not a .zarr store")
-    if out.exists() and not os.access(out, os.W_OK):
-        raise ValueError(f"output {out} exists and is not writable")
