@@ -26,6 +26,8 @@ import numpy as np
 import optax
 
 from .._jit import lazy_filter_jit
+from .._optimality import certify_1d, newton_step_1d
+from .._status import Status
 from .._validate import check_positive
 from ..model.car import QuarterCar
 from ..model.hardware import B_STAR
@@ -48,10 +50,11 @@ class OrificeOptimum(NamedTuple):
     gradient: float
     """dJ/d(log C) at C."""
     iterations: int
-    """optax steps taken."""
+    """optax steps taken (the first stage)."""
     converged: bool
-    """The last step changed log C by less than ``xtol`` and every periodic solve converged
-    (or C sits on a bound with the gradient pointing out)."""
+    """The first-order test holds at C (see `optimum_orifice`): every periodic solve
+    converged and either C is interior with positive curvature and estimated distance
+    ``log_C_error <= xtol``, or C is on a bound with the gradient pointing out."""
     on_bound: bool
     """C is at a bound of ``C_bounds``."""
     R_F_linear: float
@@ -60,6 +63,18 @@ class OrificeOptimum(NamedTuple):
     """R_F_linear mapped to a conductance by the paper's eq. 21 (secant), m³/(s Pa)."""
     C_tangent: float
     """R_F_linear mapped by the tangent resistance (small-amplitude limit), m³/(s Pa)."""
+    log_C_error: float = float("nan")
+    """Estimated distance to the optimum in log C, |dJ/dlog C| / (d²J/dlog C²) at C (so
+    C is within a factor exp(log_C_error) of C*): 0 on a bound, inf without positive
+    curvature."""
+    curvature: float = float("nan")
+    """d²J/d(log C)² at C (central difference of the exact gradient; NaN on a bound,
+    where the test needs none)."""
+    newton_iterations: int = 0
+    """Newton steps taken after the optax stage."""
+    status: int = 0
+    """`jaxsusp.Status` code: OK, MAX_ITERATIONS (the test failed at the caps), STALLED
+    or FAILED (non-finite J: NaN values)."""
 
 
 def _weights(car, f, criterion):
@@ -192,6 +207,7 @@ def optimum_orifice(
     a: float = 0.999,
     learning_rate: float = 0.1,
     max_iterations: int = 80,
+    max_newton: int = 8,
     xtol: float = 1e-3,
     tol: float = 1e-7,
     rtol: float = 1e-9,
@@ -200,11 +216,24 @@ def optimum_orifice(
 
     ``J(C) = sqrt(mean_j q_j²)`` over the band ``frequencies`` at road amplitude
     Z, with q the ride (``r² |Z_s/Z|``), travel or handling ratio of the
-    periodic steady state (docs/model.md §6, §7). The gradient dJ/d(log C) is
+    periodic steady state (docs/model.md §6, §7). The gradient g = dJ/d(log C) is
     exact for the discretised period map, by the implicit function theorem at
-    the shooting fixed point (see the module docstring); optax's Adam, with a
-    decaying step, descends in log C from the linear optimum mapped to C
-    (geometric mean of its secant and tangent images), clipped to ``C_bounds``.
+    the shooting fixed point (see the module docstring). Two stages in
+    theta = log C, clipped to ``C_bounds``:
+
+    1. optax's Adam, with a decaying step, from the linear optimum mapped to C
+       (geometric mean of its secant and tangent images), until a step moves theta
+       by less than 0.03 (or ``max_iterations`` steps);
+    2. safeguarded Newton steps (`jaxsusp._optimality.newton_step_1d`, inside the
+       bracket of the gradient's sign changes seen) on g, with the curvature
+       h = d²J/dtheta² by a central difference of g (step 1e-3), up to ``max_newton``.
+
+    Convergence test, at the C returned: every periodic solve converged, and either
+    C is interior, h > 0 and the estimated distance to the optimum
+    ``log_C_error = |g| / h <= xtol`` (so C is within a factor exp(xtol) of C*), or
+    C is on a bound with g pointing out of it (a KKT point; ``on_bound``). A small
+    last step is not enough. When the test fails at the caps the last iterate is
+    returned with ``converged=False`` and a `jaxsusp.Status` saying why.
 
     Parameters
     ----------
@@ -222,35 +251,42 @@ def optimum_orifice(
     b, a : float
         Critical and laminar pressure ratios of the orifice.
     learning_rate : float
-        Adam's first step in log C.
+        Adam's first step in log C, > 0.
     max_iterations : int
-        Cap on the optax steps.
+        Cap on the optax steps, >= 0.
+    max_newton : int
+        Cap on the Newton steps, >= 0.
     xtol : float
-        Stop when a step changes log C by less than this.
+        Largest estimated distance to the optimum in log C accepted, > 0.
     tol, rtol : float
         Shooting tolerance and solver rtol = atol of each periodic solve.
 
     Returns
     -------
     OrificeOptimum
-        C, J, the gradient, status, and the linear optimum with its secant and
-        tangent conductances.
+        C, J, the gradient and curvature, ``log_C_error``, status, and the linear
+        optimum with its secant and tangent conductances.
 
     Raises
     ------
     ValueError
-        For an unknown criterion, non-positive amplitude or frequencies, or
-        bounds not 0 < lo < hi.
+        For an unknown criterion, non-positive amplitude, frequencies, xtol or
+        learning rate, negative caps, or bounds not 0 < lo < hi.
 
     Examples
     --------
     >>> import jaxsusp
     >>> from jaxsusp.nonlinear import optimum_orifice
     >>> opt = optimum_orifice(jaxsusp.QuarterCar(), 1e-3, [1.0, 2.0, 3.0])  # doctest: +SKIP
-    >>> 1e-9 < opt.C < 300e-9  # doctest: +SKIP
-    True
+    >>> bool(opt.converged), opt.log_C_error <= 1e-3  # doctest: +SKIP
+    (True, True)
     """
     lo, hi = _check(criterion, C_bounds, amplitude, frequencies)
+    check_positive("xtol", xtol)
+    check_positive("learning_rate", learning_rate)
+    for name, n in (("max_iterations", max_iterations), ("max_newton", max_newton)):
+        if isinstance(n, bool) or int(n) != n or n < 0:
+            raise ValueError(f"{name} must be an integer >= 0; got {n!r}")
     o = Orifice(1.0, b, a)  # validates b and a
     f = jnp.atleast_1d(jnp.asarray(frequencies, float))
     Z = jnp.asarray(float(amplitude))
@@ -259,19 +295,78 @@ def optimum_orifice(
     R_lin = _linear_optimum(car, f, criterion)
     C_sec = (1.0 - B_STAR) / (car.rho_ANR * R_lin)
     C_tan = (1.0 - a) / (R_lin * car.rho_ANR * np.sqrt(car.T_ANR / car.T_0) * float(_phi_a(o)))
-    bounds = np.log(lo), np.log(hi)
+    bounds = float(np.log(lo)), float(np.log(hi))
     theta = float(np.clip(0.5 * (np.log(C_sec) + np.log(C_tan)), *bounds))
+
+    def vg(th):
+        return _value_and_grad(car, b, a, Z, f, th, criterion, cfg)
+
+    bracket = list(bounds)  # g < 0 at bracket[0], > 0 at bracket[1] where seen
+    theta, k, near = _adam(vg, theta, bounds, bracket, learning_rate, int(max_iterations))
+    n_newton = int(max_newton) if near else 0
+    theta, J, g, h, ok, n, stalled = _newton(vg, theta, bounds, bracket, xtol, n_newton)
+    cert = certify_1d(theta, J, g, h, *bounds, gtol=np.inf, xtol=xtol, stalled=stalled)
+    status = int(cert.status)
+    if status == Status.OK and not ok:  # a periodic solve at C did not converge
+        status = int(Status.MAX_ITERATIONS)
+    converged = status == Status.OK
+    if status == Status.FAILED:
+        J = g = h = float("nan")
+    return OrificeOptimum(
+        float(np.exp(theta)), float(J), float(g), k, converged, theta in bounds, R_lin,
+        float(C_sec), float(C_tan), float(cert.error), float(h), n, status,
+    )  # fmt: skip
+
+
+_HANDOVER = 0.03
+"""Adam hands over to Newton once a step moves log C by less than this."""
+_H_STEP = 1e-3
+"""Step in log C of the central difference of the exact gradient (the curvature)."""
+_MAX_STEP = 0.25
+"""Largest Newton step in log C."""
+
+
+def _adam(vg, theta, bounds, bracket, learning_rate, max_iterations):
+    """The optax stage: (theta, steps, near) with near once a step fell below _HANDOVER."""
     sched = optax.exponential_decay(learning_rate, transition_steps=1, decay_rate=0.95)
     opt = optax.adam(sched, b1=0.5)
     state = opt.init(jnp.asarray(theta))
-    converged, k = False, 0
-    while not converged and k < max_iterations:
-        J, g, ok = _value_and_grad(car, b, a, Z, f, theta, criterion, cfg)
+    for k in range(max_iterations):
+        _, g, ok = vg(theta)
+        _see(bracket, theta, g)
         upd, state = opt.update(jnp.asarray(g), state)
         new = float(np.clip(theta + float(upd), *bounds))
-        converged, theta, k = ok and abs(new - theta) < xtol, new, k + 1
-    J, g, ok = _value_and_grad(car, b, a, Z, f, theta, criterion, cfg)
-    on_bound = theta in bounds
-    return OrificeOptimum(
-        float(np.exp(theta)), J, g, k, converged and ok, on_bound, R_lin, float(C_sec), float(C_tan)
-    )
+        step, theta = abs(new - theta), new
+        if ok and step < _HANDOVER:
+            return theta, k + 1, True
+    return theta, max_iterations, max_iterations == 0
+
+
+def _see(bracket, theta, g):
+    """Shrink the bracket [a, b] of the minimiser (g < 0 at a, > 0 at b) with g at theta."""
+    if np.isfinite(g):
+        if g < 0 and theta > bracket[0]:
+            bracket[0] = theta
+        elif g > 0 and theta < bracket[1]:
+            bracket[1] = theta
+
+
+def _newton(vg, theta, bounds, bracket, xtol, max_newton):
+    """The Newton stage: (theta, J, g, h, solves ok, steps, stalled), J, g, h at theta."""
+    for n in range(max_newton + 1):
+        J, g, ok = vg(theta)
+        _see(bracket, theta, g)
+        h = np.nan
+        if not (theta <= bounds[0] and g >= 0) and not (theta >= bounds[1] and g <= 0):
+            gp, gm = vg(theta + _H_STEP)[1], vg(theta - _H_STEP)[1]
+            h = (gp - gm) / (2 * _H_STEP)
+        cert = certify_1d(theta, J, g, h, *bounds, gtol=np.inf, xtol=xtol)
+        if (ok and bool(cert.converged)) or n == max_newton or not np.isfinite(J):
+            return theta, J, g, h, ok, n, False
+        new = float(
+            newton_step_1d(theta, g, h, *bounds, max_step=_MAX_STEP, a=bracket[0], b=bracket[1])
+        )
+        if new == theta:
+            return theta, J, g, h, ok, n, True
+        theta = new
+    raise AssertionError("unreachable")
