@@ -157,7 +157,7 @@ def exact_at(phi, front):
     value at a level <= phi (the front's own levels included) bounds it from above.
     """
     from jaxsusp.studies.optimise._common import _box, _split_criterion
-    from jaxsusp.studies.optimise._kkt import _LE
+    from jaxsusp.studies.optimise._kkt import Mode
     from jaxsusp.studies.optimise._solve import _solve
 
     lo, hi = _box((1.02, 20.0), (0.01, 50.0))
@@ -167,11 +167,11 @@ def exact_at(phi, front):
     below = np.searchsorted(np.asarray(front.Phi), level, side="right") - 1
     starts = xf[np.clip(below, 0, len(xf) - 1)]
     m = len(level)
-    args = (0.0, 20.0, fn, "newton")
+    kw = dict(e1=E1, e3=E3, idx=idx, r1=0.0, r2=20.0, fn=fn, refine="newton")
     # 30 steps (the front takes 10): levels just above min Phi start far from their
     # solution (the constraint is flat there). n_steps is dynamic: the same program.
-    modes, swap = np.full(m, _LE), np.zeros(m, bool)
-    out = _solve(level, starts, modes, swap, lo, hi, E1, E3, idx, *args, n_steps=30)
+    modes, swap = np.full(m, Mode.LE), np.zeros(m, bool)
+    out = _solve(level, starts, modes, swap, lo, hi, **kw, n_steps=30)
     known_l = np.concatenate([np.asarray(front.Phi), level[out.converged]])
     known_u = np.concatenate([np.asarray(front.value), out.value[out.converged, 0]])
     bound = np.array([known_u[known_l <= p * (1 + 1e-15)].min() for p in phi])

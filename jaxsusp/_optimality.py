@@ -84,7 +84,9 @@ def certify_1d(t, f, g, h, lo, hi, *, gtol, xtol=None, curvature=0.0, stalled=No
     on_bound = (at_lo & (g >= 0)) | (at_hi & (g <= 0))
     finite = jnp.isfinite(f) & jnp.isfinite(g)
     curved = h > curvature
-    error = jnp.where(on_bound, 0.0, jnp.where(curved, jnp.abs(g) / jnp.where(curved, h, 1.0), jnp.inf))
+    error = jnp.where(
+        on_bound, 0.0, jnp.where(curved, jnp.abs(g) / jnp.where(curved, h, 1.0), jnp.inf)
+    )
     interior = ~at_lo & ~at_hi & curved & (jnp.abs(g) <= gtol)
     if xtol is not None:
         interior = interior & (error <= xtol)

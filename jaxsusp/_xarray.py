@@ -43,6 +43,10 @@ _STEADY = {
     "physical": ("1", "no volume, area or pressure became non-positive"),
     "ok": ("1", "successful, physical and converged"),
 }
+_STATUS = (
+    "1",
+    "jaxsusp.Status code: 0 ok, 1 iteration cap, 2 stalled, 3 infeasible, 4 failed (NaN)",
+)
 _ROAD = {
     "acc_rms": ("m/s^2", "RMS sprung-mass vertical acceleration"),
     "acc_wk_rms": ("m/s^2", "RMS sprung-mass acceleration weighted by ISO 2631-1 Wk"),
@@ -70,7 +74,12 @@ _LINE = {
     "grad": ("1", "d criterion / d log eps4 at the minimiser"),
     "curvature": ("1", "d^2 criterion / d (log eps4)^2 at the minimiser"),
     "on_bound": ("1", "the least value in eps4_bounds lies on a bound"),
-    "converged": ("1", "an interior minimum with |grad| <= 1e-8 |value| and curvature > 0"),
+    "converged": (
+        "1",
+        "an interior minimum with |grad| <= 1e-8 |value| and curvature > 0, or a KKT point "
+        "on a bound",
+    ),
+    "status": _STATUS,
 }
 
 
@@ -94,7 +103,7 @@ conventional_optimum_to_xarray = _plain(
         **{k: v for k, v in _LINE.items() if k not in ("eps2", "eps4", "curvature")},
         "grad": ("1", "d criterion / d log xi at the optimum"),
         "on_bound": ("1", "the least value in xi_bounds lies on a bound"),
-        "converged": ("1", "an interior minimum meeting the optimality condition"),
+        "converged": ("1", "an interior minimum or a KKT point on a bound"),
     },
 )
 
@@ -169,6 +178,7 @@ def alternatives_to_xarray(alt, coords=None, dims=None, **inputs):
     ob, conv = _array(alt.on_bound), _array(alt.converged)
     fields.update(on_bound_eps2=np.r_[False, ob[:, 0]], on_bound_eps4=np.r_[False, ob[:, 1]])
     fields["converged"] = np.r_[False, conv]
+    fields["status"] = np.r_[0, _array(alt.status)]
     spec = {k: ("1", f"{k} of the point") for k in eps}
     spec.update(_RMS, value=("1", "the criterion of the point"))
     spec.update(
@@ -178,6 +188,7 @@ def alternatives_to_xarray(alt, coords=None, dims=None, **inputs):
         on_bound_eps2=("1", "eps2 of points 2, 3 on its bound (False for point 1, given)"),
         on_bound_eps4=("1", "eps4 of points 2, 3 on its bound (False for point 1, given)"),
         converged=("1", "points 2, 3 meet their KKT conditions (False for point 1, given)"),
+        status=("1", _STATUS[1] + " (0 for point 1, given)"),
     )
     coords = {"point": (np.arange(1, 4), "1"), **(coords or {})}
     return dataset("Alternatives", fields, spec, shape=(3,), coords=coords, dims=dims,

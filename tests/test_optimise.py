@@ -103,16 +103,23 @@ def test_line_matches_scipy(eps1, eps3, criterion):
 
 def test_line_on_bound_is_flagged():
     # The ride optimum is near eps4 = 0.173; bounds far above it put the least value on
-    # the lower bound, which must not be reported as an optimum.
+    # the lower bound: a KKT point (converged, status OK) that names its bound, never
+    # an interior minimum (issue 29: an optimum on a bound is a KKT point).
     line = minima_line(0.15, 0.2, EPS2, "ride", eps4_bounds=(1.0, 2.0))
     assert bool(line.on_bound.all())
-    assert not bool(line.converged.any())
+    assert bool(line.converged.all()) and np.all(np.asarray(line.status) == jaxsusp.Status.OK)
     assert_close(line.eps4, 1.0, rtol=1e-12, what="at the bound")
     assert bool((line.grad > 0).all())
     # A mixed case: a narrow window that contains the handling optimum for some eps2 only.
     line = minima_line(0.15, 0.2, EPS2, "handling", eps4_bounds=(0.3, 0.6))
-    assert bool((line.converged ^ line.on_bound).all())
-    assert bool(line.converged.any()) and bool(line.on_bound.any())
+    assert bool(line.converged.all())
+    assert bool(line.on_bound.any()) and bool((~line.on_bound).any())
+    at_lo, at_hi = np.isclose(line.eps4, 0.3, rtol=1e-12), np.isclose(line.eps4, 0.6, rtol=1e-12)
+    ob, g = np.asarray(line.on_bound), np.asarray(line.grad)
+    assert np.array_equal(ob, at_lo | at_hi)
+    assert np.all(g[at_lo] > 0) and np.all(g[at_hi] < 0)
+    inner = ~ob
+    assert np.all(np.abs(g[inner]) <= 1e-8 * np.abs(np.asarray(line.value)[inner]))
 
 
 def test_no_recompilation_across_designs():

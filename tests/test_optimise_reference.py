@@ -268,7 +268,7 @@ def test_no_newton_steps_is_not_converged(ride_front):
     # The same problems from the same grid starts: without the KKT Newton steps no
     # level may be reported as converged, and with them every one is.
     from jaxsusp.studies.optimise._common import _box, _split_criterion
-    from jaxsusp.studies.optimise._kkt import _LE, _best, _grid
+    from jaxsusp.studies.optimise._kkt import Mode, _best, _grid
     from jaxsusp.studies.optimise._solve import _solve
 
     lo, hi = _box((1.02, 20.0), (0.01, 50.0))
@@ -276,15 +276,16 @@ def test_no_newton_steps_is_not_converged(ride_front):
     xs, fg, pg = (np.asarray(a) for a in _grid(0.15, 0.2, idx, 0.0, 20.0, lo, hi, lo, fn, 48)[:3])
     levels = np.asarray(ride_front.level[1:])
     starts = np.stack([_best(xs, fg, pg <= lv, xs[0]) for lv in levels])
-    args = (levels, starts, np.full(7, _LE), np.zeros(7, bool), lo, hi, 0.15, 0.2, idx, 0.0, 20.0)
-    none = _solve(*args, fn, "newton", n_steps=0)
+    args = (levels, starts, np.full(7, Mode.LE), np.zeros(7, bool), lo, hi)
+    kw = dict(e1=0.15, e3=0.2, idx=idx, r1=0.0, r2=20.0, fn=fn, refine="newton")
+    none = _solve(*args, **kw, n_steps=0)
     assert not bool(np.any(none.converged))
-    full = _solve(*args, fn, "newton")
+    full = _solve(*args, **kw)
     assert bool(np.all(full.converged))
     assert_close(full.value[:, 0], ride_front.value[1:], rtol=1e-12, what="same front")
     # A level stops once it satisfies its KKT conditions and its step is below 1e-10:
     # 30 steps allowed give the same points, multipliers and flags as the default 10.
-    more = _solve(*args, fn, "newton", n_steps=30)
+    more = _solve(*args, **kw, n_steps=30)
     assert bool(np.all(more.converged)) and np.array_equal(more.on_bound, full.on_bound)
     assert_close(more.x, full.x, rtol=0.0, atol=1e-9, what="points with 30 steps")
     assert_close(more.multiplier, full.multiplier, rtol=1e-9, what="multipliers")
@@ -324,7 +325,7 @@ def test_second_order_test_needs_curvature_above_the_difference_error():
     # A free problem at a stationary interior point: converged only where the least
     # curvature of the Hessian clears its difference error (_FD_CURVATURE of its scale),
     # so a flat or saddle point the difference Hessian cannot resolve is never claimed.
-    from jaxsusp.studies.optimise._kkt import _FD_CURVATURE, _FREE, _pass
+    from jaxsusp.studies.optimise._kkt import _FD_CURVATURE, Mode, _pass
 
     low = np.array([-1e-3, -1e-9, 0.0, 1e-9, 0.1 * _FD_CURVATURE, 10.0 * _FD_CURVATURE, 0.5])
     n = low.size
@@ -334,6 +335,6 @@ def test_second_order_test_needs_curvature_above_the_difference_error():
     v = np.stack([np.full(n, 2.0), np.ones(n)], axis=-1)
     j = np.zeros((n, 2, 2))
     x, lo, hi = np.zeros((n, 2)), np.full((n, 2), -1.0), np.full((n, 2), 1.0)
-    batch = (np.zeros(n), lo, hi, np.full(n, _FREE), np.zeros(n, bool))
+    batch = (np.zeros(n), lo, hi, np.full(n, Mode.FREE), np.zeros(n, bool))
     ok = _pass(True, True, x, np.zeros(n), np.ones(n), (v, j, h), *batch)[3]
     assert ok.tolist() == [False, False, False, False, False, True, True]

@@ -1,7 +1,7 @@
 """Newton on the KKT conditions of the small 2-D problems (Pareto front, alternatives).
 
-Each problem is ``min obj(x)`` subject to ``con(x) = level`` (mode _EQ), ``<= level``
-(_LE) or nothing (_FREE), in a box of x = (log(eps2 - 1), log eps4) (docs/model.md §6),
+Each problem is ``min obj(x)`` subject to ``con(x) = level`` (`Mode.EQ`), ``<= level``
+(`Mode.LE`) or nothing (`Mode.FREE`), in a box of x = (log(eps2 - 1), log eps4) (docs/model.md §6),
 where (obj, con) is (criterion, Phi), or (Phi, criterion) for ``swap``. A few Newton
 steps on the KKT system from the best point of a coarse grid: the active set (bounds,
 constraint) is read off each iterate, the Lagrangian's curvature along the free
@@ -27,6 +27,8 @@ compile, which was most of a first call (benchmarks/first_call.py).
 
 from __future__ import annotations
 
+import enum
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -40,7 +42,19 @@ _POINTS = 5 * _SOLVE_CHUNK
 """Points per call of `_jac_kernel`: the stencils of one chunk of problems."""
 _RADIUS = 0.5
 _CURVATURE = 1e-2
-_EQ, _LE, _FREE = 0, 1, 2
+
+
+class Mode(enum.IntEnum):
+    """The constraint of a 2-D problem (stored as integers in the batch arrays)."""
+
+    EQ = 0
+    """con(x) = level."""
+    LE = 1
+    """con(x) <= level."""
+    FREE = 2
+    """No constraint."""
+
+
 _STILL = 1e-10
 """A problem whose KKT conditions hold is finished once a step moves x (log
 coordinates) and the multiplier (relative) by less than this."""
@@ -121,7 +135,7 @@ def _scaled(v, j, h, swap, level, mode, fs):
     o, c = np.where(s1, v[:, 1], v[:, 0]), np.where(s1, v[:, 0], v[:, 1])
     go, gc = np.where(s2, j[:, 1], j[:, 0]), np.where(s2, j[:, 0], j[:, 1])
     ho, hc = np.where(s3, h[:, 1], h[:, 0]), np.where(s3, h[:, 0], h[:, 1])
-    use = mode != _FREE
+    use = mode != Mode.FREE
     cs = np.where(use & (level != 0), np.abs(level), 1.0)
     sc = np.where(use, (c - level) / cs, -1.0)
     gc = np.where(use[:, None], gc / cs[:, None], 0.0)
@@ -167,7 +181,7 @@ def _active_set(x, lam, gl, sc, lo, hi, mode):
     pinned = lo >= hi
     fix_lo = pinned | ((x <= lo) & (gl > 0))
     fixed = fix_lo | ((x >= hi) & (gl < 0))
-    active = (mode == _EQ) | ((mode == _LE) & ((lam > 0) | (sc > -CON_TOL)))
+    active = (mode == Mode.EQ) | ((mode == Mode.LE) & ((lam > 0) | (sc > -CON_TOL)))
     return fixed, fix_lo, pinned, active
 
 
@@ -222,7 +236,7 @@ def _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, margin)
     lo_ok = ~fix_lo | pinned | (gl >= -GRAD_TOL)
     signs = np.all(lo_ok & (~fix_hi | (gl <= GRAD_TOL)), axis=-1)
     feasible = np.where(active, np.abs(sc) <= CON_TOL, sc <= CON_TOL)
-    multiplier_ok = (mode != _LE) | (lam >= -GRAD_TOL)
+    multiplier_ok = (mode != Mode.LE) | (lam >= -GRAD_TOL)
     finite = np.all(np.isfinite(x), axis=-1) & np.isfinite(lam)
     return finite & stationary & signs & feasible & multiplier_ok & second
 
@@ -237,8 +251,8 @@ def _pass(first, last, x, lam, fs, derivs, level, lo, hi, mode, swap):
     (so, go, ho), (sc, gc, hc), cs = _scaled(v, j, h, swap, level, mode, fs)
     if first:
         estimate = -np.sum(go * gc, axis=-1) / np.maximum(np.sum(gc * gc, axis=-1), 1e-300)
-        estimate = np.where(mode == _LE, np.maximum(estimate, 0.0), estimate)
-        lam = np.where(mode == _FREE, 0.0, estimate)
+        estimate = np.where(mode == Mode.LE, np.maximum(estimate, 0.0), estimate)
+        lam = np.where(mode == Mode.FREE, 0.0, estimate)
     gl, hl = go + lam[:, None] * gc, ho + lam[:, None, None] * hc
     fixed, fix_lo, pinned, active = _active_set(x, lam, gl, sc, lo, hi, mode)
     scale = np.max(np.abs(ho), axis=(1, 2)) + np.abs(lam) * np.max(np.abs(hc), axis=(1, 2))
@@ -268,7 +282,7 @@ def _evaluate(x, e1, e3, idx, r1, r2, fn):
     return _padded(_jac_kernel, _POINTS, (x,), e1, e3, idx, r1, r2, fn=fn)
 
 
-def _kkt_solve(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn, n_steps):
+def _kkt_solve(level, x0, mode, swap, lo, hi, *, e1, e3, idx, r1, r2, fn, n_steps):
     """Solve a batch of problems (leading axis n, each lane its own box lo, hi): (x,
     multiplier, on_bound, converged, value (n, 2) of (criterion, Phi), Jacobian
     (n, 2, 2), Hessian (n, 2, 2, 2), RMS), NumPy. Up to n_steps Newton steps.

@@ -13,8 +13,9 @@ import jax
 import jax.numpy as jnp
 import optax
 
+from ..._optimality import certify_1d
 from ._common import GRAD_TOL, _clip, _crit_and_phi, _finite, _kernel, _to_design
-from ._kkt import _EQ, _FREE, _LE
+from ._kkt import Mode
 
 _N_LBFGS = 12
 _N_NEWTON = 4
@@ -54,7 +55,9 @@ def _lbfgs(fun, x0, n_steps):
 def _minimise_1d(fun, lo, hi, n_grid):
     """Minimise fun(t) on [lo, hi]: grid, optax L-BFGS, Newton.
 
-    Returns (t, f, df/dt, d²f/dt², on_bound, converged).
+    Returns (t, f, df/dt, d²f/dt², status, on_bound, converged); the convergence test
+    is the one of `_secant._secant_1d` (`jaxsusp._optimality.certify_1d`) at t, except
+    that a grid minimum on the edge is kept there and flagged ``on_bound``.
     """
     grid = jnp.linspace(lo, hi, n_grid)
     vals = _finite(jax.vmap(fun)(grid))
@@ -77,11 +80,8 @@ def _minimise_1d(fun, lo, hi, n_grid):
 
     # The last pass only evaluates, so (f, g, h) belong to the returned t.
     t, f, g, h = jax.lax.fori_loop(0, _N_NEWTON + 1, newton, (t, 0.0 * t, 0.0 * t, 0.0 * t))
-    at_lo, at_hi = t <= lo, t >= hi
-    on_bound = (at_lo & (g >= 0)) | (at_hi & (g <= 0)) | edge
-    small = jnp.abs(g) <= GRAD_TOL * jnp.abs(f)
-    ok = jnp.isfinite(f) & jnp.isfinite(g) & small & (h > 0) & ~on_bound & ~at_lo & ~at_hi
-    return t, f, g, h, on_bound, ok
+    cert = certify_1d(t, f, g, h, lo, hi, gtol=GRAD_TOL * jnp.abs(f))
+    return t, f, g, h, cert.status, cert.on_bound | edge, cert.converged
 
 
 # --------------------------------------------------------------------------- 2-D refinement
@@ -97,11 +97,11 @@ def _augmented_lagrangian(scaled, x0, lo, hi, mode, use_con):
             f, c = scaled(x)
             eq = lam * c + 0.5 * mu * c**2
             le = (jnp.maximum(0.0, lam + mu * c) ** 2 - lam**2) / (2 * mu)
-            return f + jnp.where(mode == _EQ, eq, jnp.where(mode == _LE, le, 0.0))
+            return f + jnp.where(mode == int(Mode.EQ), eq, jnp.where(mode == int(Mode.LE), le, 0.0))
 
         x = _clip(_lbfgs(aug, x, _N_INNER), lo, hi)
         c = scaled(x)[1]
-        lam = jnp.where(mode == _EQ, lam + mu * c, jnp.maximum(0.0, lam + mu * c))
+        lam = jnp.where(mode == int(Mode.EQ), lam + mu * c, jnp.maximum(0.0, lam + mu * c))
         return (x, jnp.where(use_con, lam, 0.0), mu * 10.0), None
 
     init = (_clip(x0, lo, hi), jnp.zeros(()), jnp.asarray(10.0))
@@ -111,7 +111,7 @@ def _augmented_lagrangian(scaled, x0, lo, hi, mode, use_con):
 
 def _al_start(pair, level, x0, lo, hi, mode, swap):
     """The augmented-Lagrangian point of one problem of `_kkt` (scaled as there)."""
-    use_con = mode != _FREE
+    use_con = mode != int(Mode.FREE)
 
     def oc(x):
         f, p = pair(_clip(x, lo, hi))

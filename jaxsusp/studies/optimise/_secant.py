@@ -20,6 +20,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from ..._optimality import certify_1d
 from ._common import GRAD_TOL, _finite
 
 _N_SECANT = 12
@@ -64,7 +65,7 @@ def _illinois(a, ga, b, gb, side, t, g):
 def _next_point(a, ga, b, gb, side=None):
     """Regula falsi in [a, b]; the midpoint where f' does not change sign across it."""
     c = b - gb * (b - a) / jnp.where(gb == ga, 1.0, gb - ga)
-    ok = (ga < 0) & (gb > 0) & (c >= jnp.minimum(a, b)) & (c <= jnp.maximum(a, b))
+    ok = (ga <= 0) & (gb >= 0) & (c >= jnp.minimum(a, b)) & (c <= jnp.maximum(a, b))
     return jnp.where(ok & jnp.isfinite(c), c, 0.5 * (a + b))
 
 
@@ -75,9 +76,13 @@ def _secant_1d(fun, lo, hi, n_grid, t0, aux0, n_steps=_N_SECANT):
     would be traced again by the batching rule); see the module doc for its passes.
     ``fun(t, i)`` returns ``(f, aux)`` for lane i; aux (shaped as aux0, with the
     leading axis n) is returned at the final point. Returns (t, f, df/dt, d²f/dt², aux,
-    on_bound, converged), each with a leading axis n: ``on_bound`` where the least
-    value lies on a bound (f' there points out of the box), ``converged`` at an
-    interior point with |f'| <= GRAD_TOL |f| and f'' > 0.
+    status, on_bound, converged), each with a leading axis n.
+
+    Convergence test (`jaxsusp._optimality.certify_1d` at the returned t, with f' exact
+    and f'' the central difference there): an interior point with
+    |f'| <= GRAD_TOL |f| and f'' > 0, or a point on a bound with f' pointing out of
+    the box (``on_bound``, a KKT point). Otherwise ``status`` is MAX_ITERATIONS (the
+    ``n_steps`` secant steps did not reach it) or FAILED (non-finite f).
     """
     n = t0.shape[0]
     grid = jnp.broadcast_to(jnp.linspace(lo, hi, n_grid), (n, n_grid))
@@ -114,8 +119,5 @@ def _secant_1d(fun, lo, hi, n_grid, t0, aux0, n_steps=_N_SECANT):
     s = jax.lax.fori_loop(0, n_c + n_steps + 2, body, s0)
     t, f, g, aux = s[3]
     h = s[4] / (2.0 * _DELTA * jnp.maximum(1.0, jnp.abs(t)))
-    at_lo, at_hi = t <= lo, t >= hi
-    on_bound = (at_lo & (g >= 0)) | (at_hi & (g <= 0))
-    small = jnp.abs(g) <= GRAD_TOL * jnp.abs(f)
-    ok = jnp.isfinite(f) & jnp.isfinite(g) & small & (h > 0) & ~at_lo & ~at_hi
-    return t, f, g, h, aux, on_bound, ok
+    cert = certify_1d(t, f, g, h, lo, hi, gtol=GRAD_TOL * jnp.abs(f))
+    return t, f, g, h, aux, cert.status, cert.on_bound, cert.converged

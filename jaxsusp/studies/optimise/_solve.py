@@ -6,6 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..._status import status_code
 from ...criteria.rms import RMS
 from ._common import _SOLVE_CHUNK, _padded
 from ._kkt import _N_KKT, _kkt_solve
@@ -27,12 +28,20 @@ class _Solved(NamedTuple):
     """(n, 2, 2, 2): their Hessians in x (central differences of the exact gradients;
     0 for the second derivative in a coordinate pinned by its bounds)."""
     rms: RMS
+    status: np.ndarray
+    """`jaxsusp.Status` codes: OK where converged, MAX_ITERATIONS where the Newton steps
+    ran out first, FAILED where the point or its values are not finite."""
 
 
-def _solve(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn, refine, n_steps=_N_KKT):
+def _solve(
+    level, x0, mode, swap, lo, hi, *, e1, e3, idx, r1, r2, fn, refine="newton", n_steps=_N_KKT
+):
     """Newton-KKT on a batch of problems (optax L-BFGS first for ``refine="optax"``).
 
-    lo and hi are the box of each problem, shape (n, 2) or (2,); at most n_steps Newton steps.
+    The per-problem arrays come first: level (n,), starts x0 (n, 2), `Mode` (n,), swap
+    (n,), and the box lo, hi of each problem, shape (n, 2) or (2,); the design family
+    (e1, e3), criterion (idx, fn) and range (r1, r2) are keywords. At most n_steps
+    Newton steps; ``converged`` is the KKT test of `_kkt._status` at the point returned.
     """
     n = np.shape(level)[0]
     lo, hi = np.broadcast_to(lo, (n, 2)), np.broadcast_to(hi, (n, 2))
@@ -40,5 +49,11 @@ def _solve(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn, refine, n_ste
     if refine == "optax":
         batched = (level, x0, mode, swap, lo, hi)
         x0 = _padded(_al_kernel, _SOLVE_CHUNK, batched, *rest, fn=fn)
-    out = _kkt_solve(level, x0, mode, swap, lo, hi, *rest, fn, int(n_steps))
-    return _Solved(*out)
+    out = _kkt_solve(
+        level, x0, mode, swap, lo, hi, e1=e1, e3=e3, idx=idx, r1=r1, r2=r2, fn=fn,
+        n_steps=int(n_steps),
+    )  # fmt: skip
+    x, ok, value = out[0], out[3], out[4]
+    finite = np.all(np.isfinite(x), axis=-1) & np.all(np.isfinite(value), axis=-1)
+    status = np.asarray(status_code(ok, failed=~finite))
+    return _Solved(*out, status)

@@ -24,7 +24,7 @@ from ._common import (
     _split_criterion,
     _to_jax,
 )
-from ._kkt import _EQ, _N_KKT_EQ, _grid, _near_level
+from ._kkt import _N_KKT_EQ, Mode, _grid, _near_level
 from ._solve import _solve
 
 
@@ -49,6 +49,8 @@ class Alternatives(NamedTuple):
     """(2, 2): eps2, eps4 of points 2 and 3 on their bounds."""
     converged: jax.Array
     """(2,): points 2 and 3 satisfy their KKT conditions to tolerance."""
+    status: jax.Array = 0
+    """(2,): `jaxsusp.Status` codes of points 2 and 3 (OK where converged)."""
 
     to_xarray = _xarray.to_xarray
 
@@ -133,9 +135,9 @@ def alternatives(
     xs, fg, pg, f1, c1 = jax.tree_util.tree_map(np.asarray, grid)
     # Point 2: least Phi with criterion = f1; point 3: least criterion with Phi = Phi1.
     x0 = np.stack([_near_level(xs, pg, fg, f1, x1), _near_level(xs, fg, pg, c1.Phi, x1)])
-    levels, modes, swaps = np.stack([f1, c1.Phi]), np.full(2, _EQ), np.array([True, False])
-    rest = (e1, e3, idx, r1, r2, fn, refine, _N_KKT_EQ)
-    out = _solve(levels, x0, modes, swaps, lo, hi, *rest)
+    levels, modes, swaps = np.stack([f1, c1.Phi]), np.full(2, Mode.EQ), np.array([True, False])
+    rest = dict(e1=e1, e3=e3, idx=idx, r1=r1, r2=r2, fn=fn, refine=refine, n_steps=_N_KKT_EQ)
+    out = _solve(levels, x0, modes, swaps, lo, hi, **rest)
     rms = jax.tree_util.tree_map(lambda a, b: np.concatenate([a[None], b]), c1, out.rms)
     val = np.concatenate([f1[None], out.value[:, 0]])
     e2s, e4s = 1.0 + np.exp(out.x[:, 0]), np.exp(out.x[:, 1])
@@ -150,4 +152,5 @@ def alternatives(
         value_improvement=jnp.asarray(100.0 * (val[0] - val[2]) / val[0]),
         on_bound=jnp.asarray(out.on_bound),
         converged=jnp.asarray(out.converged),
+        status=jnp.asarray(out.status),
     )

@@ -10,6 +10,7 @@ import jax.numpy as jnp
 
 from ... import _xarray
 from ..._cache import first_call_notice
+from ..._status import nan_where_failed
 from ..._validate import check_range
 from ...criteria.rms import RMS
 from ...model.design import ConventionalDesign
@@ -50,7 +51,11 @@ class ConventionalOptimum(NamedTuple):
     on_bound: jax.Array
     """True where the least value in xi_bounds lies on a bound."""
     converged: jax.Array
-    """True only for an interior minimum meeting the optimality condition."""
+    """The first-order test holds at xi: an interior minimum with |grad| <= 1e-8 |value|
+    and curvature > 0, or a KKT point on a bound (``on_bound``)."""
+    status: jax.Array = 0
+    """`jaxsusp.Status` code: OK where converged, MAX_ITERATIONS where the secant steps
+    ran out first, FAILED (NaN values) where the criterion is not finite."""
 
     to_xarray = _xarray.to_xarray
 
@@ -60,16 +65,21 @@ def _conventional_kernel(e1, e3, idx, lo, hi, r1, r2, fn, n_grid, refine):
     design = lambda t: ConventionalDesign(e1, e3, jnp.exp(t))  # noqa: E731
     if refine == "optax":
         fun = lambda t: _crit_and_rms(design(t), fn, idx, r1, r2)[0]  # noqa: E731
-        t, f, g, _, on_bound, ok = _minimise_1d(fun, lo, hi, n_grid)
+        t, f, g, _, status, on_bound, ok = _minimise_1d(fun, lo, hi, n_grid)
         c = _rms_one(design(t), r1, r2)
-        return ConventionalOptimum(jnp.exp(t), c.U, c.Phi, c.gamma, f, g, on_bound, ok)
+        return _failed_nan(ConventionalOptimum(jnp.exp(t), *c, f, g, on_bound, ok, status))
     # Jazar's optimum over [0, inf), xi = sqrt(eps1 eps3) / 2, is the start.
     t0 = jnp.log(0.5 * jnp.sqrt(e1 * e3))[None]
     z = jnp.zeros(1)
     fun = lambda t, i: _crit_and_rms(design(t), fn, idx, r1, r2)  # noqa: E731
     out = _secant_1d(fun, lo, hi, n_grid, t0, RMS(z, z, z))
-    t, f, g, _, c, on_bound, ok = jax.tree_util.tree_map(lambda x: x[0], out)
-    return ConventionalOptimum(jnp.exp(t), c.U, c.Phi, c.gamma, f, g, on_bound, ok)
+    t, f, g, _, c, status, on_bound, ok = jax.tree_util.tree_map(lambda x: x[0], out)
+    return _failed_nan(ConventionalOptimum(jnp.exp(t), *c, f, g, on_bound, ok, status))
+
+
+def _failed_nan(opt):
+    """NaN in the values (xi to grad) where the status is FAILED."""
+    return opt._replace(**dict(zip(opt._fields[:6], nan_where_failed(opt.status, opt[:6]))))
 
 
 @first_call_notice("conventional_optimum")
@@ -89,7 +99,9 @@ def conventional_optimum(
     eps3 (k in place of k_s, so the same omega_s) and frequency range, so that it
     compares with the air suspension's optima on equal terms. Grid and secant in
     log xi as in `minima_line`, started also from Jazar's optimum over [0, inf),
-    xi = sqrt(eps1 eps3) / 2.
+    xi = sqrt(eps1 eps3) / 2. Convergence test, at the xi returned: |grad| <= 1e-8
+    |value| with positive curvature inside the bounds, or grad pointing out of the
+    box on a bound (``on_bound``, a KKT point).
 
     Parameters
     ----------
@@ -112,7 +124,7 @@ def conventional_optimum(
     Returns
     -------
     ConventionalOptimum
-        ``xi, U, Phi, gamma, value, grad, on_bound, converged`` (scalars).
+        ``xi, U, Phi, gamma, value, grad, on_bound, converged, status`` (scalars).
 
     Raises
     ------

@@ -10,8 +10,10 @@ import numpy as np
 
 from ... import _xarray
 from ..._cache import first_call_notice
+from ..._status import Status
 from ..._validate import check_positive, check_range
 from ._common import _FIELDS, _LINE_GRID, GRAD_TOL, _box, _check_bounds, _check_n, _check_scalar
+from ._secant import _illinois, _next_point
 from .minima import _line
 
 _N_SECANT = 40
@@ -43,6 +45,9 @@ class RideHandlingOptimum(NamedTuple):
     """True if the lines cross inside the bounds."""
     converged: jax.Array
     """True if the crossing lies on both lines (|grad| <= 1e-8, curvatures > 0)."""
+    status: jax.Array = 0
+    """`jaxsusp.Status` codes: OK where converged, MAX_ITERATIONS where the secant ran
+    out of steps first, FAILED where the lines do not cross (``found`` False, NaN)."""
 
     to_xarray = _xarray.to_xarray
 
@@ -59,6 +64,11 @@ def _both_lines(e1, e2, e3, lo, hi, r1, r2, n_grid):
     return ride, hand, np.log(ride.eps4) - np.log(hand.eps4)
 
 
+def _interior(line):
+    """Converged at an interior minimum (a KKT point on a bound is not on the line)."""
+    return line.converged & ~line.on_bound
+
+
 def _bracket(e1, e3, lo, hi, r1, r2, n_eps2, n_grid):
     """Sign changes of D on a grid of a = log(eps2 - 1): (a_grid, d, change, n_cross)."""
     m = e3.shape[0]
@@ -66,7 +76,7 @@ def _bracket(e1, e3, lo, hi, r1, r2, n_eps2, n_grid):
     e2 = np.tile(1.0 + np.exp(a_grid), m)
     ride, hand, d = _both_lines(e1, e2, np.repeat(e3, n_eps2), lo, hi, r1, r2, n_grid)
     d = d.reshape(m, n_eps2)
-    valid = (ride.converged & hand.converged).reshape(m, n_eps2)
+    valid = (_interior(ride) & _interior(hand)).reshape(m, n_eps2)
     change = valid[:, :-1] & valid[:, 1:] & (d[:, :-1] * d[:, 1:] <= 0)
     return a_grid, d, change, change.sum(axis=1)
 
@@ -75,36 +85,34 @@ def _locus(e1, e3, lo, hi, r1, r2, n_eps2, n_grid):
     """Crossings of the ride and handling lines for each eps3 (Python driver, NumPy state).
 
     D(a) = log eps4_ride - log eps4_handling at eps2 = 1 + exp(a); a sign change of D
-    on a grid of a brackets a crossing, which a safeguarded secant (Illinois) refines,
-    every step one call of the compiled line kernel for all eps3 together.
+    on a grid of a brackets a crossing, which the safeguarded secant (Illinois) of
+    `_secant` refines, every step one call of the compiled line kernel for all eps3
+    together. Convergence test, at the point returned: both lines converged there at
+    interior minima, |D| <= 1e-8 and the relative slopes of U and gamma in log eps4
+    <= 1e-8 (the crossing is on both lines); else ``status`` is MAX_ITERATIONS.
     """
     a_grid, d, change, n_cross = _bracket(e1, e3, lo, hi, r1, r2, n_eps2, n_grid)
     found = n_cross > 0
     i = np.argmax(change, axis=1)
     rows = np.arange(e3.shape[0])
-    a_lo, a_hi = a_grid[i], a_grid[i + 1]
     d_lo, d_hi = d[rows, i], d[rows, i + 1]
-    a = a_lo
+    # The one Illinois secant of the line solver (`_secant`), on s D < 0 at the left end.
+    s = np.where(d_lo < 0, 1.0, np.where(d_lo > 0, -1.0, np.where(d_hi >= 0, 1.0, -1.0)))
+    br = (a_grid[i], s * d_lo, a_grid[i + 1], s * d_hi, np.zeros_like(s))
     for _ in range(_N_SECANT):
-        den = np.where(d_hi == d_lo, 1.0, d_hi - d_lo)
-        a = np.where(d_hi == d_lo, 0.5 * (a_lo + a_hi), a_lo - d_lo * (a_hi - a_lo) / den)
+        a = np.asarray(_next_point(*br[:4]))
         ride, hand, da = _both_lines(e1, 1.0 + np.exp(a), e3, lo, hi, r1, r2, n_grid)
-        done = (np.abs(da) <= 1e-12) | (np.abs(a_hi - a_lo) <= 1e-13)
+        done = (np.abs(da) <= 1e-12) | (np.abs(br[2] - br[0]) <= 1e-13)
         if np.all(done | ~found):
             break
-        left = np.sign(da) == np.sign(d_lo)
-        # Illinois: halve the kept end's value, so that neither end is stuck.
-        d_hi = np.where(left, 0.5 * d_hi, da)
-        a_hi = np.where(left, a_hi, a)
-        d_lo = np.where(left, da, 0.5 * d_lo)
-        a_lo = np.where(left, a, a_lo)
+        br = tuple(np.asarray(x) for x in _illinois(*br, a, s * da))
     # At the crossing, gamma's gradient at the ride minimiser is its curvature times D.
     g_hand = (hand.grad + hand.curvature * da) / hand.value
     grad = np.stack([ride.grad / ride.value, g_hand], axis=-1)
     ok = (
         found
-        & ride.converged
-        & hand.converged
+        & _interior(ride)
+        & _interior(hand)
         & (np.abs(da) <= GRAD_TOL)
         & np.all(np.abs(grad) <= GRAD_TOL, axis=-1)
     )
@@ -120,6 +128,9 @@ def _locus(e1, e3, lo, hi, r1, r2, n_eps2, n_grid):
         n_crossings=n_cross,
         found=found,
         converged=ok,
+        status=np.where(
+            ok, int(Status.OK), np.where(found, int(Status.MAX_ITERATIONS), int(Status.FAILED))
+        ).astype(np.int32),
     )
 
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from ... import _xarray
 from ..._cache import first_call_notice
+from ..._status import nan_where_failed
 from ..._validate import check_greater, check_range
 from ...criteria.rms import RMS
 from ...model.design import Design
@@ -57,9 +58,14 @@ class MinimaLine(NamedTuple):
     curvature: jax.Array
     """d² criterion / d (log eps4)² at the refined point (> 0 at a minimum)."""
     on_bound: jax.Array
-    """True where the least value in eps4_bounds lies on a bound (not an interior minimum)."""
+    """True where the least value in eps4_bounds lies on a bound, grad pointing out of
+    the box (a KKT point, not an interior minimum)."""
     converged: jax.Array
-    """True only for an interior minimum with |grad| <= 1e-8 |value| and curvature > 0."""
+    """The first-order test holds at eps4: an interior minimum with
+    |grad| <= 1e-8 |value| and curvature > 0, or a KKT point on a bound (``on_bound``)."""
+    status: jax.Array = 0
+    """`jaxsusp.Status` codes: OK where converged, MAX_ITERATIONS where the secant steps
+    ran out first, FAILED (NaN values) where the criterion is not finite."""
 
     to_xarray = _xarray.to_xarray
 
@@ -100,9 +106,11 @@ def ride_eps4_limit(eps1, eps3):
 
 def _line_one(e1, e2, e3, idx, r1, r2, blo, bhi, fn, n_grid):
     fun = lambda b: _crit_and_phi(Design(e1, e2, e3, jnp.exp(b)), fn, idx, r1, r2)[0]  # noqa: E731
-    b, f, g, h, on_bound, ok = _minimise_1d(fun, blo, bhi, n_grid)
+    b, f, g, h, status, on_bound, ok = _minimise_1d(fun, blo, bhi, n_grid)
     c = _rms_one(Design(e1, e2, e3, jnp.exp(b)), r1, r2)
-    return MinimaLine(e2, jnp.exp(b), c.U, c.Phi, c.gamma, f, g, h, on_bound, ok)
+    return _failed_nan(
+        MinimaLine(e2, jnp.exp(b), c.U, c.Phi, c.gamma, f, g, h, on_bound, ok, status)
+    )
 
 
 @_kernel(static_argnames=("fn", "n_grid", "refine"))
@@ -116,8 +124,16 @@ def _line_kernel(e1, e2, e3, idx, r1, r2, blo, bhi, fn, n_grid, refine):
 
     t0 = jnp.log(ride_eps4_limit(e1, e3))
     z = jnp.zeros_like(t0)
-    b, f, g, h, c, on_bound, ok = _secant_1d(fun, blo, bhi, n_grid, t0, RMS(z, z, z))
-    return MinimaLine(e2, jnp.exp(b), c.U, c.Phi, c.gamma, f, g, h, on_bound, ok)
+    b, f, g, h, c, status, on_bound, ok = _secant_1d(fun, blo, bhi, n_grid, t0, RMS(z, z, z))
+    return _failed_nan(
+        MinimaLine(e2, jnp.exp(b), c.U, c.Phi, c.gamma, f, g, h, on_bound, ok, status)
+    )
+
+
+def _failed_nan(line):
+    """NaN in the computed values of the FAILED lanes (eps2, an input, is kept)."""
+    values = nan_where_failed(line.status, line[1:8])
+    return line._replace(**dict(zip(line._fields[1:8], values)))
 
 
 def _line(e1, e2, e3, idx, r1, r2, blo, bhi, fn, n_grid, refine="newton"):
@@ -147,7 +163,9 @@ def minima_line(
     12 safeguarded secant (Illinois) steps on the exact df/dt (forward mode) inside
     the bracket of the best point's neighbours where df/dt changes sign, and
     d²f/dt² by a central difference of the exact df/dt (step 1e-4); vmapped over
-    eps2. A refined point satisfies ``|df/dt| <= 1e-8 f`` and ``d²f/dt² > 0``.
+    eps2. Convergence test, at the eps4 returned: ``|df/dt| <= 1e-8 f`` and
+    ``d²f/dt² > 0`` inside the bounds, or df/dt pointing out of the box on a bound
+    (a KKT point: ``on_bound`` and ``converged``); else ``status`` says why.
     ``refine="optax"`` instead refines the best grid point by optax L-BFGS (zoom
     line search) and 4 Newton steps: the same answers, a heavier program to compile.
 
@@ -177,9 +195,9 @@ def minima_line(
     -------
     MinimaLine
         Fields ``eps2, eps4, U, Phi, gamma, value, grad, curvature, on_bound,
-        converged`` of the shape of ``eps2`` (dimensionless). ``converged`` is True
-        only at an interior minimum meeting the optimality condition; a least value
-        on a bound gives ``on_bound=True, converged=False``.
+        converged, status`` of the shape of ``eps2`` (dimensionless). ``converged``
+        is True at an interior minimum meeting the optimality condition and at a KKT
+        point on a bound (``on_bound=True``).
 
     Raises
     ------

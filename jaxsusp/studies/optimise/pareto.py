@@ -9,6 +9,8 @@ import numpy as np
 
 from ... import _xarray
 from ..._cache import first_call_notice
+from ..._optimality import certify_1d
+from ..._status import nan_where_failed
 from ..._validate import check_range
 from ._common import (
     GRAD_TOL,
@@ -21,7 +23,7 @@ from ._common import (
     _split_criterion,
     _to_jax,
 )
-from ._kkt import _FD_CURVATURE, _FREE, _LE, _best, _grid
+from ._kkt import _FD_CURVATURE, Mode, _best, _grid
 from ._solve import _solve
 from .minima import MinimaLine
 
@@ -55,6 +57,9 @@ class ParetoFront(NamedTuple):
     curvature along the free directions above the error of its difference Hessian)."""
     line: MinimaLine
     """The line of minima over the same eps2 range (n points), for comparison."""
+    status: jax.Array = 0
+    """(n,) `jaxsusp.Status` codes: OK where converged (on a bound too: a KKT point, see
+    ``on_bound``), MAX_ITERATIONS where the Newton steps ran out first, FAILED (NaN)."""
 
     to_xarray = _xarray.to_xarray
 
@@ -138,20 +143,22 @@ def pareto_front(
     )
     r1, r2 = check_range("r_range", r_range)
     fn, idx = _split_criterion(criterion)
-    rest = (e1, e3, idx, r1, r2, fn, refine)
-    grid = jax.tree_util.tree_map(np.asarray, _grid(*rest[:5], lo, hi, lo, fn, n_grid))
+    rest = dict(e1=e1, e3=e3, idx=idx, r1=r1, r2=r2, fn=fn, refine=refine)
+    grid = jax.tree_util.tree_map(np.asarray, _grid(e1, e3, idx, r1, r2, lo, hi, lo, fn, n_grid))
     xs, fg, pg = grid[:3]
-    first = _solve(*_ends_and_line(xs, fg, pg, lo, hi, n, n_grid), *rest)
+    first = _solve(*_ends_and_line(xs, fg, pg, lo, hi, n, n_grid), **rest)
     line = _line_of(first, lo, hi)
     levels = np.linspace(first.value[0, 1], first.value[1, 1], n)
     starts = np.stack([_best(xs, fg, pg <= lv, first.x[0]) for lv in levels])
-    out = _solve(levels, starts, np.full(n, _LE), np.zeros(n, bool), lo, hi, *rest)
+    out = _solve(levels, starts, np.full(n, Mode.LE), np.zeros(n, bool), lo, hi, **rest)
     # The least level admits only the minimiser of Phi (a degenerate KKT point there).
     out = jax.tree_util.tree_map(lambda o, f: np.concatenate([f[:1], o[1:]]), out, first)
     x, c, lam = out.x, out.rms, out.multiplier.copy()
     lam[0] = np.inf
     e2, e4 = 1.0 + np.exp(x[:, 0]), np.exp(x[:, 1])
-    front = ParetoFront(levels, e2, e4, *c, out.value[:, 0], lam, out.on_bound, out.converged, line)
+    front = ParetoFront(
+        levels, e2, e4, *c, out.value[:, 0], lam, out.on_bound, out.converged, line, out.status
+    )
     return _to_jax(front)
 
 
@@ -171,7 +178,7 @@ def _ends_and_line(xs, fg, pg, lo, hi, n, n_grid):
     box_lo = np.concatenate([np.stack([lo, lo]), np.stack([a_line, np.full(n, lo[1])], -1)])
     box_hi = np.concatenate([np.stack([hi, hi]), np.stack([a_line, np.full(n, hi[1])], -1)])
     m = n + 2
-    return np.zeros(m), x0, np.full(m, _FREE), np.arange(m) == 0, box_lo, box_hi
+    return np.zeros(m), x0, np.full(m, Mode.FREE), np.arange(m) == 0, box_lo, box_hi
 
 
 def _line_of(first, lo, hi):
@@ -179,10 +186,12 @@ def _line_of(first, lo, hi):
     res = jax.tree_util.tree_map(lambda t: t[2:], first)
     x, c = res.x, res.rms
     f, g, curv = res.value[:, 0], res.jac[:, 0, 1], res.hess[:, 0, 1, 1]
-    at_lo, at_hi = x[:, 1] <= lo[1], x[:, 1] >= hi[1]
-    on_bound = (at_lo & (g >= 0)) | (at_hi & (g <= 0))
-    small = np.abs(g) <= GRAD_TOL * np.abs(f)
     least = _FD_CURVATURE * np.max(np.abs(res.hess[:, 0]), axis=(1, 2))
-    ok = np.isfinite(f) & np.isfinite(g) & small & (curv > least) & ~at_lo & ~at_hi
+    cert = certify_1d(x[:, 1], f, g, curv, lo[1], hi[1], gtol=GRAD_TOL * np.abs(f), curvature=least)
+    cert = jax.tree_util.tree_map(np.asarray, cert)
     e2, e4 = 1.0 + np.exp(x[:, 0]), np.exp(x[:, 1])
-    return MinimaLine(e2, e4, c.U, c.Phi, c.gamma, f, g, curv, on_bound, ok)
+    line = MinimaLine(
+        e2, e4, c.U, c.Phi, c.gamma, f, g, curv, cert.on_bound, cert.converged, cert.status
+    )
+    values = nan_where_failed(line.status, line[1:8])
+    return line._replace(**{k: np.asarray(v) for k, v in zip(line._fields[1:8], values)})
