@@ -94,6 +94,10 @@ _comfort = _plain(
         "R_F": ("Pa/(kg/s)", "orifice resistance that gives eps4 on the car"),
         "value": ("unknown", "the criterion at the optimum"),
         "interior": ("1", "the grid minimum lay inside eps4_range"),
+        "converged": ("1", "an interior minimum within xtol, or a KKT point on an end"),
+        "on_bound": ("1", "eps4 is an end of eps4_range, the slope pointing out"),
+        "log_eps4_error": ("1", "estimated distance to the minimiser in log eps4"),
+        "status": _STATUS,
     },
 )
 conventional_optimum_to_xarray = _plain(

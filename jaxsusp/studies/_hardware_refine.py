@@ -14,7 +14,14 @@ import numpy as np
 
 
 def newton_kkt(prob, ev, A, u0, iters=40, tol=1e-11):
-    """Newton on the KKT system of the epigraph problem with active set A; (u, t, lam) or None."""
+    """Newton on the KKT system of the epigraph problem with active set A; (u, t, lam) or None.
+
+    Convergence test, evaluated at the point returned (never after a step): the KKT
+    residual of the active set, sum_A lam_i grad f_i = 0, sum of the pieces'
+    multipliers = 1 and f_i = t (pieces) or 0 (constraints) on A, below ``tol`` in
+    the max norm (the rows are scaled to order one: pieces by the objective's median,
+    constraints by their limits, u in [0, 1]). None after ``iters`` steps without it.
+    """
     A = np.asarray(A)
     is_piece = (A < prob.n_pieces).astype(float)
     f, g, _ = ev(u0, hess=False)
@@ -45,8 +52,10 @@ def refine(prob, ev, u0, f0, spread=0.15, floor=0.0):
     """Best KKT point over the small active sets near u0; (u, t, active) or None.
 
     Pieces within ``max(spread |top|, floor)`` of the largest and constraints
-    above ``-spread`` at u0 are candidates; a KKT point counts only when it is
-    feasible (every constraint <= 1e-9) with multipliers >= 0.
+    above ``-spread`` at u0 are candidates; a KKT point of an active set counts only
+    when it is a KKT point of the whole problem: feasible (every constraint <= 1e-9),
+    multipliers >= 0, and no piece outside the set above the epigraph value t (else t
+    is not the objective there and the stationarity holds for the wrong pieces).
     """
     n_p = prob.n_pieces
     top = float(np.max(f0[:n_p]))
@@ -63,6 +72,8 @@ def refine(prob, ev, u0, f0, spread=0.15, floor=0.0):
             u, t, lam = out
             f, _, _ = ev(u, hess=False)
             if np.max(f[n_p:], initial=-np.inf) > 1e-9 or np.any(lam < -1e-9):
+                continue
+            if np.max(f[:n_p]) > t + 1e-9 * max(1.0, abs(t)):
                 continue
             t = float(np.max(f[:n_p]))
             if best is None or t < best[1] - 1e-14 * abs(t):
