@@ -17,7 +17,13 @@ to 1) Newton converges where the period-by-period iteration crawls.
 
 A case is converged when both the residual ``|P(y0) - y0|`` and the Newton
 step ``|d|`` (max norm, scaled states: positions / Z, velocities / (Z omega_s),
-air mass / (C_2 k_v1 Z / A_0)) are at most ``tol``.
+air mass / (C_2 k_v1 Z / A_0)) are at most ``tol``. Both are evaluated at the last
+iterate y0, the residual from its own period and ``|d|`` the estimated distance of
+y0 to the fixed point (the Newton step of that iteration's Jacobian); a small
+residual alone is not enough near a slowly decaying mode, where (M - I)^{-1} is
+large. The state returned is y0 + d, closer still (second order in |d|). At the
+``max_periods`` cap with the test failing the last iterate is returned with
+``converged=False`` (and ``ok=False``).
 """
 
 from __future__ import annotations

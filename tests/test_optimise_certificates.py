@@ -1,0 +1,264 @@
+"""Every ``converged`` of the optimisers is a certificate (issue 29).
+
+For each solver: starved (too few steps), it says ``converged=False``, returns its last
+iterate's values and a `jaxsusp.Status` saying why; converged, its first-order residual
+recomputed by a reference that shares no code with jaxsusp (SciPy quad of the transfer
+functions of docs/model.md §4 and §8, `test_optimise._reference_rms`, differenced in the
+log coordinate with Richardson extrapolation) is within the solver's stated tolerance;
+and over random problems (hypothesis, few examples: each one is a solve) no converged
+answer has a residual above it. The comfort optimum is checked against SciPy's
+``minimize_scalar`` on its criterion.
+"""
+
+import math
+from types import SimpleNamespace
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from numpy.polynomial import Polynomial as Poly
+from scipy.optimize import minimize_scalar
+from test_optimise import _air, _reference_rms
+from tolerance import assert_close
+
+import jaxsusp
+import jaxsusp.road as road
+from jaxsusp import Status
+from jaxsusp.optimise import GRAD_TOL, conventional_optimum, minima_line, ride_handling_optimum
+
+CAR = jaxsusp.QuarterCar.paper_table1()
+NAME = {"ride": "u", "handling": "tau", "travel": "eta"}
+SETTINGS = dict(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def slope(f, t, h=1e-3):
+    """df/dt at t by Richardson-extrapolated central differences (error ~h^4 f^(5))."""
+
+    def d(h):
+        return (f(t + h) - f(t - h)) / (2.0 * h)
+
+    return (4.0 * d(h) - d(2.0 * h)) / 3.0
+
+
+# Richardson differences of quad values (relative error 2e-14) at h = 1e-3 carry about
+# 3e-11 relative rounding: the slack on top of the solvers' own tolerance.
+FD_SLACK = 1e-9
+
+
+def check_line_point(e1, e2, e3, lo, hi, criterion, line, k):
+    """The first-order test of lane k of a MinimaLine, recomputed by quad."""
+
+    def f(b):
+        return _air(e1, e2, e3, math.exp(b), NAME[criterion])
+
+    b = math.log(float(line.eps4[k]))
+    g = slope(f, b)
+    value = f(b)
+    if bool(line.on_bound[k]):
+        assert math.isclose(b, lo, abs_tol=1e-12) or math.isclose(b, hi, abs_tol=1e-12)
+        assert (g > 0) if math.isclose(b, lo, abs_tol=1e-12) else (g < 0), (k, g)
+    else:
+        assert abs(g) <= (GRAD_TOL + FD_SLACK) * value, (k, g / value)
+    return abs(g) / value
+
+
+# --------------------------------------------------------------------------- lines (secant)
+
+
+def test_secant_starved_reports_max_iterations():
+    from jaxsusp.studies.optimise._secant import _secant_1d
+
+    def fun(t, i):
+        return jnp.cosh(t - 0.3) + 0.0 * i, jnp.zeros(())
+
+    for steps, status in ((1, Status.MAX_ITERATIONS), (12, Status.OK)):
+        out = jax.jit(lambda t0, s=steps: _secant_1d(fun, -4.0, 4.0, 4, t0, jnp.zeros(1), s))(
+            jnp.array([2.0])
+        )
+        t, f, g, h, _, code, on_bound, ok = (np.asarray(x)[0] for x in out)
+        assert int(code) == status and bool(ok) is (status == Status.OK)
+        assert np.isfinite(t) and np.isfinite(f) and np.isfinite(g) and not on_bound
+        assert_close(f, np.cosh(t - 0.3), rtol=1e-14, what="the last iterate's value")
+
+
+def test_line_residuals_against_quad():
+    eps2 = np.geomspace(1.05, 20.0, 5)
+    for criterion in ("ride", "handling"):
+        line = minima_line(0.15, 0.2, eps2, criterion)
+        assert bool(line.converged.all()) and np.all(np.asarray(line.status) == Status.OK)
+        for k in range(eps2.size):
+            check_line_point(0.15, eps2[k], 0.2, math.log(0.01), math.log(50.0), criterion, line, k)
+
+
+@settings(**SETTINGS)
+@given(
+    e1=st.floats(0.08, 0.3),
+    e3=st.floats(0.1, 0.7),
+    e2=st.floats(1.05, 15.0),
+    lo=st.floats(0.01, 0.5),
+    width=st.floats(0.05, 5.0),
+    criterion=st.sampled_from(["ride", "handling", "travel"]),
+)
+def test_no_line_converges_above_its_tolerance(e1, e3, e2, lo, width, criterion):
+    """Random families and eps4 windows (some put the minimum on a bound)."""
+    hi = lo * math.exp(width)
+    line = minima_line(e1, e3, [e2], criterion, eps4_bounds=(lo, hi))
+    if bool(line.converged[0]):
+        check_line_point(e1, e2, e3, math.log(lo), math.log(hi), criterion, line, 0)
+    else:
+        assert int(line.status[0]) != Status.OK
+
+
+# --------------------------------------------------------------------------- conventional
+
+
+@settings(**SETTINGS)
+@given(
+    e1=st.floats(0.08, 0.3), e3=st.floats(0.1, 0.7), criterion=st.sampled_from(["ride", "handling"])
+)
+def test_no_conventional_optimum_converges_above_its_tolerance(e1, e3, criterion):
+    opt = conventional_optimum(e1, e3, criterion)
+
+    def f(t):
+        return _reference_rms(e1, e3, Poly([1.0, 2.0 * math.exp(t)]), Poly([1.0]), NAME[criterion])
+
+    if bool(opt.converged) and not bool(opt.on_bound):
+        t = math.log(float(opt.xi))
+        assert abs(slope(f, t)) <= (GRAD_TOL + FD_SLACK) * f(t)
+    assert bool(opt.converged) is (int(opt.status) == Status.OK)
+
+
+# --------------------------------------------------------------------------- crossing
+
+
+def test_crossing_starved_reports_max_iterations(monkeypatch):
+    from jaxsusp.studies.optimise import crossing
+
+    monkeypatch.setattr(crossing, "_N_SECANT", 1)
+    o = ride_handling_optimum(float(CAR.eps1), float(CAR.eps3))
+    assert bool(o.found) and not bool(o.converged) and int(o.status) == Status.MAX_ITERATIONS
+    assert np.isfinite(float(o.eps2)) and np.isfinite(float(o.eps4))
+
+
+def test_crossing_lies_on_both_lines_by_quad():
+    e1, e3 = float(CAR.eps1), float(CAR.eps3)
+    o = ride_handling_optimum(e1, e3)
+    assert bool(o.converged) and int(o.status) == Status.OK
+    e2, b = float(o.eps2), math.log(float(o.eps4))
+    for name in ("u", "tau"):
+
+        def f(b, name=name):
+            return _air(e1, e2, e3, math.exp(b), name)
+
+        # the documented test: |d criterion / d log eps4| / criterion <= 1e-8 on both lines
+        assert abs(slope(f, b)) <= (GRAD_TOL + FD_SLACK) * f(b), name
+
+
+# --------------------------------------------------------------------------- 2-D KKT
+
+
+def test_kkt_starved_reports_max_iterations():
+    from jaxsusp.studies.optimise._common import _box, _split_criterion
+    from jaxsusp.studies.optimise._kkt import Mode, _grid
+    from jaxsusp.studies.optimise._solve import _solve
+
+    lo, hi = _box((1.02, 20.0), (0.01, 50.0))
+    fn, idx = _split_criterion("ride")
+    xs, fg, pg = (np.asarray(a) for a in _grid(0.15, 0.2, idx, 0.0, 20.0, lo, hi, lo, fn, 8)[:3])
+    x0 = np.stack([xs[np.argmin(fg)], xs[np.argmin(pg)]])
+    kw = dict(e1=0.15, e3=0.2, idx=idx, r1=0.0, r2=20.0, fn=fn)
+    args = (np.zeros(2), x0, np.full(2, Mode.FREE), np.array([False, True]), lo, hi)
+    none = _solve(*args, **kw, n_steps=0)
+    assert not np.any(none.converged)
+    assert np.all(none.status == Status.MAX_ITERATIONS) and np.all(np.isfinite(none.value))
+    full = _solve(*args, **kw)
+    assert np.all(full.converged) and np.all(full.status == Status.OK)
+    # At a free minimum the gradient (quad, central differences) vanishes in each
+    # coordinate that is off its bounds; on a bound it points out of the box.
+    for k, name in enumerate(("u", "eta")):
+        x = full.x[k]
+        for j in range(2):
+
+            def f(t, j=j, x=x, name=name):
+                y = x.copy()
+                y[j] = t
+                return _air(0.15, 1.0 + math.exp(y[0]), 0.2, math.exp(y[1]), name)
+
+            g = slope(f, x[j], h=1e-4)
+            if bool(full.on_bound[k, j]):
+                assert (g > 0) if x[j] <= lo[j] else (g < 0), (k, j, g)
+            else:
+                assert abs(g) <= (GRAD_TOL + 1e-7) * f(x[j]), (k, j, g / f(x[j]))
+
+
+# --------------------------------------------------------------------------- comfort
+
+
+def test_comfort_starved_reports_max_iterations():
+    o = road.comfort_optimum(CAR, "C", [20.0], n_grid=5, n_newton=0)
+    assert not bool(o.converged[0]) and int(o.status[0]) == Status.MAX_ITERATIONS
+    assert np.isfinite(float(o.eps4[0])) and np.isfinite(float(o.value[0]))
+    assert float(o.log_eps4_error[0]) > 1e-8
+
+
+def test_comfort_within_xtol_of_minimize_scalar():
+    xtol = 1e-6
+    o = road.comfort_optimum(CAR, "B", [20.0], xtol=xtol)
+    assert bool(o.converged[0]) and int(o.status[0]) == Status.OK
+    assert float(o.log_eps4_error[0]) <= xtol
+    f = road.road_criterion("comfort_iso2631", CAR, "B", 20.0)
+
+    def fun(x):
+        return float(f(jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, math.exp(x))))
+
+    res = minimize_scalar(fun, bounds=(math.log(0.05), math.log(20.0)), method="bounded",
+                          options={"xatol": 1e-10})  # fmt: skip
+    # Brent's own accuracy on a flat minimum is ~sqrt(eps) ~ 1e-8 in log eps4.
+    assert abs(math.log(float(o.eps4[0])) - res.x) <= xtol + 1e-7
+
+
+def test_comfort_on_a_bound_is_a_kkt_point():
+    o = road.comfort_optimum(CAR, "C", [20.0], eps4_range=(2.0, 5.0))
+    assert bool(o.converged[0]) and bool(o.on_bound[0]) and int(o.status[0]) == Status.OK
+    assert_close(o.eps4[0], 2.0, rtol=1e-12, what="eps4 on the lower end")
+    assert float(o.log_eps4_error[0]) == 0.0
+
+
+# --------------------------------------------------------------------------- design_hardware
+
+
+def _two_bowls():
+    """min max(f1, f2) over u in the unit square, f1 = |u - (0.2, 0.5)|², f2 = |u - (0.8, 0.5)|²:
+    the optimum is u = (0.5, 0.5), t = 0.09, with both pieces active."""
+    centres = np.array([[0.2, 0.5], [0.8, 0.5]])
+
+    def ev(u, hess=True):
+        u = np.asarray(u, float)
+        f = np.array([np.sum((u - c) ** 2) for c in centres] + [-u[0], u[0] - 1.0])
+        g = np.array([2 * (u - c) for c in centres] + [[-1.0, 0.0], [1.0, 0.0]])
+        H = np.array([2 * np.eye(2), 2 * np.eye(2), np.zeros((2, 2)), np.zeros((2, 2))])
+        return f, g, (H if hess else None)
+
+    return SimpleNamespace(n_pieces=2), ev
+
+
+def test_hardware_kkt_is_a_kkt_point_of_the_whole_problem():
+    from jaxsusp.studies._hardware_refine import newton_kkt, refine
+
+    prob, ev = _two_bowls()
+    u0 = np.array([0.9, 0.5])  # f2 = 0.01 there, f1 = 0.49 the top: only f1 is a candidate
+    # Starved: no KKT point within one Newton step.
+    assert newton_kkt(prob, ev, (0,), u0, iters=1) is None
+    # Newton on {f1} alone meets its own KKT conditions at (0.2, 0.5), where f2 = 0.36
+    # exceeds t = 0: not a KKT point of min max(f1, f2), so it is not accepted.
+    u, t, lam = newton_kkt(prob, ev, (0,), u0)
+    assert_close(u, [0.2, 0.5], rtol=0.0, atol=1e-9, what="the subproblem's point")
+    assert refine(prob, ev, u0, ev(u0, hess=False)[0], spread=0.15) is None
+    # From the middle both pieces are candidates: the true optimum, multipliers 1/2.
+    um = np.array([0.45, 0.55])
+    best = refine(prob, ev, um, ev(um, hess=False)[0], spread=0.5)
+    assert best is not None
+    assert_close(best[0], [0.5, 0.5], rtol=0.0, atol=1e-9, what="u*")
+    assert_close(best[1], 0.09, rtol=1e-9, what="t*")
