@@ -77,14 +77,15 @@ def check_against_lsoda(band, periods, xtol=1e-3):
     return o, offset
 
 
-def test_two_frequencies_within_xtol_of_lsoda():
-    check_against_lsoda(np.array([0.8, 2.0]), periods=60)
+def test_issue_case_within_xtol_of_lsoda():
+    """Table 1 car, Z = 3 mm, ride over 0.8-3 Hz: within xtol = 1e-3 of LSODA (the
+    Adam-only answer was 8 % low in C with dJ/dlog C = -0.097 and converged=True).
+    40 periods from rest: the transient left is common to the three C and cancels."""
+    check_against_lsoda(BAND, periods=40)
 
 
 @pytest.mark.slow
-def test_issue_case_within_xtol_of_lsoda():
-    """Table 1 car, Z = 3 mm, ride over 0.8-3 Hz: within xtol = 1e-3 of LSODA (the
-    Adam-only answer was 8 % low in C with dJ/dlog C = -0.097 and converged=True)."""
+def test_issue_case_within_xtol_of_lsoda_80_periods():
     o, offset = check_against_lsoda(BAND, periods=80)
     assert abs(offset) <= 2e-4, offset  # measured: ~1e-4 (the parabola's own error)
 
@@ -95,7 +96,7 @@ def test_issue_case_within_xtol_of_lsoda():
 def test_starved_is_not_certified(kw):
     """Too few optax steps (no Newton stage), or a stalled learning rate with no Newton
     steps: converged False, the last iterate and its values returned, status says why."""
-    o = nl.optimum_orifice(CAR, Z, np.array([0.8, 2.0]), "ride", **kw)
+    o = nl.optimum_orifice(CAR, Z, BAND, "ride", **kw)
     assert not o.converged and o.status == Status.MAX_ITERATIONS
     assert np.isfinite(o.C) and np.isfinite(o.value) and np.isfinite(o.gradient)
     assert o.log_C_error > 1e-3
@@ -103,12 +104,22 @@ def test_starved_is_not_certified(kw):
 
 
 def test_optimum_on_a_bound_is_a_kkt_point():
-    """Bounds far below the optimum: C on the upper bound, the gradient pointing out of
-    the box (dJ/dlog C < 0), converged with status OK and on_bound."""
-    o = nl.optimum_orifice(CAR, Z, np.array([0.8, 2.0]), "ride", C_bounds=(1e-9, 5e-9))
+    """Bounds below the optimum (C* ~ 38e-9): C on the upper bound, the gradient pointing
+    out of the box (dJ/dlog C < 0), converged with status OK and on_bound."""
+    o = nl.optimum_orifice(CAR, Z, BAND, "ride", C_bounds=(1e-9, 2e-8))
     assert o.converged and o.status == Status.OK and o.on_bound
-    assert_close(o.C, 5e-9, rtol=1e-12, what="C on the upper bound")
+    assert_close(o.C, 2e-8, rtol=1e-12, what="C on the upper bound")
     assert o.gradient < 0 and o.log_C_error == 0.0
+
+
+@pytest.mark.slow
+def test_failed_periodic_solves_are_failed_not_a_crash():
+    """At 3 mm a nearly closed orifice (C <= 2e-9) has no periodic solution the shooting
+    finds (J is NaN): status FAILED and NaN values, not an exception."""
+    o = nl.optimum_orifice(CAR, Z, BAND, "ride", C_bounds=(1e-10, 2e-9))
+    assert not o.converged and o.status == Status.FAILED
+    assert np.isnan(o.C) and np.isnan(o.value) and np.isnan(o.gradient)
+    assert np.isfinite(o.R_F_linear)  # the linear optimum is still meaningful
 
 
 def test_invalid_caps():

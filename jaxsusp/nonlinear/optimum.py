@@ -298,8 +298,12 @@ def optimum_orifice(
     bounds = float(np.log(lo)), float(np.log(hi))
     theta = float(np.clip(0.5 * (np.log(C_sec) + np.log(C_tan)), *bounds))
 
+    seen = {}
+
     def vg(th):
-        return _value_and_grad(car, b, a, Z, f, th, criterion, cfg)
+        if th not in seen:
+            seen[th] = _value_and_grad(car, b, a, Z, f, th, criterion, cfg)
+        return seen[th]
 
     bracket = list(bounds)  # g < 0 at bracket[0], > 0 at bracket[1] where seen
     theta, k, near = _adam(vg, theta, bounds, bracket, learning_rate, int(max_iterations))
@@ -310,11 +314,12 @@ def optimum_orifice(
     if status == Status.OK and not ok:  # a periodic solve at C did not converge
         status = int(Status.MAX_ITERATIONS)
     converged = status == Status.OK
-    if status == Status.FAILED:
-        J = g = h = float("nan")
+    C, err = float(np.exp(theta)), float(cert.error)
+    if status == Status.FAILED:  # no meaningful value: NaN in every value of the nonlinear model
+        C = J = g = h = err = float("nan")
     return OrificeOptimum(
-        float(np.exp(theta)), float(J), float(g), k, converged, theta in bounds, R_lin,
-        float(C_sec), float(C_tan), float(cert.error), float(h), n, status,
+        C, float(J), float(g), k, converged, theta in bounds, R_lin,
+        float(C_sec), float(C_tan), err, float(h), n, status,
     )  # fmt: skip
 
 
@@ -333,6 +338,8 @@ def _adam(vg, theta, bounds, bracket, learning_rate, max_iterations):
     state = opt.init(jnp.asarray(theta))
     for k in range(max_iterations):
         _, g, ok = vg(theta)
+        if not np.isfinite(g):  # the periodic solves failed here: no descent direction
+            return theta, k, False
         _see(bracket, theta, g)
         upd, state = opt.update(jnp.asarray(g), state)
         new = float(np.clip(theta + float(upd), *bounds))
@@ -357,6 +364,8 @@ def _newton(vg, theta, bounds, bracket, xtol, max_newton):
         J, g, ok = vg(theta)
         _see(bracket, theta, g)
         h = np.nan
+        if not (np.isfinite(J) and np.isfinite(g)):
+            return theta, J, g, h, ok, n, False
         if not (theta <= bounds[0] and g >= 0) and not (theta >= bounds[1] and g <= 0):
             gp, gm = vg(theta + _H_STEP)[1], vg(theta - _H_STEP)[1]
             h = (gp - gm) / (2 * _H_STEP)
