@@ -126,3 +126,24 @@ def test_invalid_caps():
     for kw, match in [(dict(xtol=0.0), "xtol"), (dict(max_newton=-1), "max_newton")]:
         with pytest.raises(ValueError, match=match):
             nl.optimum_orifice(CAR, Z, [1.0], **kw)
+
+
+def test_linear_optimum_matches_minimize_scalar():
+    """The linear model's optimal R_F (the start, and ``R_F_linear``): grid and safeguarded
+    Newton against SciPy's bounded Brent on the same criterion."""
+    import jax.numpy as jnp
+    from scipy.optimize import minimize_scalar
+
+    from jaxsusp.nonlinear import optimum as op
+
+    f = jnp.asarray(BAND)
+    R = op._linear_optimum(CAR, f, "ride")
+
+    def J(x):
+        return float(op._linear_criterion(CAR, jnp.exp(jnp.asarray([x])), f, "ride")[0])
+
+    x = np.log(R)
+    ref = minimize_scalar(
+        J, bounds=(x - 0.05, x + 0.05), method="bounded", options={"xatol": 1e-10}
+    )
+    assert abs(x - ref.x) <= 1e-7, (x, ref.x)  # Brent's own limit on a flat minimum ~1e-8
