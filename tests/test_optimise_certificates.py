@@ -226,6 +226,39 @@ def test_comfort_on_a_bound_is_a_kkt_point():
     assert float(o.log_eps4_error[0]) == 0.0
 
 
+@settings(**SETTINGS)
+@given(
+    road_class=st.sampled_from(["A", "C", "E"]),
+    speed=st.floats(5.0, 40.0),
+    criterion=st.sampled_from(["comfort_iso2631", "travel", "tyre_load"]),
+    lo=st.floats(0.02, 2.0),
+    width=st.floats(0.5, 6.0),
+)
+def test_no_comfort_optimum_converges_above_its_tolerance(road_class, speed, criterion, lo, width):
+    """Random roads, criteria and eps4 ranges (some put the minimum on an end): where
+    converged, the slope of log(criterion) in log eps4, by central differences of the
+    public criterion, gives a distance |g| / h within xtol (or points out at an end)."""
+    xtol, hi = 1e-6, lo * math.exp(width)
+    o = road.comfort_optimum(
+        CAR, road_class, [speed], criterion=criterion, eps4_range=(lo, hi), xtol=xtol
+    )
+    if not bool(o.converged[0]):
+        assert int(o.status[0]) != Status.OK
+        return
+    f = road.road_criterion(criterion, CAR, road_class, speed)
+
+    def log_f(x):
+        return math.log(float(f(jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, math.exp(x)))))
+
+    x = math.log(float(o.eps4[0]))
+    g = slope(log_f, x, h=1e-3)
+    if bool(o.on_bound[0]):
+        assert (g > 0) if math.isclose(x, math.log(lo), abs_tol=1e-12) else (g < 0), g
+    else:
+        h = (log_f(x + 1e-3) - 2 * log_f(x) + log_f(x - 1e-3)) / 1e-6
+        assert h > 0 and abs(g) / h <= xtol + 1e-8, (g, h)
+
+
 # --------------------------------------------------------------------------- design_hardware
 
 

@@ -25,8 +25,8 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from .._jit import lazy_filter_jit, lazy_jit
-from .._optimality import certify_1d, newton_step_1d, shrink_bracket
+from .._jit import lazy_filter_jit
+from .._optimality import certify_1d, newton_step_1d
 from .._status import Status
 from .._validate import check_positive
 from ..model.car import QuarterCar
@@ -165,36 +165,24 @@ def _linear_criterion(car, R, f, criterion):
     return jnp.sqrt(jnp.mean((w * jnp.abs(q)) ** 2, axis=-1))
 
 
-@lazy_jit(static_argnames=("criterion",))
-def _linear_newton(car, f, criterion, x, a, b, lo, hi):
-    """Safeguarded Newton steps on log J in x = log R_F inside the grid bracket [a, b]
-    (exact derivatives by `jax.grad`); x and log J's f', f'' at the last point."""
-
-    def log_j(x):
-        return jnp.log(_linear_criterion(car, jnp.exp(x)[None], f, criterion)[0])
-
-    g, h = jax.grad(log_j), jax.grad(jax.grad(log_j))
-
-    def step(_, s):
-        x, a, b = s
-        a, b = shrink_bracket(a, b, x, g(x))
-        return newton_step_1d(x, g(x), h(x), lo, hi, max_step=b - a, a=a, b=b), a, b
-
-    x = jax.lax.fori_loop(0, _N_LINEAR, step, (x, a, b))[0]
-    return x, log_j(x), g(x), h(x)
-
-
-_N_LINEAR = 8
-
-
 def _linear_optimum(car, f, criterion, R_bounds=(1e4, 1e10)):
-    """The linear model's optimal R_F, Pa/(kg/s): a log grid, then safeguarded Newton
-    (`jaxsusp._optimality.newton_step_1d`) between the least grid point's neighbours."""
+    """The linear model's optimal R_F, Pa/(kg/s): a log grid, then golden-section refinement."""
     logR = np.linspace(np.log(R_bounds[0]), np.log(R_bounds[1]), 801)
     Jg = np.asarray(_linear_criterion(car, jnp.exp(jnp.asarray(logR)), f, criterion))
     i = int(np.clip(np.argmin(Jg), 1, logR.size - 2))
-    x, *_ = _linear_newton(car, f, criterion, logR[i], logR[i - 1], logR[i + 1], logR[0], logR[-1])
-    return float(np.exp(x))
+    lo, hi = logR[i - 1], logR[i + 1]
+    g = (np.sqrt(5) - 1) / 2
+
+    def J(x):
+        return float(_linear_criterion(car, jnp.exp(jnp.asarray([x])), f, criterion)[0])
+
+    for _ in range(60):
+        x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+        if J(x1) < J(x2):
+            hi = x2
+        else:
+            lo = x1
+    return float(np.exp(0.5 * (lo + hi)))
 
 
 def _check(criterion, C_bounds, amplitude, frequencies):
