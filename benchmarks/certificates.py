@@ -66,7 +66,7 @@ def lines():
         for crit in ("ride", "handling", "travel"):
             line = minima_line(e1, e3, eps2, crit)
             for k in np.flatnonzero(np.asarray(line.converged) & ~np.asarray(line.on_bound)):
-                f = lambda b, k=k: _air(e1, eps2[k], e3, math.exp(b), NAME[crit])  # noqa: E731
+                f = lambda b, k=k, e1=e1, e3=e3, c=crit: _air(e1, eps2[k], e3, math.exp(b), NAME[c])  # noqa: E731
                 f0, g, h = derivs(f, math.log(float(line.eps4[k])))
                 res, dist, n = max(res, abs(g) / f0), max(dist, abs(g) / h), n + 1
     return res, dist, n
@@ -81,7 +81,9 @@ def conventional():
                 continue
 
             def f(t, e1=e1, e3=e3, crit=crit):
-                return _reference_rms(e1, e3, Poly([1.0, 2.0 * math.exp(t)]), Poly([1.0]), NAME[crit])
+                return _reference_rms(
+                    e1, e3, Poly([1.0, 2.0 * math.exp(t)]), Poly([1.0]), NAME[crit]
+                )
 
             f0, g, h = derivs(f, math.log(float(opt.xi)))
             res, dist, n = max(res, abs(g) / f0), max(dist, abs(g) / h), n + 1
@@ -95,7 +97,10 @@ def crossing():
         if not bool(o.converged):
             continue
         for name in ("u", "tau"):
-            f = lambda b, name=name: _air(e1, float(o.eps2), e3, math.exp(b), name)  # noqa: E731
+
+            def f(b, name=name, e1=e1, e3=e3, o=o):
+                return _air(e1, float(o.eps2), e3, math.exp(b), name)
+
             f0, g, _ = derivs(f, math.log(float(o.eps4)))
             res, n = max(res, abs(g) / f0), n + 1
     return res, n

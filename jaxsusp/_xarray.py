@@ -123,7 +123,7 @@ def comfort_optimum_to_xarray(result, coords=None, dims=None, **inputs):
 def hardware_design_to_xarray(design, coords=None, dims=None, **inputs):
     """A `HardwareDesign`: the road responses on dimension ``load`` (``coords={"load": loads}``)."""
     scalars = ("V_20", "C", "R_F", "objective", "converged", "feasible", "least_travel_rms",
-               "least_violation")  # fmt: skip
+               "least_violation", "status")  # fmt: skip
     fields = {k: getattr(design, k) for k in scalars + ("volume_ratio", "plausible")}
     fields.update(design.responses._asdict())
     unit = _ROAD.get(inputs.get("objective"), ("unknown (pass objective=)",))[0]
@@ -132,6 +132,7 @@ def hardware_design_to_xarray(design, coords=None, dims=None, **inputs):
         **_ROAD,
         "objective": (unit, "worst case over the loads (or weighted mean) of the objective"),
         "converged": ("1", "the refinement met the KKT conditions"),
+        "status": _STATUS,
         "feasible": ("1", "some design in the bounds meets the limits"),
         "least_travel_rms": ("m", "when infeasible: the least worst-case RMS travel; else NaN"),
         "least_violation": ("1", "when infeasible: the least worst-case response / limit - 1"),

@@ -31,6 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._jit import LazyJit
+from .._status import Status
 from ..criteria.road import ROAD_CLASSES, RoadResponse, random_road_response
 from ..model.car import QuarterCar
 from ..model.hardware import MAX_VOLUME_RATIO, orifice_resistance, volume_check
@@ -69,6 +70,9 @@ class HardwareDesign(NamedTuple):
     least_violation: float = float("nan")
     """When infeasible: the least worst-case violation of the limits over the bounds,
     max over loads and limits of response / limit - 1 (> 0, dimensionless); else NaN."""
+    status: int = 0
+    """`jaxsusp.Status`: OK (a KKT point), MAX_ITERATIONS (no KKT point found: the best
+    feasible start point is returned) or INFEASIBLE (NaN hardware)."""
     to_xarray = RoadResponse.to_xarray  # jaxsusp._xarray.to_xarray, by the result type
 
 
@@ -340,6 +344,7 @@ def _result(setup, prob, u, active, converged, least):
         converged=bool(converged), on_bound=tuple(n for n in names if n.endswith(("lower", "upper"))),
         feasible=True, message=msg, least_travel_rms=least,
         volume_ratio=float(ratio), plausible=bool(plausible),
+        status=int(Status.OK if converged else Status.MAX_ITERATIONS),
     )  # fmt: skip
 
 
@@ -358,4 +363,5 @@ def _infeasible(car, loads_in, least, violation, limits, bounds):
         V_20=nan, C=nan, R_F=nan, responses=resp, objective=nan, active=(), converged=False,
         on_bound=(), feasible=False, message=msg, least_travel_rms=float(least),
         volume_ratio=nan, plausible=False, least_violation=float(violation),
+        status=int(Status.INFEASIBLE),
     )  # fmt: skip
