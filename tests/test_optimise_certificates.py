@@ -193,6 +193,58 @@ def test_kkt_starved_reports_max_iterations():
                 assert abs(g) <= (GRAD_TOL + 1e-7) * f(x[j]), (k, j, g / f(x[j]))
 
 
+def _grad_x(e1, e3, x, name, h=1e-4):
+    """Gradient in x = (log(eps2 - 1), log eps4) of the quad criterion ``name``."""
+
+    def along(j):
+        def f(t):
+            y = np.array(x, dtype=float)
+            y[j] = t
+            return _air(e1, 1.0 + math.exp(y[0]), e3, math.exp(y[1]), name)
+
+        return slope(f, x[j], h)
+
+    return np.array([along(0), along(1)])
+
+
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(e2=st.floats(1.5, 12.0), e4=st.floats(0.3, 5.0))
+def test_no_alternative_converges_above_its_tolerance(e2, e4):
+    """Equality-constrained Newton-KKT on random points 1: at each converged point the
+    constraint holds by quad (1e-10 relative) and the objective's gradient has no
+    component along the constraint's level set beyond the tolerance (free coordinates),
+    or, with eps2 or eps4 on a bound, the bound's multiplier has the sign of a minimum."""
+    from jaxsusp.optimise import alternatives
+
+    e1, e3 = 0.15, 0.2
+    alt = alternatives(jaxsusp.Design(e1, e2, e3, e4), "ride")
+    U1, P1 = _air(e1, e2, e3, e4, "u"), _air(e1, e2, e3, e4, "eta")
+    lo = np.array([math.log(0.02), math.log(0.01)])
+    points = ((alt.same_objective, "eta", "u", U1), (alt.same_Phi, "u", "eta", P1))
+    for k, (d, obj, con, level) in enumerate(points):
+        assert bool(alt.converged[k]) is (int(alt.status[k]) == Status.OK)
+        if not bool(alt.converged[k]):
+            continue
+        x = np.array([math.log(float(d.eps2) - 1.0), math.log(float(d.eps4))])
+        c = _air(e1, float(d.eps2), e3, float(d.eps4), con)
+        assert abs(c - level) <= 1e-10 * level + 1e-12, (k, c, level)
+        go, gc = _grad_x(e1, e3, x, obj), _grad_x(e1, e3, x, con)
+        o = _air(e1, float(d.eps2), e3, float(d.eps4), obj)
+        held = np.asarray(alt.on_bound)[k]
+        if not held.any():
+            # |go x gc| / |gc|: the part of grad obj that no multiplier of the constraint
+            # removes; the solver scales obj by its value at the start (a factor < 10 here).
+            perp = abs(go[0] * gc[1] - go[1] * gc[0]) / np.linalg.norm(gc)
+            assert perp <= 10 * GRAD_TOL * o + 1e-9 * o, (k, perp / o)
+        elif held.sum() == 1:
+            free = int(np.flatnonzero(~held)[0])
+            mu = -go[free] / gc[free]
+            j = 1 - free
+            g_bound = go[j] + mu * gc[j]
+            at_lo = x[j] <= lo[j] + 1e-12
+            assert (g_bound >= -1e-7 * o) if at_lo else (g_bound <= 1e-7 * o), (k, g_bound)
+
+
 # --------------------------------------------------------------------------- comfort
 
 
