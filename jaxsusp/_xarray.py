@@ -49,6 +49,10 @@ _STEADY = {
     "physical": ("1", "no volume, area or pressure became non-positive"),
     "ok": ("1", "successful, physical and converged"),
 }
+_STATUS = (
+    "1",
+    "jaxsusp.Status code: 0 ok, 1 iteration cap, 2 stalled, 3 infeasible, 4 failed (NaN)",
+)
 _ROAD = {
     "acc_rms": (UNITS["acc_rms"], "RMS sprung-mass vertical acceleration"),
     "acc_wk_rms": (UNITS["acc_wk_rms"], "RMS sprung-mass acceleration weighted by ISO 2631-1 Wk"),
@@ -79,7 +83,12 @@ _LINE = {
     "grad": ("1", "d criterion / d log eps4 at the minimiser"),
     "curvature": ("1", "d^2 criterion / d (log eps4)^2 at the minimiser"),
     "on_bound": ("1", "the least value in eps4_bounds lies on a bound"),
-    "converged": ("1", "an interior minimum with |grad| <= 1e-8 |value| and curvature > 0"),
+    "converged": (
+        "1",
+        "an interior minimum with |grad| <= 1e-8 |value| and curvature > 0, or a KKT point "
+        "on a bound",
+    ),
+    "status": _STATUS,
 }
 
 
@@ -94,6 +103,10 @@ _comfort = _plain(
         "R_F": (UNITS["R_F"], "orifice resistance that gives eps4 on the car"),
         "value": ("unknown", "the criterion at the optimum"),
         "interior": ("1", "the grid minimum lay inside eps4_range"),
+        "converged": ("1", "an interior minimum within xtol, or a KKT point on an end"),
+        "on_bound": ("1", "eps4 is an end of eps4_range, the slope pointing out"),
+        "log_eps4_error": ("1", "estimated distance to the minimiser in log eps4"),
+        "status": _STATUS,
     },
 )
 conventional_optimum_to_xarray = _plain(
@@ -103,7 +116,7 @@ conventional_optimum_to_xarray = _plain(
         **{k: v for k, v in _LINE.items() if k not in ("eps2", "eps4", "curvature")},
         "grad": ("1", "d criterion / d log xi at the optimum"),
         "on_bound": ("1", "the least value in xi_bounds lies on a bound"),
-        "converged": ("1", "an interior minimum meeting the optimality condition"),
+        "converged": ("1", "an interior minimum or a KKT point on a bound"),
     },
 )
 
@@ -119,7 +132,7 @@ def comfort_optimum_to_xarray(result, coords=None, dims=None, **inputs):
 def hardware_design_to_xarray(design, coords=None, dims=None, **inputs):
     """A `HardwareDesign`: the road responses on dimension ``load`` (``coords={"load": loads}``)."""
     scalars = ("V_20", "C", "R_F", "objective", "converged", "feasible", "least_travel_rms",
-               "least_violation")  # fmt: skip
+               "least_violation", "status")  # fmt: skip
     fields = {k: getattr(design, k) for k in scalars + ("volume_ratio", "plausible")}
     fields.update(design.responses._asdict())
     unit = _ROAD.get(inputs.get("objective"), ("unknown (pass objective=)",))[0]
@@ -128,6 +141,7 @@ def hardware_design_to_xarray(design, coords=None, dims=None, **inputs):
         **_ROAD,
         "objective": (unit, "worst case over the loads (or weighted mean) of the objective"),
         "converged": ("1", "the refinement met the KKT conditions"),
+        "status": _STATUS,
         "feasible": ("1", "some design in the bounds meets the limits"),
         "least_travel_rms": ("m", "when infeasible: the least worst-case RMS travel; else NaN"),
         "least_violation": ("1", "when infeasible: the least worst-case response / limit - 1"),
@@ -178,6 +192,7 @@ def alternatives_to_xarray(alt, coords=None, dims=None, **inputs):
     ob, conv = _array(alt.on_bound), _array(alt.converged)
     fields.update(on_bound_eps2=np.r_[False, ob[:, 0]], on_bound_eps4=np.r_[False, ob[:, 1]])
     fields["converged"] = np.r_[False, conv]
+    fields["status"] = np.r_[0, _array(alt.status)]
     spec = {k: ("1", f"{k} of the point") for k in eps}
     spec.update(_RMS, value=("1", "the criterion of the point"))
     spec.update(
@@ -187,6 +202,7 @@ def alternatives_to_xarray(alt, coords=None, dims=None, **inputs):
         on_bound_eps2=("1", "eps2 of points 2, 3 on its bound (False for point 1, given)"),
         on_bound_eps4=("1", "eps4 of points 2, 3 on its bound (False for point 1, given)"),
         converged=("1", "points 2, 3 meet their KKT conditions (False for point 1, given)"),
+        status=("1", _STATUS[1] + " (0 for point 1, given)"),
     )
     coords = {"point": (np.arange(1, 4), "1"), **(coords or {})}
     return dataset("Alternatives", fields, spec, shape=(3,), coords=coords, dims=dims,
