@@ -82,8 +82,9 @@ def alternatives(
     (docs/model.md §6): point 2 (``same_objective``) minimises Phi subject to
     f = f(point 1), and point 3 (``same_Phi``) minimises f subject to
     Phi = Phi(point 1), where f is U ("ride"), gamma ("handling") or a callable.
-    Each is refined as in `pareto_front` (equality constraint). Improvements are
-    in per cent.
+    Each is refined as in `pareto_front` (equality constraint, up to 20 Newton
+    steps), with the same convergence test at the point returned; ``status`` says
+    why a point is not converged. Improvements are in per cent.
 
     Parameters
     ----------

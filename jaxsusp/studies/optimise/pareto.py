@@ -87,6 +87,13 @@ def pareto_front(
     second derivatives (active bounds and constraint read off each iterate, steps
     limited to 0.5 in the log coordinates; a level stops once its KKT conditions
     hold and a step moves it by less than 1e-10), all levels in one batch.
+    Convergence test, at the point returned: the gradient of the Lagrangian (objective
+    scaled by its value at the start, constraint by its level) <= 1e-8 in every
+    coordinate off its bounds, the constraint within 1e-10 (relative) when active and
+    satisfied otherwise, a multiplier >= 0, bound multipliers of the sign of a
+    minimum (a point on a bound is a KKT point: ``converged`` and ``on_bound``), and
+    curvature along the free directions above the difference Hessian's error. Where
+    it fails after the steps, ``converged`` is False and ``status`` MAX_ITERATIONS.
     ``refine="optax"`` first refines each start by optax L-BFGS on an augmented
     Lagrangian. The front is not the line of minima in general; the line
     over the same eps2 range (n points, each refined by the same Newton steps with
