@@ -18,7 +18,7 @@ from scipy.integrate import solve_ivp
 from tolerance import assert_close
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_nonlinear import ref_constants, ref_rhs  # noqa: E402
+from test_nonlinear_simulate import ref_constants, ref_rhs  # noqa: E402
 
 import jaxsusp  # noqa: E402
 from jaxsusp import Status  # noqa: E402

@@ -3,7 +3,7 @@
 For each solver: starved (too few steps), it says ``converged=False``, returns its last
 iterate's values and a `jaxsusp.Status` saying why; converged, its first-order residual
 recomputed by a reference that shares no code with jaxsusp (SciPy quad of the transfer
-functions of docs/model.md §4 and §8, `test_optimise._reference_rms`, differenced in the
+functions of docs/model.md §4 and §8, `test_optimise_studies._reference_rms`, differenced in the
 log coordinate with Richardson extrapolation) is within the solver's stated tolerance;
 and over random problems (hypothesis, few examples: each one is a solve) no converged
 answer has a residual above it. The comfort optimum is checked against SciPy's
@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import Polynomial as Poly
 from scipy.optimize import minimize_scalar
-from test_optimise import _air, _reference_rms
+from test_optimise_studies import _air, _reference_rms
 from tolerance import assert_close
 
 import jaxsusp
