@@ -75,8 +75,8 @@ def test_bad_spec_fails_before_any_work_naming_the_key(tmp_path, capsys):
 
 
 def test_checkpoint_of_another_spec_is_refused(tmp_path, capsys):
-    from jaxsusp.sweeps._checkpoint import open_checkpoint
     from jaxsusp.sweeping import load_spec
+    from jaxsusp.sweeps._checkpoint import open_checkpoint
 
     out = tmp_path / "out.npz"
     spec = load_spec(_spec(tmp_path, "a.toml"))

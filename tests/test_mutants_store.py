@@ -16,8 +16,7 @@ import numpy as np
 import pytest
 
 import jaxsusp
-from jaxsusp.sweeps import load_sweep, sweep
-from jaxsusp.sweeps import _io
+from jaxsusp.sweeps import _io, load_sweep, sweep
 from jaxsusp.sweeps import store as S
 
 AXES = {"eps2": {"values": [1.5, 3.0, 6.0]}, "eps4": {"values": [0.5, 2.0]}}

@@ -14,9 +14,9 @@ from tolerance import assert_close
 
 import jaxsusp
 from jaxsusp import sweeping
+from jaxsusp.sweeping import load_spec, load_sweep, parse_spec, run_spec, sweep
 from jaxsusp.sweeps import spec_names, spec_path
 from jaxsusp.sweeps._checkpoint import open_checkpoint
-from jaxsusp.sweeping import load_spec, load_sweep, parse_spec, run_spec, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
