@@ -13,8 +13,7 @@ import pytest
 from tolerance import assert_close
 
 import jaxsusp
-from jaxsusp import load_spec, load_sweep, parse_spec, run_spec, sweep
-from jaxsusp import sweeps
+from jaxsusp import load_spec, load_sweep, parse_spec, run_spec, sweep, sweeps
 from jaxsusp.sweeps import spec_names, spec_path
 from jaxsusp.sweeps._checkpoint import open_checkpoint
 
