@@ -19,6 +19,19 @@ theme:
       primary: blue grey
       accent: deep orange
 
+# Maths: pymdownx.arithmatex (generic) leaves \( \) and \[ \] for KaTeX, which
+# docs/hooks/katex_assets.py copies into the site from the installed Panel (no network).
+hooks:
+  - docs/hooks/katex_assets.py
+extra_css:
+  - assets/katex/katex.min.css
+  - stylesheets/extra.css
+extra_javascript:
+  - assets/katex/katex.min.js
+  - javascripts/katex-render.js
+exclude_docs: |
+  hooks/
+
 markdown_extensions:
   - admonition
   - attr_list
@@ -32,6 +45,8 @@ markdown_extensions:
   - pymdownx.highlight:
       anchor_linenums: false
   - pymdownx.inlinehilite
+  - pymdownx.arithmatex:
+      generic: true
   - pymdownx.snippets:
       base_path: [.]
       check_paths: true

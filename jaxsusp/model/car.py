@@ -57,35 +57,39 @@ class QuarterCar(eqx.Module):
 
     Parameters
     ----------
-    P_A
+    P_A : float
         Atmospheric pressure, Pa (default 1.0e5).
-    g
+    g : float
         Gravitational acceleration, m/s² (9.81).
-    n
+    n : float
         Polytropic index of the air, in [1, 2): 1 isothermal, 1.4 adiabatic (1.4).
-    R
+    R : float
         Specific gas constant of air, J/(kg K) (287.05).
-    T_0
+    T_0 : float
         Gas temperature at rest, K (293.15).
-    rho_ANR, T_ANR
-        ISO 8778 reference air density (1.185 kg/m³) and temperature (293.15 K).
-    h_0
+    rho_ANR : float
+        ISO 8778 reference air density, kg/m³ (1.185).
+    T_ANR : float
+        ISO 8778 reference air temperature, K (293.15).
+    h_0 : float
         Static (trim) height of the air spring, m (0.165); inside a tabulated spring's table.
-    A_0
+    A_0 : float, optional
         Linear laws only: effective area at h_0, m² (0.01667).
-    alpha
+    alpha : float, optional
         Linear laws only: dA_e/dh, m (-0.1138; negative gives area stiffness).
-    v
+    v : float, optional
         Linear laws only: dV_1/dh, m² (0.01686).
-    V_10
+    V_10 : float, optional
         Linear laws only: spring volume at h_0, m³ (0.00292).
-    V_20
+    V_20 : float
         Reservoir volume, m³ (0.012).
-    m_s, m_u
-        Sprung and unsprung mass, kg (285, 50).
-    k_t
+    m_s : float
+        Sprung mass, kg (285).
+    m_u : float
+        Unsprung mass, kg (50).
+    k_t : float
         Tyre stiffness, N/m (80000).
-    spring
+    spring : AirSpring, optional
         An `AirSpring` (keyword only); default the linear laws above.
 
     Raises
