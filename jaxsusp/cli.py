@@ -139,6 +139,12 @@ def _add_figures_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     p.add_argument(
+        "--dpi", type=float, default=300, metavar="N", help="resolution, dots per inch (300)"
+    )
+    p.add_argument(
+        "--format", choices=("png", "svg", "pdf"), default="png", help="file format (png)"
+    )
+    p.add_argument(
         "--claims",
         action="store_true",
         help="also print the paper's numeric claims beside what jaxsusp computes (Markdown)",
@@ -153,7 +159,14 @@ def _cmd_figures(args) -> int:
     from .figures import make_figures
 
     t0 = time.perf_counter()
-    paths = make_figures(args.out, quick=args.quick, only=args.only, progress=not args.no_progress)
+    paths = make_figures(
+        args.out,
+        quick=args.quick,
+        only=args.only,
+        progress=not args.no_progress,
+        dpi=args.dpi,
+        format=args.format,
+    )
     print(f"wrote {len(paths) - 1} figures and {paths[-1]} in {time.perf_counter() - t0:.1f} s")
     if args.claims:
         from .figures import claims_table

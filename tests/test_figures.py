@@ -26,6 +26,9 @@ def small():
 def _labelled(fig):
     assert isinstance(fig, Figure)
     for ax in fig.axes:
+        if ax.get_label() == "<colorbar>":
+            assert ax.get_ylabel(), "every colourbar is labelled"
+            continue
         assert ax.get_xlabel() and ax.get_ylabel(), "every axis is labelled"
 
 

@@ -45,16 +45,18 @@ class FigureSpec(NamedTuple):
 
 def fmt(d: Design) -> str:
     """A design as ``ε1=..., ε2=..., ε3=..., ε4=...`` (3 significant digits)."""
-    return ", ".join(f"ε{i}={float(getattr(d, f'eps{i}')):.3g}" for i in range(1, 5))
+    return ", ".join(
+        f"$\\varepsilon_{i}$ = {float(getattr(d, f'eps{i}')):.3g}" for i in range(1, 5)
+    )
 
 
 def three(alt, criterion):
     """The paper's points 1-3 of an `Alternatives` result, labelled."""
-    sym = "U" if criterion == "ride" else "γ"
+    sym = "$U$" if criterion == "ride" else "$\\gamma$"
     return {
         "1: off-optimal": alt.design,
-        f"2: equal {sym}, least Φ": alt.same_objective,
-        f"3: equal Φ, least {sym}": alt.same_Phi,
+        f"2: equal {sym}, least $\\Phi$": alt.same_objective,
+        f"3: equal $\\Phi$, least {sym}": alt.same_Phi,
     }
 
 
@@ -159,8 +161,10 @@ class Studies:
             p1 = Design(RIDE["eps1"], float(opt.eps2), RIDE["eps3"], float(opt.eps4))
             return {
                 "1: ride-and-handling optimum": p1,
-                "2: least γ at equal Φ": optimise.alternatives(p1, "handling").same_Phi,
-                "3: least U at equal Φ": optimise.alternatives(p1, "ride").same_Phi,
+                "2: least $\\gamma$ at equal $\\Phi$": optimise.alternatives(
+                    p1, "handling"
+                ).same_Phi,
+                "3: least $U$ at equal $\\Phi$": optimise.alternatives(p1, "ride").same_Phi,
             }
 
         return self.get("opt_points", compute)

@@ -17,7 +17,8 @@ from ._studies import R as R_GRID
 
 def fig12a(s: Studies):
     """Ride and handling lines of minima in (eps2, eps4) and their crossing."""
-    e2 = np.geomspace(1.05, 20.0, s.n)
+    # From eps2 = 1.01, so that the crossing near 1.08 lies inside the drawn lines.
+    e2 = np.geomspace(1.01, 20.0, s.n)
     lines = {
         crit: s.get(
             ("line12", crit), lambda c=crit: optimise.minima_line(RIDE["eps1"], RIDE["eps3"], e2, c)
@@ -28,7 +29,7 @@ def fig12a(s: Studies):
         lines["ride"],
         lines["handling"],
         s.optimum(),
-        title="Fig. 12a: ride and handling lines of minima and their crossing, ε1=0.15, ε3=0.2",
+        title="Fig. 12a: ride and handling lines of minima and their crossing, $\\varepsilon_1$ = 0.15, $\\varepsilon_3$ = 0.2",
     )
 
 
@@ -38,7 +39,7 @@ def fig12a_tau(s: Studies):
         R_GRID,
         {k: transmissibility(d, R_GRID) for k, d in s.optimum_points().items()},
         ("tau", "u"),
-        title="Fig. 12a': τ(r) and u(r) at the ride-and-handling optimum (1) and its alternatives",
+        title="Fig. 12a': $\\tau(r)$ and $u(r)$ at the ride-and-handling optimum (1) and its alternatives",
     )
 
 
@@ -47,7 +48,9 @@ def fig12b(s: Studies):
     e3 = np.array([0.1, 0.2, 0.3, 0.4])
     loc = s.get("locus", lambda: optimise.optimum_locus(RIDE["eps1"], e3, warn=False))
     return plots.optimum_locus(
-        e3, loc, title="Fig. 12b: locus of the ride-and-handling optimum against ε3, ε1=0.15"
+        e3,
+        loc,
+        title="Fig. 12b: locus of the ride-and-handling optimum against $\\varepsilon_3$, $\\varepsilon_1$ = 0.15",
     )
 
 

@@ -34,7 +34,7 @@ def fig09a(s: Studies):
         criterion="handling",
         line=_handling_line(s),
         front=s.front("handling"),
-        title="Fig. 9a: γ against Φ with the handling line of minima and Pareto front, ε1=0.2, ε3=0.15",
+        title="Fig. 9a: $\\gamma$ against $\\Phi$ with the handling line of minima and Pareto front, $\\varepsilon_1$ = 0.2, $\\varepsilon_3$ = 0.15",
     )
 
 
@@ -55,7 +55,7 @@ def fig10a(s: Studies):
         parameter_lines(s, HANDLING, "handling", "eps3", (0.1, 0.15, 0.3, 0.6)),
         criterion="handling",
         parameter=r"\varepsilon_3",
-        title="Fig. 10a: handling lines of minima for several ε3, ε1=0.2",
+        title="Fig. 10a: handling lines of minima for several $\\varepsilon_3$, $\\varepsilon_1$ = 0.2",
     )
 
 
@@ -65,7 +65,7 @@ def fig10b(s: Studies):
         parameter_lines(s, HANDLING, "handling", "eps1", (0.1, 0.15, 0.2, 0.3)),
         criterion="handling",
         parameter=r"\varepsilon_1",
-        title="Fig. 10b: handling lines of minima for several ε1, ε3=0.15",
+        title="Fig. 10b: handling lines of minima for several $\\varepsilon_1$, $\\varepsilon_3$ = 0.15",
     )
 
 
@@ -75,5 +75,5 @@ def fig11(s: Studies):
         _points(s),
         "eta",
         "holding_force",
-        "Fig. 11: (a) η(r) and (b) unit-step holding force of the handling points 1-3",
+        "Fig. 11: (a) $\\eta(r)$ and (b) unit-step holding force of the handling points 1-3",
     )

@@ -27,8 +27,20 @@ def figure_names() -> list[str]:
     return [f.name for f in FIGURES]
 
 
+FORMATS = ("png", "svg", "pdf")
+"""The file formats `make_figures` writes."""
+DEFAULT_DPI = 300
+"""Resolution of PNG figures unless told otherwise, dots per inch."""
+
+
 def make_figures(
-    out_dir, *, quick: bool = False, only=None, progress: bool = True, dpi: int = 110
+    out_dir,
+    *,
+    quick: bool = False,
+    only=None,
+    progress: bool = True,
+    dpi: int = DEFAULT_DPI,
+    format: str = "png",
 ) -> list[Path]:
     """Compute and write every figure of the paper that the model can make, and ``index.md``.
 
@@ -47,21 +59,33 @@ def make_figures(
     progress : bool
         Show a tqdm bar over the figures.
     dpi : int
-        Resolution of the PNG files, dots per inch.
+        Resolution, dots per inch (default 300): the pixel size of a PNG, and of the
+        images embedded in an SVG or PDF; in [10, 2400].
+    format : {"png", "svg", "pdf"}
+        File format; the names end in ``.png``, ``.svg`` or ``.pdf``.
 
     Returns
     -------
     list of pathlib.Path
-        The PNG files written, then ``index.md``. Each PNG is written to a
+        The figure files written, then ``index.md``. Each figure is written to a
         temporary name and renamed, so a crash never leaves a truncated figure.
+
+    Raises
+    ------
+    ValueError
+        For a format not in `FORMATS` or a dpi outside [10, 2400].
 
     Examples
     --------
     >>> import tempfile
-    >>> paths = make_figures(tempfile.mkdtemp(), only=["fig01"], progress=False)
+    >>> paths = make_figures(tempfile.mkdtemp(), only=["fig01"], progress=False, format="svg")
     >>> [p.name for p in paths]
-    ['fig01_linear_frequency_response.png', 'index.md']
+    ['fig01_linear_frequency_response.svg', 'index.md']
     """
+    if format not in FORMATS:
+        raise ValueError(f"format must be one of {', '.join(FORMATS)}; got {format!r}")
+    if not (isinstance(dpi, int | float) and 10 <= dpi <= 2400):
+        raise ValueError(f"dpi must be a number of dots per inch in [10, 2400]; got {dpi!r}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     studies = Studies(quick)
@@ -70,13 +94,12 @@ def make_figures(
     for spec in tqdm(specs, desc="figures", disable=not progress):
         t0 = time.perf_counter()
         fig = spec.draw(studies)
-        tmp = out / (spec.name + ".tmp.png")
-        fig.savefig(tmp, dpi=dpi)
-        tmp.replace(out / spec.name)
-        written.append(out / spec.name)
-        lines.append(
-            f"- [{spec.name}]({spec.name}): {spec.what} ({time.perf_counter() - t0:.1f} s)"
-        )
+        name = Path(spec.name).with_suffix("." + format).name
+        tmp = out / (name + ".tmp." + format)
+        fig.savefig(tmp, dpi=dpi, format=format)
+        tmp.replace(out / name)
+        written.append(out / name)
+        lines.append(f"- [{name}]({name}): {spec.what} ({time.perf_counter() - t0:.1f} s)")
     index = out / "index.md"
     index.write_text("# jaxsusp: the paper's figures, recomputed\n\n" + "\n".join(lines) + "\n")
     written.append(index)

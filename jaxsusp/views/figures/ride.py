@@ -30,7 +30,7 @@ def fig03(s: Studies):
     return plots.criterion_vs_phi(
         s.grid("ride"),
         line=_ride_line(s),
-        title="Fig. 3: U against Φ, curves of constant ε2 over ε4, ε1=0.15, ε3=0.2, r in [0, 20]",
+        title="Fig. 3: $U$ against $\\Phi$, curves of constant $\\varepsilon_2$ over $\\varepsilon_4$, $\\varepsilon_1$ = 0.15, $\\varepsilon_3$ = 0.2, $r$ in [0, 20]",
     )
 
 
@@ -40,7 +40,7 @@ def fig04a(s: Studies):
         s.grid("ride"),
         line=_ride_line(s),
         front=s.front("ride"),
-        title="Fig. 4a: line of minima and Pareto front of U(Φ), ε1=0.15, ε3=0.2",
+        title="Fig. 4a: line of minima and Pareto front of $U(\\Phi)$, $\\varepsilon_1$ = 0.15, $\\varepsilon_3$ = 0.2",
     )
 
 
@@ -48,7 +48,7 @@ def fig04b(s: Studies):
     """eps4 against eps2 along the ride line of minima."""
     return plots.eps2_eps4_line(
         {"ride line of minima": _ride_line(s)},
-        title="Fig. 4b: ε4 against ε2 along the ride line of minima, ε1=0.15, ε3=0.2",
+        title="Fig. 4b: $\\varepsilon_4$ against $\\varepsilon_2$ along the ride line of minima, $\\varepsilon_1$ = 0.15, $\\varepsilon_3$ = 0.2",
     )
 
 
@@ -58,7 +58,7 @@ def fig05a(s: Studies):
         parameter_lines(s, RIDE, "ride", "eps3", (0.1, 0.2, 0.4, 0.8)),
         criterion="ride",
         parameter=r"\varepsilon_3",
-        title="Fig. 5a: ride lines of minima for several ε3, ε1=0.15",
+        title="Fig. 5a: ride lines of minima for several $\\varepsilon_3$, $\\varepsilon_1$ = 0.15",
     )
 
 
@@ -68,7 +68,7 @@ def fig05b(s: Studies):
         parameter_lines(s, RIDE, "ride", "eps1", (0.1, 0.15, 0.2, 0.3)),
         criterion="ride",
         parameter=r"\varepsilon_1",
-        title="Fig. 5b: ride lines of minima for several ε1, ε3=0.2",
+        title="Fig. 5b: ride lines of minima for several $\\varepsilon_1$, $\\varepsilon_3$ = 0.2",
     )
 
 
@@ -83,7 +83,7 @@ def fig06(s: Studies):
         line=_ride_line(s),
         front=s.front("ride"),
         points=points_on_plane(_points(s), "ride"),
-        title=f"Fig. 6: point 1 ({fmt(RIDE_POINT1)}) and its alternatives 2 (equal U) and 3 (equal Φ)",
+        title=f"Fig. 6: point 1 ({fmt(RIDE_POINT1)}) and its alternatives 2 (equal $U$) and 3 (equal $\\Phi$)",
     )
 
 
@@ -91,7 +91,10 @@ def fig07(s: Studies):
     """u(r) and eta(r) of the ride points 1-3."""
     tr = {k: transmissibility(d, R_GRID) for k, d in _points(s).items()}
     return plots.transmissibility_panels(
-        R_GRID, tr, ("u", "eta"), title="Fig. 7: (a) u(r) and (b) η(r) of the ride points 1-3"
+        R_GRID,
+        tr,
+        ("u", "eta"),
+        title="Fig. 7: (a) $u(r)$ and (b) $\\eta(r)$ of the ride points 1-3",
     )
 
 
@@ -101,5 +104,5 @@ def fig08(s: Studies):
         _points(s),
         "mu",
         "z_s",
-        "Fig. 8: (a) μ(r) and (b) unit-step response z_s/Z of the ride points 1-3",
+        "Fig. 8: (a) $\\mu(r)$ and (b) unit-step response $z_s/Z$ of the ride points 1-3",
     )

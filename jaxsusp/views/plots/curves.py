@@ -64,7 +64,7 @@ def frequency_responses(
     if logy:
         ax.set_yscale("log")
     ax.grid(True, alpha=0.3)
-    legend(ax, fontsize=8)
+    legend(ax)
     return fig
 
 
@@ -157,7 +157,7 @@ def linear_vs_nonlinear(
     ax.set_xlabel("frequency $f$ (Hz)")
     ax.set_ylabel(QUANTITY_LABEL.get(quantity, quantity))
     ax.grid(True, alpha=0.3)
-    legend(ax, fontsize=7)
+    legend(ax)
     return fig
 
 
@@ -202,7 +202,7 @@ def time_responses(
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
-    legend(ax, fontsize=8)
+    legend(ax)
     return fig
 
 

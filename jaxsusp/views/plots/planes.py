@@ -13,7 +13,25 @@ from collections.abc import Mapping, Sequence
 import matplotlib as mpl
 import numpy as np
 
-from ._base import CRITERION_FIELD, CRITERION_LABEL, PHI_LABEL, as_array, legend, new_figure
+from ._base import (
+    CRITERION_FIELD,
+    CRITERION_LABEL,
+    PHI_LABEL,
+    as_array,
+    legend,
+    new_figure,
+    plain_log_axis,
+)
+
+POINT_STYLE = (
+    dict(marker="o", ms=11, mfc="none", mew=2.0, color="tab:blue"),
+    dict(marker="s", ms=6, color="tab:orange"),
+    dict(marker="^", ms=7, color="tab:green"),
+    dict(marker="D", ms=6, color="tab:purple"),
+)
+"""Marker styles of labelled points: the first hollow and larger, so a point drawn on it stays visible."""
+LABEL_OFFSETS = ((34, 12), (-16, 34), (32, -22), (-32, -24))
+"""Offsets (points) of the labels of labelled points from their markers, joined by leader lines."""
 
 
 def _load(sweep):
@@ -25,18 +43,63 @@ def _load(sweep):
 
 
 def _curves_of_constant_eps2(ax, phi, y, eps2, max_curves):
+    """Curves of constant eps2 coloured on a log scale of eps2, with a colourbar for the family."""
     rows = np.unique(np.linspace(0, len(eps2) - 1, min(max_curves, len(eps2))).round().astype(int))
     cmap = mpl.colormaps["viridis"]
-    for j, i in enumerate(rows):
-        color = cmap(j / max(1, len(rows) - 1))
-        ax.plot(phi[i], y[i], color=color, lw=0.8, label=rf"$\varepsilon_2$={eps2[i]:.3g}")
+    lo, hi = float(np.min(eps2)), float(np.max(eps2))
+    norm = mpl.colors.LogNorm(lo, hi) if 0 < lo < hi else mpl.colors.Normalize(lo, hi + (hi == lo))
+    for i in rows:
+        ax.plot(phi[i], y[i], color=cmap(norm(eps2[i])), lw=0.9)
+    sm = mpl.cm.ScalarMappable(norm=norm, cmap=cmap)
+    bar = ax.figure.colorbar(sm, ax=ax, pad=0.01, fraction=0.05)
+    bar.set_label(r"$\varepsilon_2 = k_s/k_{sv}$ (–), curves over $\varepsilon_4$")
+    if isinstance(norm, mpl.colors.LogNorm):
+        plain_log_axis(bar.ax.yaxis)
+    return bar
 
 
-def _zoom(ax, phi, y):
-    finite = np.isfinite(phi) & np.isfinite(y)
-    if finite.any():
-        ax.set_xlim(np.nanmin(phi[finite]) * 0.95, np.nanpercentile(phi[finite], 90))
-        ax.set_ylim(np.nanmin(y[finite]) * 0.95, np.nanpercentile(y[finite], 90))
+def _limits(ax, phi, y, extra):
+    """Axis limits that show the family up to its 90th percentile and every extra curve whole."""
+    xs, ys = [np.ravel(phi)], [np.ravel(y)]
+    finite = np.isfinite(xs[0]) & np.isfinite(ys[0])
+    if not finite.any():
+        return
+    x_hi, y_hi = np.nanpercentile(xs[0][finite], 90), np.nanpercentile(ys[0][finite], 90)
+    x_lo, y_lo = np.nanmin(xs[0][finite]), np.nanmin(ys[0][finite])
+    for ex, ey in extra:
+        ex, ey = np.ravel(ex), np.ravel(ey)
+        ok = np.isfinite(ex) & np.isfinite(ey)
+        if ok.any():
+            x_lo, x_hi = min(x_lo, ex[ok].min()), max(x_hi, ex[ok].max())
+            y_lo, y_hi = min(y_lo, ey[ok].min()), max(y_hi, ey[ok].max())
+    dx, dy = 0.04 * (x_hi - x_lo), 0.05 * (y_hi - y_lo)
+    ax.set_xlim(x_lo - dx, x_hi + dx)
+    ax.set_ylim(y_lo - dy, y_hi + dy)
+
+
+def mark_points(ax, points):
+    """Labelled markers, each label offset from its marker with a leader line, so none overprints.
+
+    Labels of points close together are pushed apart: each takes the next offset of
+    `LABEL_OFFSETS`, so two points a marker's width apart get labels on opposite sides.
+    """
+    for k, (label, (a, b)) in enumerate(points.items()):
+        style = POINT_STYLE[k % len(POINT_STYLE)]
+        ax.plot([a], [b], ls="none", label=label, zorder=5 + k, **style)
+        ax.annotate(
+            label,
+            (a, b),
+            textcoords="offset points",
+            xytext=LABEL_OFFSETS[k % len(LABEL_OFFSETS)],
+            fontsize=10,
+            fontweight="bold",
+            color=style["color"],
+            ha="center",
+            va="center",
+            arrowprops=dict(arrowstyle="-", color=style["color"], lw=0.8, shrinkA=2, shrinkB=5),
+            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8),
+            zorder=10,
+        )
 
 
 def criterion_vs_phi(
@@ -72,6 +135,8 @@ def criterion_vs_phi(
     Returns
     -------
     matplotlib.figure.Figure
+        The curves of constant eps2 are coloured by eps2, with a colourbar; the
+        legend lists the line of minima, the front and the points.
 
     Raises
     ------
@@ -95,22 +160,22 @@ def criterion_vs_phi(
     y, phi = as_array(getattr(res, field)), as_array(res.Phi)
     fig, (ax,) = new_figure(title=title)
     _curves_of_constant_eps2(ax, phi, y, as_array(res.coords["eps2"]), max_curves)
+    extra = []
     if line is not None:
-        ax.plot(
-            as_array(line.Phi), as_array(getattr(line, field)), "k-", lw=2, label="line of minima"
-        )
+        lx, ly = as_array(line.Phi), as_array(getattr(line, field))
+        ax.plot(lx, ly, "k-", lw=2, label="line of minima")
+        extra.append((lx, ly))
     if front is not None:
-        ax.plot(
-            as_array(front.Phi), as_array(getattr(front, field)), "r--", lw=2, label="Pareto front"
-        )
-    for label, (p, c) in (points or {}).items():
-        ax.plot([p], [c], "s", ms=7, label=label)
-        ax.annotate(label, (p, c), textcoords="offset points", xytext=(5, 5), fontsize=8)
+        fx, fy = as_array(front.Phi), as_array(getattr(front, field))
+        ax.plot(fx, fy, "r--", lw=2, label="Pareto front")
+        extra.append((fx, fy))
+    mark_points(ax, dict(points or {}))
+    extra += [([p], [c]) for p, c in (points or {}).values()]
     ax.set_xlabel(PHI_LABEL)
     ax.set_ylabel(CRITERION_LABEL[criterion])
-    _zoom(ax, phi, y)
+    _limits(ax, phi, y, extra)
     ax.grid(True, alpha=0.3)
-    legend(ax, fontsize=6, ncol=2)
+    legend(ax, loc="best")
     return fig
 
 
@@ -150,14 +215,26 @@ def eps2_eps4_line(
         ax.plot(e2[ok], e4[ok], "-", label=label)
         if (~ok).any():
             ax.plot(e2[~ok], e4[~ok], "x", color="grey", label=f"{label}: not converged / on bound")
-    for label, (a, b) in (points or {}).items():
-        ax.plot([a], [b], "o", ms=8, label=label)
+    xs = [as_array(ln.eps2) for ln in lines.values()] + [[a] for a, _ in (points or {}).values()]
+    ys = [as_array(ln.eps4) for ln in lines.values()] + [[b] for _, b in (points or {}).values()]
+    for k, (label, (a, b)) in enumerate((points or {}).items()):
+        color = ("k", "tab:red", "tab:purple", "tab:brown")[k % 4]
+        ax.plot([a], [b], ls="none", marker="o", ms=12, mfc="none", mec=color, mew=2, label=label)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    # Pad the limits (in log space) so that no curve or point sits on the frame.
+    for setlim, vals in ((ax.set_xlim, xs), (ax.set_ylim, ys)):
+        v = np.concatenate([np.ravel(x) for x in vals])
+        v = v[np.isfinite(v) & (v > 0)]
+        if v.size:
+            span = max(np.log10(v.max() / v.min()), 0.1)
+            setlim(v.min() / 10 ** (0.06 * span), v.max() * 10 ** (0.06 * span))
+    plain_log_axis(ax.xaxis)
+    plain_log_axis(ax.yaxis)
     ax.set_xlabel(r"$\varepsilon_2 = k_s/k_{sv}$ (–)")
     ax.set_ylabel(r"$\varepsilon_4 = \omega_s T \varepsilon_2$ (–)")
     ax.grid(True, which="both", alpha=0.3)
-    legend(ax, fontsize=8)
+    legend(ax)
     return fig
 
 
@@ -195,7 +272,7 @@ def parameter_effect(
     ax.set_xlabel(PHI_LABEL)
     ax.set_ylabel(CRITERION_LABEL[criterion])
     ax.grid(True, alpha=0.3)
-    legend(ax, fontsize=8)
+    legend(ax)
     return fig
 
 
@@ -230,7 +307,7 @@ def ride_handling_crossing(ride_line, handling_line, optimum=None, *, points=Non
     if optimum is not None and bool(np.all(getattr(optimum, "found", True))):
         pts.setdefault("ride-and-handling optimum", (float(optimum.eps2), float(optimum.eps4)))
     return eps2_eps4_line(
-        {"ride (min U)": ride_line, r"handling (min $\gamma$)": handling_line},
+        {"ride (min $U$)": ride_line, r"handling (min $\gamma$)": handling_line},
         points=pts,
         title=title,
     )
