@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import NamedTuple
@@ -289,3 +290,293 @@ def hardware_for(car: QuarterCar, design: Design) -> tuple[float, float] | None:
     except ValueError:
         return None
     return float(hw.V_20), float(hw.C)
+
+
+# --- The page's whole state, and its URL (issue "the explorer keeps its state") -------------
+
+CAR_DEFAULTS = {
+    "P_A": 1.0e5,
+    "g": 9.81,
+    "n": 1.4,
+    "R": 287.05,
+    "T_0": 293.15,
+    "rho_ANR": 1.185,
+    "T_ANR": 293.15,
+    "h_0": 0.165,
+    "A_0": 0.01667,
+    "alpha": -0.1138,
+    "v": 0.01686,
+    "V_10": 0.00292,
+    "m_s": 285.0,
+    "m_u": 50.0,
+    "k_t": 80000.0,
+}
+"""The `QuarterCar` keyword fields the URL may carry, and their defaults (the paper's Table 1)."""
+SPRING_LAW = ("A_0", "alpha", "v", "V_10")
+"""The linear-law fields, which an uploaded spring replaces."""
+HARDWARE_DEFAULTS = {"V_20": 0.012, "C": 5e-9}
+"""Reservoir volume (m³) and ISO 6358 conductance (m³/(s Pa)) of the paper's car."""
+ROAD_DEFAULTS = {"road": "B", "speed": 20.0}
+"""ISO 8608 road class and speed (m/s) of the physical equivalents."""
+MODES = ("dimensionless", "physical")
+
+
+class PageState(NamedTuple):
+    """Everything the page shows, as the URL carries it (SI units).
+
+    ``spring`` is None for the linear laws, or the name of an uploaded spring file
+    (which the URL marks as ``spring=custom`` but cannot carry).
+    """
+
+    mode: str
+    design: Design
+    car: dict
+    V_20: float
+    C: float
+    road: str
+    speed: float
+    spring: str | None = None
+
+
+DEFAULT_STATE = PageState(
+    "dimensionless", DEFAULT, dict(CAR_DEFAULTS), **HARDWARE_DEFAULTS, **ROAD_DEFAULTS
+)
+
+
+def _arg(args, name):
+    raw = args[name]
+    raw = raw[-1] if isinstance(raw, list | tuple) else raw
+    return raw.decode() if isinstance(raw, bytes) else str(raw)
+
+
+def parse_state(args: Mapping[str, object], current: PageState = DEFAULT_STATE):
+    """The `PageState` that URL query parameters ask for, or ``current`` and why not.
+
+    Parameters
+    ----------
+    args : mapping of str to str, bytes or a list of them
+        ``mode`` (dimensionless or physical); ``eps1..eps4`` (dimensionless mode);
+        any `CAR_DEFAULTS` field, ``V_20`` (m³) and ``C`` (m³/(s Pa)); ``road`` (A-H)
+        and ``speed`` (m/s); ``spring=custom`` (an uploaded spring, which the URL
+        cannot carry) with ``spring_name``. Missing ones keep ``current``'s value.
+
+    Returns
+    -------
+    (PageState, str or None)
+        The new state and None, or ``current`` and a message naming what is wrong.
+        In the physical mode the design is that of the car and hardware.
+
+    Examples
+    --------
+    >>> s, err = parse_state({"mode": "physical", "m_s": "400", "V_20": "0.01", "C": "1e-8"})
+    >>> s.mode, s.car["m_s"], s.V_20, err
+    ('physical', 400.0, 0.01, None)
+    >>> parse_state({"mode": "sideways"})[1]
+    "mode = 'sideways' in the URL is not one of dimensionless, physical"
+    """
+    mode = _arg(args, "mode") if "mode" in args else current.mode
+    if mode not in MODES:
+        return current, f"mode = {mode!r} in the URL is not one of {', '.join(MODES)}"
+    numbers = {}
+    for name in (*CAR_DEFAULTS, "V_20", "C", "speed"):
+        if name in args:
+            raw = _arg(args, name)
+            try:
+                numbers[name] = float(raw)
+            except ValueError:
+                return current, f"{name} = {raw!r} in the URL is not a number"
+            if not math.isfinite(numbers[name]):
+                return current, f"{name} = {raw!r} in the URL is not a finite number"
+    road = _arg(args, "road").upper() if "road" in args else current.road
+    if road not in "ABCDEFGH" or len(road) != 1:
+        return current, f"road = {road!r} in the URL is not an ISO 8608 class A to H"
+    speed = numbers.pop("speed", current.speed)
+    if not 0 < speed <= 100:
+        return current, f"speed = {speed:g} m/s in the URL is not in (0, 100]"
+    spring = current.spring
+    if "spring" in args:
+        kind = _arg(args, "spring")
+        if kind not in ("custom", "linear"):
+            return current, f"spring = {kind!r} in the URL is not custom or linear"
+        spring = (
+            None
+            if kind == "linear"
+            else _arg(args, "spring_name")
+            if "spring_name" in args
+            else "custom"
+        )
+    car = {**current.car, **{k: v for k, v in numbers.items() if k in CAR_DEFAULTS}}
+    V_20 = numbers.get("V_20", current.V_20)
+    C = numbers.get("C", current.C)
+    if mode == "physical":
+        try:
+            design = physical(_car_kwargs(car, None), V_20, C).design
+        except ValueError as err:
+            return current, f"the car or hardware in the URL is not valid: {err}"
+    else:
+        design, message = parse_query(args, current.design)
+        if message:
+            return current, message
+    return PageState(mode, design, car, V_20, C, road, speed, spring), None
+
+
+def _car_kwargs(car: Mapping[str, float], spring_obj):
+    """`QuarterCar` keywords of the car fields, on ``spring_obj`` (an AirSpring) when given."""
+    if spring_obj is None:
+        return dict(car)
+    return {k: v for k, v in car.items() if k not in SPRING_LAW}
+
+
+def state_query(state: PageState) -> dict[str, str]:
+    """The URL query parameters of ``state``: the mode, its design, and what differs from default.
+
+    The dimensionless mode carries eps1..eps4; the physical mode V_20 and C (its design
+    follows from the car). Both carry the car fields that differ from `CAR_DEFAULTS`
+    (exactly, as ``repr``), the road when not the default, and ``spring=custom`` with
+    the file's name for an uploaded spring.
+
+    Examples
+    --------
+    >>> q = state_query(DEFAULT_STATE._replace(mode="physical", car={**CAR_DEFAULTS, "m_s": 400.0}))
+    >>> q["mode"], q["m_s"], q["V_20"], "eps1" in q
+    ('physical', '400.0', '0.012', False)
+    """
+    q = {}
+    if state.mode == "physical":
+        q["mode"] = "physical"
+        q["V_20"], q["C"] = repr(float(state.V_20)), repr(float(state.C))
+    else:
+        q.update({k: repr(v) for k, v in fields_of(state.design).items()})
+    for k, default in CAR_DEFAULTS.items():
+        v = float(state.car.get(k, default))
+        if v != default and not (state.spring is not None and k in SPRING_LAW):
+            q[k] = repr(v)
+    if (state.road, float(state.speed)) != (ROAD_DEFAULTS["road"], ROAD_DEFAULTS["speed"]):
+        q["road"], q["speed"] = state.road, repr(float(state.speed))
+    if state.spring is not None:
+        q["spring"], q["spring_name"] = "custom", state.spring
+    return q
+
+
+def car_for_design(car: Mapping[str, float], design: Design, spring_obj=None):
+    """The car fields and hardware (V_20 m³, C m³/(s Pa)) that realise ``design``, and a note.
+
+    The mass ratio sets m_u = eps1 m_s and the stiffness ratio k_t = k_s / eps3 (k_s
+    does not depend on m_u, k_t or the reservoir); `hardware` then sizes the reservoir
+    and the orifice for eps2 and eps4 (docs/model.md §2). A reservoir can reach only
+    eps2 < k_s / k_a; for a larger eps2 on the linear laws the area slope alpha is made
+    shallower, so that k_a is half the largest area stiffness that reaches it, and the
+    note says so.
+
+    Returns
+    -------
+    (dict, float, float, str or None)
+        The car fields, V_20, C and a note of what changed beyond m_u, k_t, V_20, C.
+
+    Raises
+    ------
+    ValueError
+        If an uploaded spring cannot reach the design's eps2 with a positive reservoir.
+
+    Examples
+    --------
+    >>> car, V_20, C, note = car_for_design(CAR_DEFAULTS, Design(0.2, 5.18, 0.3, 1.0))
+    >>> p = physical(car, V_20, C)
+    >>> [round(float(getattr(p.design, k)), 9) for k in FIELDS], note[:25]
+    ([0.2, 5.18, 0.3, 1.0], 'the area slope alpha is -')
+    """
+    e = fields_of(design)
+    fields, note = dict(car), None
+
+    def build(f):
+        kw = _car_kwargs(f, spring_obj)
+        return QuarterCar(**kw, **({"spring": spring_obj} if spring_obj is not None else {}))
+
+    c = build(fields)
+    k_v1, k_a = float(c.k_v1), float(c.k_a)
+    if spring_obj is None and k_a > 0 and e["eps2"] >= 0.999 * (1 + k_v1 / k_a):
+        k_a = 0.5 * k_v1 / (e["eps2"] - 1)
+        fields["alpha"] = -k_a / (float(c.P_0) - fields["P_A"])
+        note = (
+            f"the area slope alpha is -{abs(fields['alpha']):.4g} m (was {car['alpha']:.4g} m), "
+            f"so that a reservoir reaches eps2 = {e['eps2']:.6g}"
+        )
+        c = build(fields)
+    fields["m_u"] = e["eps1"] * fields["m_s"]
+    fields["k_t"] = float(c.k_s) / e["eps3"]
+    hw = hardware(build(fields), e["eps2"], e["eps4"])
+    return fields, float(hw.V_20), float(hw.C), note
+
+
+def physical_state(state: PageState, spring_obj=None) -> Physical:
+    """The `Physical` car of a state (its car fields, V_20 and C, on ``spring_obj`` if given)."""
+    kw = _car_kwargs(state.car, spring_obj)
+    if spring_obj is not None:
+        kw["spring"] = spring_obj
+    return physical(kw, state.V_20, state.C)
+
+
+def read_spring_csv(data: bytes, name: str = "upload.csv"):
+    """An `AirSpring` from an uploaded CSV: a spring table or a datasheet.
+
+    A **spring table** has the columns ``height`` (m), ``area`` (m²) and ``volume``
+    (m³), read by `AirSpring.from_table`. A **datasheet** has ``height`` (m),
+    ``volume`` (m³) and one force column (N) per gauge pressure, its header the
+    pressure in Pa (``F at 3e5 Pa``, or just ``300000``), read by
+    `AirSpring.from_datasheet`. A unit may follow a name (``height [m]``).
+
+    Raises
+    ------
+    ValueError
+        Naming the file and what is wrong (not UTF-8, no header, a cell that is not a
+        number, missing columns), or from the readers (the first offending row).
+
+    Examples
+    --------
+    >>> csv = "height [m],area [m^2],volume [m^3]\\n" + "\\n".join(
+    ...     f"{h},{0.01667 - 0.1138 * (h - 0.165)},{0.00292 + 0.01686 * (h - 0.165)}"
+    ...     for h in (0.12, 0.15, 0.18, 0.21))
+    >>> type(read_spring_csv(csv.encode(), "s.csv")).__name__
+    'TabulatedAirSpring'
+    """
+    from ...model import AirSpring
+
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ValueError(f"{name}: not a text (UTF-8) CSV file") from None
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    if len(lines) < 2:
+        raise ValueError(f"{name}: needs a header line and at least 4 rows of numbers")
+    header = [c.strip() for c in lines[0].split(",")]
+    try:
+        rows = np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]], dtype=float)
+    except ValueError as err:
+        raise ValueError(f"{name}: not a table of numbers below its header ({err})") from None
+    if rows.ndim != 2 or rows.shape[1] != len(header):
+        raise ValueError(f"{name}: every row needs {len(header)} cells, as the header")
+    key = [c.split(" ")[0].split("[")[0].split("(")[0].lower() for c in header]
+    cols = {k: rows[:, i] for i, k in enumerate(key)}
+    if "height" not in cols or "volume" not in cols:
+        raise ValueError(f"{name}: needs the columns height (m) and volume (m³)")
+    if "area" in cols:
+        return AirSpring.from_table(cols["height"], cols["area"], cols["volume"])
+    pressures, forces = [], []
+    for i, h in enumerate(header):
+        if key[i] in ("height", "volume"):
+            continue
+        found = re.findall(r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?", h)
+        if not found:
+            raise ValueError(
+                f"{name}: column {h!r} is neither area nor a force column named by its "
+                "gauge pressure in Pa (e.g. 'F at 3e5 Pa')"
+            )
+        pressures.append(float(found[-1]))
+        forces.append(rows[:, i])
+    if not pressures:
+        raise ValueError(
+            f"{name}: needs an area column (spring table) or force columns (datasheet)"
+        )
+    return AirSpring.from_datasheet(
+        cols["height"], np.array(pressures), np.array(forces), cols["volume"]
+    )
