@@ -13,7 +13,7 @@ import subprocess
 import sys
 import time
 import urllib.request
-from urllib.parse import parse_qs, urlparse
+from urllib.parse import parse_qs
 
 import pytest
 
@@ -84,7 +84,10 @@ def _text(page, q):
 
 
 def _query(page):
-    return {k: v[0] for k, v in parse_qs(urlparse(page.url).query).items()}
+    # Ask the page: Playwright's page.url is refreshed only while it handles events,
+    # which a time.sleep loop does not let it do.
+    search = page.evaluate("window.location.search")
+    return {k: v[0] for k, v in parse_qs(search.lstrip("?")).items()}
 
 
 def _slider_values(page):

@@ -211,12 +211,8 @@ class Explorer:
         c.set_eps_disabled(physical)
         c.physical_box.visible = physical
         c.set_spring(None)
-        if state.spring is not None:
-            self._fail(
-                f"this link was made with an uploaded spring ({state.spring}), which a URL "
-                "cannot carry: upload it again (physical mode); the linear laws are shown"
-            )
-            self.state = state._replace(spring=None)
+        missing = state.spring
+        self.state = state._replace(spring=None)
         if physical:
             try:
                 p = _model.physical_state(self.state)
@@ -226,6 +222,11 @@ class Explorer:
             self.set_design(p.design, phys=p, update_url=False)
         else:
             self.set_design(state.design, update_url=False)
+        if missing is not None:  # after the redraw, which clears old messages
+            self._fail(
+                f"this link was made with an uploaded spring ({missing}), which a URL "
+                "cannot carry: upload it again (physical mode); the linear laws are shown"
+            )
 
     def panel(self):
         """The app's layout: a template with a header, the controls in its sidebar."""
