@@ -6,6 +6,7 @@ maths must render without the network.
 """
 
 import html
+import importlib.util
 import os
 import re
 import subprocess
@@ -47,7 +48,19 @@ def test_model_page_carries_maths_markup_and_a_local_katex(site):
         assert asset in page
         assert (site / asset).is_file()
     assert not re.search(r'(src|href)="https?://[^"]*(katex|mathjax)', page, re.I)
-    assert list((site / "assets" / "katex" / "fonts").glob("*.woff2"))
+    # The fonts travel with the script, where the installed Panel ships them (>= 1.11).
+    spec = importlib.util.spec_from_file_location(
+        "katex_assets", ROOT / "docs/hooks/katex_assets.py"
+    )
+    hook = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hook)
+    bundled = sorted(p.name for p in (hook.katex_dist() / "fonts").glob("*.woff2"))
+    copied = sorted(p.name for p in (site / "assets" / "katex" / "fonts").glob("*.woff2"))
+    assert copied == bundled
+    import panel
+
+    if tuple(int(x) for x in panel.__version__.split(".")[:2]) >= (1, 11):
+        assert len(copied) >= 10
 
 
 def test_quartercar_api_table_has_types_and_the_right_T_ANR_default(site):

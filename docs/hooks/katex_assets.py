@@ -8,6 +8,7 @@ Nothing is vendored in the repository.
 
 import importlib.util
 import shutil
+import sys
 from pathlib import Path
 
 TARGET = Path("assets") / "katex"
@@ -29,7 +30,15 @@ def katex_dist():
 
 
 def on_config(config):
-    katex_dist()  # fail at the start of the build, not after it
+    dist = katex_dist()  # fail at the start of the build, not after it
+    if not list((dist / "fonts").glob("*.woff2")):
+        # Panel 1.9 ships KaTeX without its fonts (1.11 has them): the maths still renders,
+        # in the browser's serif fonts. Not a build warning, so --strict still passes.
+        print(
+            f"katex_assets: {dist} has no fonts/ (Panel 1.11 ships them); "
+            "the maths renders in fallback fonts",
+            file=sys.stderr,
+        )
     return config
 
 
