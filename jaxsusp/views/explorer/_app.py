@@ -417,7 +417,7 @@ class Explorer:
         if self._shown_refs is not None:
             self._shown_refs = None
             self.figures.show_references(None)
-        self.status.object = f"computing the line of minima and Pareto front for ε1 = {_g(key[0])}, ε3 = {_g(key[1])} (once)…"
+        self.status.object = f"computing the line of minima and Pareto front for ε₁ = {_g(key[0])}, ε₃ = {_g(key[1])} (once)…"
         self._ensure_poller()
         return False
 
