@@ -13,7 +13,7 @@ FIGURES: tuple[FigureSpec, ...] = (
     ),
     FigureSpec(
         "fig02_linear_vs_nonlinear.png",
-        "Nonlinear (diffrax, Z = 2 mm) against linear (secant and tangent R_F), C = 5e-9 and 80e-9.",
+        "Nonlinear (diffrax, Z = 2 mm) against linear (secant and tangent R_F), C = 5×10⁻⁹ and 8×10⁻⁸ m³/(s Pa).",
         linear.fig02,
     ),
     FigureSpec(
