@@ -194,6 +194,12 @@ def _add_figures_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     p.add_argument(
+        "--dpi", type=float, default=300, metavar="N", help="resolution, dots per inch (300)"
+    )
+    p.add_argument(
+        "--format", choices=("png", "svg", "pdf"), default="png", help="file format (png)"
+    )
+    p.add_argument(
         "--overwrite",
         action="store_true",
         help="replace figures that exist in DIR (each once the whole set is drawn)",
@@ -219,6 +225,8 @@ def _cmd_figures(args) -> int:
             quick=args.quick,
             only=args.only,
             progress=not args.no_progress,
+            dpi=args.dpi,
+            format=args.format,
             overwrite=args.overwrite,
         )
     except ValueError as err:

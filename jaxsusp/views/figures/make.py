@@ -29,13 +29,20 @@ def figure_names() -> list[str]:
     return [f.name for f in FIGURES]
 
 
+FORMATS = ("png", "svg", "pdf")
+"""The file formats `make_figures` writes."""
+DEFAULT_DPI = 300
+"""Resolution of PNG figures unless told otherwise, dots per inch."""
+
+
 def make_figures(
     out_dir,
     *,
     quick: bool = False,
     only=None,
     progress: bool = True,
-    dpi: int = 110,
+    dpi: int = DEFAULT_DPI,
+    format: str = "png",
     overwrite: bool = False,
 ) -> list[Path]:
     """Compute and write every figure of the paper that the model can make, and ``index.md``.
@@ -55,14 +62,17 @@ def make_figures(
     progress : bool
         Show a tqdm bar over the figures (once the work has run 2 s).
     dpi : int
-        Resolution of the PNG files, dots per inch.
+        Resolution, dots per inch (default 300): the pixel size of a PNG, and of the
+        images embedded in an SVG or PDF; in [10, 2400].
+    format : {"png", "svg", "pdf"}
+        File format; the names end in ``.png``, ``.svg`` or ``.pdf``.
     overwrite : bool
         Replace figures (and ``index.md``) that exist in ``out_dir``.
 
     Returns
     -------
     list of pathlib.Path
-        The PNG files written, then ``index.md``. They are drawn into a temporary
+        The figure files written, then ``index.md``. They are drawn into a temporary
         folder inside ``out_dir`` and moved into place (`os.replace`) only once
         the whole set is drawn, so an interrupted run changes no file.
 
@@ -70,21 +80,26 @@ def make_figures(
     ------
     ValueError
         Before any work, if a file to be written exists and ``overwrite`` is false
-        (naming it), or ``out_dir`` is an existing file.
+        (naming it), or ``out_dir`` is an existing file; for a format not in
+        `FORMATS` or a dpi outside [10, 2400].
 
     Examples
     --------
     >>> import tempfile
-    >>> paths = make_figures(tempfile.mkdtemp(), only=["fig01"], progress=False)
+    >>> paths = make_figures(tempfile.mkdtemp(), only=["fig01"], progress=False, format="svg")
     >>> [p.name for p in paths]
-    ['fig01_linear_frequency_response.png', 'index.md']
+    ['fig01_linear_frequency_response.svg', 'index.md']
     """
+    if format not in FORMATS:
+        raise ValueError(f"format must be one of {', '.join(FORMATS)}; got {format!r}")
+    if not (isinstance(dpi, int | float) and 10 <= dpi <= 2400):
+        raise ValueError(f"dpi must be a number of dots per inch in [10, 2400]; got {dpi!r}")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"out_dir {out} is an existing file; give a directory")
     specs = [f for f in FIGURES if not only or any(f.name.startswith(p) for p in only)]
-    names = [*(f.name for f in specs), "index.md"]
-    existing = [n for n in names if (out / n).exists()]
+    names = [Path(f.name).with_suffix("." + format).name for f in specs]
+    existing = [n for n in [*names, "index.md"] if (out / n).exists()]
     if existing and not overwrite:
         shown = ", ".join(existing[:3]) + (f" and {len(existing) - 3} more" if existing[3:] else "")
         raise ValueError(
@@ -95,14 +110,12 @@ def make_figures(
     studies = Studies(quick)
     lines = []
     with tempfile.TemporaryDirectory(dir=out, prefix=".figures-") as tmp:
-        for spec in tqdm(specs, desc="figures", disable=not progress, delay=2.0):
+        for spec, name in zip(specs, names):
             t0 = time.perf_counter()
-            spec.draw(studies).savefig(Path(tmp) / spec.name, dpi=dpi)
-            lines.append(
-                f"- [{spec.name}]({spec.name}): {spec.what} ({time.perf_counter() - t0:.1f} s)"
-            )
+            spec.draw(studies).savefig(Path(tmp) / name, dpi=dpi, format=format)
+            lines.append(f"- [{name}]({name}): {spec.what} ({time.perf_counter() - t0:.1f} s)")
         text = "# jaxsusp: the paper's figures, recomputed\n\n" + "\n".join(lines) + "\n"
         (Path(tmp) / "index.md").write_text(text)
-        for name in names:
+        for name in [*names, "index.md"]:
             os.replace(Path(tmp) / name, out / name)
-    return [out / n for n in names]
+    return [out / n for n in [*names, "index.md"]]
