@@ -35,12 +35,12 @@ import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
+import jaxsusp.road as road  # noqa: E402
 from numpy.polynomial import Polynomial as Poly  # noqa: E402
 from scipy.optimize import minimize_scalar  # noqa: E402
 from test_optimise import _air, _reference_rms  # noqa: E402
 
 import jaxsusp  # noqa: E402
-import jaxsusp.road as road  # noqa: E402
 from jaxsusp.optimise import (  # noqa: E402
     conventional_optimum,
     minima_line,

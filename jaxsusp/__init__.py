@@ -49,8 +49,8 @@ _warn_if_deadlocking_jaxlib()
 from . import criteria as criteria
 from . import model as model
 from . import optimise as optimise
-from ._jit import enable_compilation_cache as enable_compilation_cache
 from ._deprecate import deprecated_attributes as _deprecated_attributes
+from ._jit import enable_compilation_cache as enable_compilation_cache
 from ._status import Status as Status
 from .criteria.rms import RMS as RMS
 from .criteria.rms import SquaredIntegrals as SquaredIntegrals

@@ -24,7 +24,6 @@ from test_optimise_studies import _air, _reference_rms
 from tolerance import assert_close
 
 import jaxsusp
-import jaxsusp.road as road
 from jaxsusp import Status
 from jaxsusp.optimise import GRAD_TOL, conventional_optimum, minima_line, ride_handling_optimum
 
@@ -249,7 +248,7 @@ def test_no_alternative_converges_above_its_tolerance(e2, e4):
 
 
 def test_comfort_starved_reports_max_iterations():
-    o = road.comfort_optimum(CAR, "C", [20.0], n_grid=5, n_newton=0)
+    o = jaxsusp.optimise.comfort_optimum(CAR, "C", [20.0], n_grid=5, n_newton=0)
     assert not bool(o.converged[0]) and int(o.status[0]) == Status.MAX_ITERATIONS
     assert np.isfinite(float(o.eps4[0])) and np.isfinite(float(o.value[0]))
     assert float(o.log_eps4_error[0]) > 1e-8
@@ -257,10 +256,10 @@ def test_comfort_starved_reports_max_iterations():
 
 def test_comfort_within_xtol_of_minimize_scalar():
     xtol = 1e-6
-    o = road.comfort_optimum(CAR, "B", [20.0], xtol=xtol)
+    o = jaxsusp.optimise.comfort_optimum(CAR, "B", [20.0], xtol=xtol)
     assert bool(o.converged[0]) and int(o.status[0]) == Status.OK
     assert float(o.log_eps4_error[0]) <= xtol
-    f = road.road_criterion("comfort_iso2631", CAR, "B", 20.0)
+    f = jaxsusp.criteria.road_criterion("comfort_iso2631", CAR, "B", 20.0)
 
     def fun(x):
         return float(f(jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, math.exp(x))))
@@ -272,7 +271,7 @@ def test_comfort_within_xtol_of_minimize_scalar():
 
 
 def test_comfort_on_a_bound_is_a_kkt_point():
-    o = road.comfort_optimum(CAR, "C", [20.0], eps4_range=(2.0, 5.0))
+    o = jaxsusp.optimise.comfort_optimum(CAR, "C", [20.0], eps4_range=(2.0, 5.0))
     assert bool(o.converged[0]) and bool(o.on_bound[0]) and int(o.status[0]) == Status.OK
     assert_close(o.eps4[0], 2.0, rtol=1e-12, what="eps4 on the lower end")
     assert float(o.log_eps4_error[0]) == 0.0
@@ -291,13 +290,13 @@ def test_no_comfort_optimum_converges_above_its_tolerance(road_class, speed, cri
     converged, the slope of log(criterion) in log eps4, by central differences of the
     public criterion, gives a distance |g| / h within xtol (or points out at an end)."""
     xtol, hi = 1e-6, lo * math.exp(width)
-    o = road.comfort_optimum(
+    o = jaxsusp.optimise.comfort_optimum(
         CAR, road_class, [speed], criterion=criterion, eps4_range=(lo, hi), xtol=xtol
     )
     if not bool(o.converged[0]):
         assert int(o.status[0]) != Status.OK
         return
-    f = road.road_criterion(criterion, CAR, road_class, speed)
+    f = jaxsusp.criteria.road_criterion(criterion, CAR, road_class, speed)
 
     def log_f(x):
         return math.log(float(f(jaxsusp.Design(CAR.eps1, CAR.eps2, CAR.eps3, math.exp(x)))))

@@ -507,7 +507,7 @@ def car_for_design(car: Mapping[str, float], design: Design, spring_obj=None):
         c = build(fields)
     fields["m_u"] = e["eps1"] * fields["m_s"]
     fields["k_t"] = float(c.k_s) / e["eps3"]
-    hw = hardware(build(fields), e["eps2"], e["eps4"])
+    hw = size_hardware(build(fields), e["eps2"], e["eps4"])
     return fields, float(hw.V_20), float(hw.C), note
 
 

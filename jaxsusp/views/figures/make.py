@@ -110,7 +110,9 @@ def make_figures(
     studies = Studies(quick)
     lines = []
     with tempfile.TemporaryDirectory(dir=out, prefix=".figures-") as tmp:
-        for spec, name in zip(specs, names):
+        for spec, name in tqdm(
+            list(zip(specs, names)), desc="figures", disable=not progress, delay=2.0
+        ):
             t0 = time.perf_counter()
             spec.draw(studies).savefig(Path(tmp) / name, dpi=dpi, format=format)
             lines.append(f"- [{name}]({name}): {spec.what} ({time.perf_counter() - t0:.1f} s)")
