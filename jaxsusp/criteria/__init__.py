@@ -15,5 +15,10 @@ from .road import road_criterion as road_criterion
 from .road import road_psd as road_psd
 from .road import road_response as road_response
 from .road import road_velocity_psd as road_velocity_psd
+from .state_space import ROAD_OUTPUTS as ROAD_OUTPUTS
+from .state_space import RoadStateSpace as RoadStateSpace
+from .state_space import WkStateSpace as WkStateSpace
+from .state_space import road_state_space as road_state_space
+from .state_space import wk_state_space as wk_state_space
 from .wk import WK_PARAMETERS as WK_PARAMETERS
 from .wk import wk_weighting as wk_weighting

@@ -24,6 +24,7 @@ from .orifice import tangent_resistance as tangent_resistance
 from .periodic import frequency_response as frequency_response
 from .random_road import RandomRoadResponse as RandomRoadResponse
 from .random_road import random_road_response as random_road_response
+from .random_road import simulate_road as simulate_road
 from .roads import Harmonic as Harmonic
 from .roads import RoadFunction as RoadFunction
 from .roads import Step as Step
@@ -56,6 +57,7 @@ __all__ = [
     "random_road_response",
     "secant_resistance",
     "simulate",
+    "simulate_road",
     "step",
     "step_response",
     "tangent_resistance",

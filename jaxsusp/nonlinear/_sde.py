@@ -18,6 +18,14 @@ once (one vectorised search) before the solve and hands them to ShARK by
 step index: the same increments and Lévy areas the tree gives inside the
 loop (to rounding), for about a tenth of the cost, since a query inside the
 loop is a ~16-level binary search of small operations run one after another.
+
+`_shark_paths` is the same ShARK scheme written out as a `jax.lax.scan` over
+uniform steps, for the random-road SDE: it draws each step's increment
+``W ~ N(0, h)`` and space-time Lévy area ``H ~ N(0, h / 12)`` (independent, as
+for a Brownian motion) from the path's key in blocks, and hands each step's
+state to an observer, so nothing is saved per step. It gives the very states
+`diffrax.ShARK` gives on the same increments (to rounding), at a fraction of
+the cost of `diffrax.diffeqsolve`'s loop.
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import jax.scipy.linalg as jsl
 
 
 def _grid(t_end, t_mark, dt):
@@ -114,3 +123,63 @@ def _solve_paths(drift, noise, y0, args, grid, save_ts, key, n_paths):
     """`_solve_path` for each of n_paths keys split from ``key`` (vmap over keys)."""
     keys = jax.random.split(key, n_paths)
     return jax.vmap(lambda k: _solve_path(drift, noise, y0, args, grid, save_ts, k))(keys)
+
+
+# ShARK's tableau (diffrax.ShARK, Foster, dos Reis and Strange 2023, eq. 6.1), additive noise:
+# stage 1 at y + g H, stage 2 at y + (5/6) h k1 + g ((5/6) W + H), y' = y + h (0.4 k1 + 0.6 k2) + g W.
+_C2 = 5.0 / 6.0
+_B1, _B2 = 0.4, 0.6
+
+
+def _shark_step(drift, noise, y, h, w, hh):
+    """One ShARK step of ``dy = f(y) dt + noise dB`` with increment w and Lévy area hh.
+
+    ``drift(y)`` returns ``(f(y), aux)``; returns the new state and the aux of the first
+    stage (at ``y + noise hh``, which differs from y only in the noisy states).
+    """
+    k1, aux = drift(y + noise * hh)
+    k2, _ = drift(y + (_C2 * h) * k1 + noise * (_C2 * w + hh))
+    return y + h * (_B1 * k1 + _B2 * k2) + noise * w, aux
+
+
+def _shark_paths(drift, noise, y0, h, i_b, n_steps, chunk, observe, obs0, key):
+    """One path of ``dy = f(y) dt + noise dB`` on n_steps steps of h from t = 0, observed.
+
+    Before step i (time i h) ``obs = observe(obs, y_i, aux_i, in_window, counted)``
+    runs, with ``in_window`` 1.0 for i_b <= i < n_steps and ``counted`` 1.0 for
+    i < n_steps (0.0 on the padding steps of the last block). B is drawn in blocks
+    of ``chunk`` steps, block k from ``fold_in(key, k)``. Returns the final ``obs``.
+    """
+    n_blocks = -(-n_steps // chunk)
+    root_h, root_h12 = jnp.sqrt(h), jnp.sqrt(h / 12.0)
+
+    def block(carry, k):
+        z = jax.random.normal(jax.random.fold_in(key, k), (chunk, 2), dtype=y0.dtype)
+        idx = k * chunk + jnp.arange(chunk)
+
+        def step(carry, inp):
+            y, obs = carry
+            i, zz = inp
+            w, hh = root_h * zz[0], root_h12 * zz[1]
+            y_new, aux = _shark_step(drift, noise, y, h, w, hh)
+            counted = (i < n_steps).astype(y.dtype)
+            in_window = counted * (i >= i_b).astype(y.dtype)
+            return (y_new, observe(obs, y, aux, in_window, counted)), None
+
+        return jax.lax.scan(step, carry, (idx, z))[0], None
+
+    (_, obs), _ = jax.lax.scan(block, (y0, obs0), jnp.arange(n_blocks))
+    return obs
+
+
+def _foh(a, b, h):
+    """Exact discretisation of ``x' = a x + b u`` over a step h for u linear in the step.
+
+    Returns ``(Phi, G0, G1)`` with ``x(t + h) = Phi x(t) + G0 u(t) + G1 u(t + h)``.
+    """
+    n = a.shape[0]
+    m = jnp.zeros((n + 2, n + 2))
+    m = m.at[:n, :n].set(a).at[:n, n].set(b).at[n, n + 1].set(1.0)
+    e = jsl.expm(m * h)
+    f1, f2 = e[:n, n], e[:n, n + 1]
+    return e[:n, :n], f1 - f2 / h, f2 / h

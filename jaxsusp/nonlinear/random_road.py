@@ -6,60 +6,73 @@ so the road height is a Brownian motion,
 
     dz_r = sqrt(W) dB(t),      E[(z_r(t + dt) - z_r(t))²] = W dt,
 
-and the nonlinear car of docs/model.md §7 on it is an SDE with additive noise.
-Its state is the car's (z_s, v_s, z_u, v_u, spring air mass), the road height
-z_r, the 8 states of the ISO 2631-1 Wk filter driven by the sprung-mass
-acceleration, and 4 running integrals of the squared outputs. Every path
-starts at the static equilibrium; the time averages over [burn_in, duration]
-of each path are its mean squares, and the spread over independent paths
-gives the standard errors.
+and the nonlinear car of docs/model.md §7 on it (with the end stops and tyre
+lift-off of `Contacts` when given) is an SDE with additive noise. Its state is
+the car's (z_s, v_s, z_u, v_u, spring air mass) and the road height z_r; with a
+control variate also the linear car of docs/model.md §2-§4 (`road_state_space`)
+driven by the same road. `_sde` integrates it with fixed ShARK steps; the ISO
+2631-1 Wk filter is applied to the sprung-mass acceleration on the step grid
+(exact for an input linear over each step). Every path starts at the static
+equilibrium; the averages over the grid times in [burn_in, duration] of each
+path are its mean squares, and the spread over independent paths gives the
+standard errors.
+
+Control variate: the linear car's per-path mean squares ``y`` have an exactly
+known expectation ``mu`` (the transient Lyapunov covariance from rest, averaged
+over the same grid times), so ``x - beta (y - mu)``, with beta the regression
+coefficient of x on y over the paths, estimates E[x] with the residual spread
+instead of the spread of x.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from typing import NamedTuple
 
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import jax.scipy.linalg as jsl
 import numpy as np
 
 from .. import _xarray
-from .._validate import check_interval, check_positive
-from ..criteria.road import road_velocity_psd
-from ..criteria.wk import _WK
+from .._status import Status, nan_where_failed
+from .._validate import check_interval, check_positive, is_traced
+from ..criteria import road_state_space, road_velocity_psd, wk_state_space
 from ..model.car import QuarterCar
-from ._sde import _grid, _solve_paths
+from ._batch import _broadcast_vmap
+from ._sde import _foh, _shark_paths
+from .contacts import Contacts, _stop_force, _tyre_force
 from .field import _physical, _scales, _vector_field
-from .orifice import Orifice, _orifice_valid
+from .orifice import Orifice, _orifice_valid, secant_resistance, tangent_resistance
 
-_N_CAR = 5  # z_s, v_s, z_u, v_u (scaled), spring air mass (scaled)
-_I_ROAD = _N_CAR  # road height / L
-_N_WK = _WK[0].shape[0]
-_N_SQ = 4  # integrals of a_s², a_w², travel², tyre force²
-_I_SQ = _I_ROAD + 1 + _N_WK
-_N = _I_SQ + _N_SQ + 1  # last: time spent in a non-physical state, s
+_FIELDS = ("acc_rms", "acc_wk_rms", "travel_rms", "tyre_force_rms")
+# Observed per step: squares of the 4 outputs (nonlinear, then linear), time off the
+# ground, time on a stop (window counts); peak stop force; steps in an invalid state.
+_N_SQ = 4
 
 
 class RandomRoadResponse(NamedTuple):
     """RMS response of the nonlinear car to an ISO 8608 road, estimated over random paths.
 
-    Each value is the root of the mean over paths of the per-path time average
-    over [burn_in, duration]; each ``*_se`` is its standard error from the
-    spread over the paths (delta method: se(ms) / (2 rms)). NaN unless every
-    path is ``ok``.
+    Each value is the root of the mean over paths of the per-path average over the
+    grid times in [burn_in, duration] (with a control variate, the regression
+    estimate of that mean); each ``*_se`` is its standard error from the spread over
+    the paths (delta method: se(ms) / (2 rms)). Fields have the batch shape of the
+    inputs; per-path fields add a last axis of n_paths. A case with a path not ok
+    has status FAILED and NaN in every value field.
     """
 
     acc_rms: jax.Array
-    """Sprung-mass vertical acceleration, m/s²."""
+    """Sprung-mass vertical acceleration, m/s² (stop forces included)."""
     acc_wk_rms: jax.Array
     """The same, weighted by ISO 2631-1 Wk, m/s²."""
     travel_rms: jax.Array
     """Suspension travel z_s - z_u, m, about the static equilibrium (any mean shift included)."""
     tyre_force_rms: jax.Array
-    """Dynamic tyre force k_t (z_r - z_u), N."""
+    """Dynamic tyre force, N: k_t (z_r - z_u), held at -(m_s + m_u) g off the ground."""
     tyre_load_ratio: jax.Array
     """tyre_force_rms over the static wheel load (m_s + m_u) g."""
     acc_rms_se: jax.Array
@@ -73,74 +86,194 @@ class RandomRoadResponse(NamedTuple):
     tyre_load_ratio_se: jax.Array
     """Standard error of tyre_load_ratio."""
     result: jax.Array
-    """diffrax result per path, shape (n_paths,)."""
+    """diffrax result per path: successful, or event_occurred where the path left the
+    physical range."""
     physical: jax.Array
-    """Per path: False if a volume, area or pressure became non-positive (the path stopped)."""
+    """Per path: False if a volume, area or pressure became non-positive."""
     ok: jax.Array
-    """Per path: successful and physical."""
+    """Per path: physical with finite values."""
     burn_in: float
-    """Time discarded at the start of each path, s."""
+    """Start of the averaging window, s (a grid time)."""
     duration: float
     """Length of each path, s (the averages cover [burn_in, duration])."""
+    status: jax.Array = None
+    """`jaxsusp.Status` code per case: OK, or FAILED (a path not ok, or invalid input)."""
+    contact_fraction: jax.Array = None
+    """Per path: fraction of the window with the tyre on the road (1 without lift-off)."""
+    off_ground_time: jax.Array = None
+    """Per path: time off the ground in the window, s."""
+    stop_fraction: jax.Array = None
+    """Per path: fraction of the window on a bump or rebound stop."""
+    peak_stop_force: jax.Array = None
+    """Per path: largest stop force in the window, N (0 if no stop was reached)."""
+    variance_reduction: jax.Array = None
+    """Least over the five fields of the plain Monte-Carlo variance of the mean square's
+    estimate over the control-variate one (1 without a control)."""
+    control_resistance: jax.Array = None
+    """Orifice resistance of the linear control car, Pa/(kg/s) (NaN without a control)."""
+    dt: float = None
+    """The step used, s (duration / steps)."""
 
     to_xarray = _xarray.to_xarray
 
 
-def _road_intensity(road_class, speed):
-    """Two-sided intensity W (m²/s) of the white road velocity: E[w(t) w(t + tau)] = W delta(tau)."""
-    return 0.5 * road_velocity_psd(road_class, speed)
+def _intensity(road_class, speed):
+    """Two-sided intensity W (m²/s) of the white road velocity, broadcast over class and speed."""
+    if isinstance(road_class, str):
+        return 0.5 * road_velocity_psd(road_class, speed)
+    classes = np.asarray(road_class)
+    if classes.dtype.kind not in "US":
+        raise ValueError(f"road_class must be a str or an array of str; got {road_class!r}")
+    per = np.vectorize(lambda c: float(road_velocity_psd(str(c), 1.0)), otypes=[float])(classes)
+    return 0.5 * jnp.asarray(per) * road_velocity_psd("A", speed) / road_velocity_psd("A", 1.0)
 
 
-def _drift(t, y, args):
-    """Drift of the full SDE state (car, road height, Wk filter, integrals of squares)."""
-    car, orifice, sc = args
-    a_f, b_f, c_f, d_f = (jnp.asarray(x) for x in _WK)
-    z_r = sc.L * y[_I_ROAD]
-    car_y = y[:_N_CAR]
-    d_car = _vector_field(t, car_y, (car, orifice, lambda _: z_r, sc, 0.0))
-    a_s = d_car[1] * sc.L * sc.w
-    x_f = y[_I_ROAD + 1 : _I_ROAD + 1 + _N_WK]
-    d_f_states = a_f @ x_f + b_f * a_s
-    a_w = c_f @ x_f + d_f * a_s
-    travel = sc.L * (y[0] - y[2])
-    tyre = car.k_t * (z_r - sc.L * y[2])
-    # No diffrax Event (it costs more to compile than the rest): time spent in an
-    # invalid state (where `_physical`'s guards keep the field finite) is integrated.
-    bad = 1.0 - _physical(car, sc, car_y)["valid"].astype(y.dtype)
-    out = jnp.stack([a_s**2, a_w**2, travel**2, tyre**2, bad])
-    return jnp.concatenate([d_car, jnp.zeros(1), d_f_states, out])
+def _expm_long(a, t, squarings=24):
+    """e^{a t} for long times: `expm` at t / 2^squarings, squared (jax's expm loses
+    finiteness at large norms)."""
+    e = jsl.expm(a * (t / 2.0**squarings))
+    return jax.lax.fori_loop(0, squarings, lambda _, x: x @ x, e)
 
 
-def _paths(car, orifice, w, key, n_paths, grid, burn_in):
-    """Per-path mean squares over [burn_in, grid[-1]], shape (n_paths, 4), and the flags."""
+def _window_mean(ss, w, t_b, h, m):
+    """E of the average over the m grid times t_b + k h of each output's square, linear car
+    from rest: the rows of ``ss.c`` on ``P(t) = P_inf - e^{At} P_inf e^{A't}``."""
+    a, b, c = ss
+    n = a.shape[0]
+    eye = jnp.eye(n)
+    q = w * jnp.outer(b, b)
+    p_inf = jnp.linalg.solve(jnp.kron(a, eye) + jnp.kron(eye, a), -q.reshape(-1)).reshape(n, n)
+    e_b = _expm_long(a, t_b)
+    e0 = e_b @ p_inf @ e_b.T
+    phi = jsl.expm(a * h)
+    phi_m = _expm_long(a, m * h)
+    rhs = e0 - phi_m @ e0 @ phi_m.T
+    s = jnp.linalg.solve(jnp.eye(n * n) - jnp.kron(phi, phi), rhs.reshape(-1)).reshape(n, n)
+    p_mean = p_inf - s / m
+    return jnp.einsum("ij,jk,ik->i", c, p_mean, c)
+
+
+def _mv(m, x):
+    """m @ x for a small matrix, as a product and a sum (fuses on the CPU; a tiny `dot`
+    under vmap does not)."""
+    return jnp.sum(m * x[..., None, :], axis=-1)
+
+
+def _case(car, orifice, w, contacts, r_c, key, steps, cfg):
+    """Per-path statistics of one case (car, orifice, road, control) on ``n_paths`` paths."""
+    n_paths, n_steps, chunk, control = cfg
+    h, i_b = steps
+    good = _orifice_valid(orifice) & (w > 0) & jnp.isfinite(w)
+    if control:
+        good = good & (r_c > 0) & jnp.isfinite(r_c)
+        r_c = jnp.where(good, r_c, 1e6)
+    w = jnp.where(good, w, 1e-6)
     length = jnp.sqrt(w / car.omega_s)  # typical road-height scale over 1/omega_s, m
     sc = _scales(car, length)
-    noise = jnp.zeros(_N).at[_I_ROAD].set(jnp.sqrt(w) / sc.L)
-    save = jnp.stack([grid[0] + burn_in, grid[-1]])
-    sol = _solve_paths(_drift, noise, jnp.zeros(_N), (car, orifice, sc), grid, save, key, n_paths)
-    sq = sol.ys[:, :, _I_SQ : _I_SQ + _N_SQ]
-    mean_sq = (sq[:, 1] - sq[:, 0]) / (grid[-1] - grid[0] - burn_in)
-    physical = sol.ys[:, 1, -1] == 0
-    finite = jnp.all(jnp.isfinite(sol.ys[:, 1]), axis=1)
-    ok = (sol.result == diffrax.RESULTS.successful) & physical & finite
-    return mean_sq, sol.result, physical, ok
+    wk = wk_state_space()
+    foh = _foh(wk.a, wk.b, h)
+    static = (car.m_s + car.m_u) * car.g
+    noise = jnp.zeros(6).at[5].set(jnp.sqrt(w) / sc.L)
+    if control:
+        ss = road_state_space(car.design(r_c), car)
+        a_lin = ss.a[:5, :5]
+        c_lin = ss.c[:, :5]
+        noise = jnp.concatenate([noise, jnp.sqrt(w) * ss.b[:5]])
+
+    def drift(y):
+        z_r = sc.L * y[5]
+        d = _vector_field(0.0, y[:5], (car, orifice, lambda _: z_r, sc, 0.0, contacts))[:5]
+        parts = [d, jnp.zeros(1)]
+        aux = [d[1] * sc.L * sc.w]
+        if control:
+            parts.append(_mv(a_lin, y[6:11]))
+            aux.append(jnp.sum(c_lin[0] * y[6:11]))
+        valid = _physical(car, sc, y[:5])["valid"]
+        return jnp.concatenate(parts), (jnp.stack(aux), valid)
+
+    def observe(obs, y, aux, in_window, counted):
+        u, valid = aux
+        x_wk, u_prev, sums, peak, bad = obs
+        x_wk = _mv(foh[0], x_wk) + u_prev[:, None] * foh[1] + u[:, None] * foh[2]
+        a_w = jnp.sum(x_wk * wk.c, axis=-1) + wk.d * u
+        travel = sc.L * (y[0] - y[2])
+        tyre, off = _tyre_force(car, contacts, car.k_t * (sc.L * (y[5] - y[2])))
+        stop = jnp.abs(_stop_force(contacts, travel))
+        sq = [u[0] ** 2, a_w[0] ** 2, travel**2, tyre**2]
+        if control:
+            xl = y[6:11]
+            sq += [u[1] ** 2, a_w[1] ** 2, jnp.sum(c_lin[2] * xl) ** 2, jnp.sum(c_lin[3] * xl) ** 2]
+        sq += [off, (stop > 0).astype(y.dtype)]
+        sums = sums + in_window * jnp.stack(sq)
+        peak = jnp.maximum(peak, in_window * stop)
+        bad = bad + counted * (1.0 - valid.astype(y.dtype))
+        return x_wk, u, sums, peak, bad
+
+    n_u = 2 if control else 1
+    n_sums = 2 * _N_SQ + 2 if control else _N_SQ + 2
+    obs0 = (jnp.zeros((n_u, wk.a.shape[0])), jnp.zeros(n_u), jnp.zeros(n_sums), 0.0, 0.0)
+    y0 = jnp.zeros(noise.shape[0])
+    keys = jax.random.split(key, n_paths)
+    sums, peak, bad = jax.vmap(
+        lambda k: _shark_paths(drift, noise, y0, h, i_b, n_steps, chunk, observe, obs0, k)[2:]
+    )(keys)
+    m = n_steps - i_b
+    sums = sums / m
+    physical = bad == 0
+    ok = physical & jnp.all(jnp.isfinite(sums), axis=1) & good
+    ms = sums[:, :_N_SQ]
+    off_frac, stop_frac = sums[:, -2], sums[:, -1]
+    if control:
+        mu = _window_mean(ss, w, i_b * h, h, m)
+        est, var, var_plain = _control_estimate(ms, sums[:, _N_SQ : 2 * _N_SQ], mu)
+        reduction = jnp.min(var_plain / var)
+    else:
+        est = jnp.mean(ms, axis=0)
+        var = jnp.var(ms, axis=0, ddof=1) / n_paths
+        reduction = jnp.ones(())
+    rms = jnp.sqrt(est)
+    se = jnp.sqrt(var) / (2.0 * rms)
+    vals = [*rms, rms[3] / static, *se, se[3] / static]
+    result = jax.vmap(
+        lambda p: diffrax.RESULTS.where(
+            p, diffrax.RESULTS.successful, diffrax.RESULTS.event_occurred
+        )
+    )(physical)
+    status = jnp.where(jnp.all(ok), int(Status.OK), int(Status.FAILED)).astype(jnp.int32)
+    extra = dict(
+        contact_fraction=1.0 - off_frac,
+        off_ground_time=off_frac * m * h,
+        stop_fraction=stop_frac,
+        peak_stop_force=peak,
+        variance_reduction=reduction,
+        control_resistance=r_c if control else jnp.full((), jnp.nan),
+    )
+    values = nan_where_failed(status, (vals, extra))
+    return values, result, physical, ok, status
+
+
+def _control_estimate(x, y, mu):
+    """Control-variate estimates of E[x_j] (x, y of shape (paths, 4)) with y_j's known mean mu_j.
+
+    Returns the estimates, their variances (residual spread, ddof 2) and the plain
+    Monte-Carlo variances of the mean of x.
+    """
+    n = x.shape[0]
+    xc, yc = x - x.mean(0), y - y.mean(0)
+    syy = jnp.sum(yc * yc, 0)
+    beta = jnp.sum(xc * yc, 0) / jnp.where(syy > 0, syy, 1.0)
+    est = x.mean(0) - beta * (y.mean(0) - mu)
+    resid = xc - beta * yc
+    var = jnp.sum(resid * resid, 0) / (n - 2) / n
+    return est, var, jnp.var(x, axis=0, ddof=1) / n
 
 
 @eqx.filter_jit
-def _random_road(car, orifice, w, key, n_paths, duration, burn_in, dt):
-    grid = _grid(duration, burn_in, dt)
-    good = _orifice_valid(orifice) & (w > 0) & jnp.isfinite(w)
-    w_run = jnp.where(good, w, 1e-6)
-    mean_sq, result, physical, ok = _paths(car, orifice, w_run, key, n_paths, grid, burn_in)
-    ok = ok & good
-    ms = jnp.mean(mean_sq, axis=0)
-    se_ms = jnp.std(mean_sq, axis=0, ddof=1) / math.sqrt(n_paths)
-    rms = jnp.sqrt(ms)
-    se = se_ms / (2.0 * rms)
-    load = (car.m_s + car.m_u) * car.g
-    vals = [*rms, rms[3] / load, *se, se[3] / load]
-    vals = [jnp.where(jnp.all(ok), v, jnp.nan) for v in vals]
-    return RandomRoadResponse(*vals, result, physical, ok, burn_in, duration)
+def _simulate_road(car, orifice, w, contacts, r_c, key, steps, cfg):
+    def one(c, o, ww, ct, r):
+        return _case(c, o, ww, ct, r, key, steps, cfg)
+
+    return _broadcast_vmap(one, car, orifice, w, contacts, r_c)
 
 
 def _check_integer(name, x, lo):
@@ -149,87 +282,171 @@ def _check_integer(name, x, lo):
     return int(x)
 
 
-def random_road_response(
+def _control_resistance(control, car, orifice):
+    """The control car's resistance (Pa/(kg/s)) for ``control``, or None without one."""
+    if control is None or control is False:
+        return None
+    if control is True or (isinstance(control, str) and control == "secant"):
+        return secant_resistance(car, orifice)
+    if isinstance(control, str):
+        if control == "tangent":
+            return tangent_resistance(car, orifice)
+        raise ValueError(
+            f"control must be None, True, 'secant', 'tangent' or a resistance in Pa/(kg/s) "
+            f"in (0, inf); got {control!r}"
+        )
+    if not is_traced(control):
+        a = np.asarray(control, dtype=float)
+        if not np.all((a > 0) & np.isfinite(a)):
+            raise ValueError(
+                f"control (a resistance, Pa/(kg/s)) must be in (0, inf); got {control!r}"
+            )
+    return jnp.asarray(control, dtype=float)
+
+
+_CHUNK = 1000  # steps per block of Gaussian increments drawn at once
+
+
+def simulate_road(
     car: QuarterCar,
     orifice: Orifice,
-    road_class: str,
+    road_class,
     speed,
     *,
     duration: float,
     n_paths: int,
     key,
     burn_in: float = 5.0,
-    dt: float = 1e-3,
+    dt: float = 2e-3,
+    contacts: Contacts | None = None,
+    control=None,
 ) -> RandomRoadResponse:
     """RMS response of the nonlinear car on an ISO 8608 road at speed V, by simulating the SDE.
 
     The road height is the Brownian motion ``dz_r = sqrt(W) dB`` with
     ``W = G_v / 2 = (2 pi n0)² Gd(n0) V / 2`` (m²/s, docs/model.md §9), the
-    convention of `jaxsusp.road.random_road_response`; the car is the
-    nonlinear model of docs/model.md §7 (air spring through the car's area
-    and volume laws, ISO 6358 orifice), with the ISO 2631-1 Wk filter states
-    driven by its sprung-mass acceleration. Each of ``n_paths`` paths
-    (`diffrax.VirtualBrownianTree` from its own key, split from ``key``) is
-    integrated from the static equilibrium with `diffrax.ShARK` at fixed
-    steps of at most ``dt``; the time averages over [burn_in, duration] of the
-    squared outputs give per-path mean squares.
+    convention of `jaxsusp.criteria.road_response`; the car is the nonlinear model
+    of docs/model.md §7 (air spring through the car's area and volume laws, ISO
+    6358 orifice, and the end stops and tyre lift-off of ``contacts``). Each of
+    ``n_paths`` paths (Gaussian increments and space-time Lévy areas of B drawn
+    from its own key, split from ``key``; every case of a batch uses the same
+    paths) is integrated from the static equilibrium with the ShARK scheme
+    (`diffrax.ShARK`'s tableau) at fixed steps of at most ``dt``. The ISO 2631-1
+    Wk filter runs on the step grid, exact for an acceleration linear over each
+    step. The averages over the grid times in [burn_in, duration] of the squared
+    outputs give per-path mean squares.
+
+    With ``control``, the linear car of docs/model.md §2-§4 with orifice resistance
+    R_c (`road_state_space` of ``car.design(R_c)``) runs on the same road in the
+    same solve. Its per-path mean squares have an exactly known expectation, so
+    they serve as control variates (one per field, coefficient by regression over
+    the paths); ``variance_reduction`` reports the gain. The estimates stay
+    unbiased whatever R_c is: a better R_c (the equivalent-linear one) only
+    reduces the standard errors.
 
     Parameters
     ----------
     car : QuarterCar
-        The car (scalar fields).
+        The car; array fields batch (broadcast with the orifice's, speed and class).
     orifice : Orifice
-        The orifice (scalar fields).
-    road_class : str
+        The orifice; array fields batch.
+    road_class : str or array of str
         ISO 8608 class, ``"A"`` to ``"H"``.
-    speed : float
+    speed : float or array
         V, m/s, > 0.
     duration : float
         Length of each path, s, > burn_in.
     n_paths : int
-        Number of independent paths, >= 2.
+        Number of independent paths, >= 3.
     key : jax.random key
-        Fixes the paths: the same key gives the same result, bit for bit.
+        Fixes the paths: the same key and dt give the same result, bit for bit.
     burn_in : float
         Start of each path discarded, s, in (0, duration). Default 5 s.
     dt : float
-        Largest step, s, in (0, burn_in). Default 1 ms: the step's bias in the
-        RMS values is ~0.2 % against 0.5 ms (class B at 10 m/s). ShARK is
-        explicit: the Wk filter's 100 Hz band limit (poles of modulus 628 1/s)
-        makes steps of a few ms unstable.
+        Largest step, s, in (0, burn_in). Default 2 ms: the step's bias of the RMS
+        values is below 0.3 % (benchmarks/nonlinear_random_road.py).
+    contacts : Contacts, optional
+        A unilateral tyre and end stops, as in `simulate` (default: bilateral tyre,
+        no stops).
+    control : None, True, "secant", "tangent" or float/array
+        The linear control car's orifice resistance: True or "secant" for
+        `secant_resistance`, "tangent" for `tangent_resistance`, or R_c in
+        Pa/(kg/s) (broadcast with the batch). Default None: plain Monte-Carlo.
 
     Returns
     -------
     RandomRoadResponse
-        RMS values and their standard errors (NaN unless every path is ok);
-        ``result``, ``physical`` and ``ok`` per path.
+        RMS values and their standard errors, ``status`` (FAILED, with NaN values,
+        unless every path is ok), per-path ``result``, ``physical``, ``ok``,
+        ``contact_fraction``, ``off_ground_time``, ``stop_fraction`` and
+        ``peak_stop_force``.
 
     Raises
     ------
     ValueError
         For an unknown class, speed not in (0, inf) m/s, n_paths not an integer
-        >= 2, burn_in not in (0, duration) s, or dt not in (0, burn_in) s.
+        >= 3, burn_in not in (0, duration) s, dt not in (0, burn_in) s, or a
+        control resistance not in (0, inf) Pa/(kg/s).
+    TypeError
+        For an orifice that is not an `Orifice` or contacts that are not `Contacts`.
 
     Examples
     --------
     >>> import jax, jaxsusp
-    >>> from jaxsusp.nonlinear import Orifice, random_road_response
+    >>> from jaxsusp.nonlinear import Orifice, simulate_road
     >>> car = jaxsusp.QuarterCar.paper_table1()
-    >>> r = random_road_response(car, Orifice(5e-9), "A", 1.0, duration=8.0, n_paths=16,
-    ...                          key=jax.random.key(0), burn_in=2.0)
-    >>> bool(r.ok.all()), round(float(r.acc_wk_rms), 2)
-    (True, 0.14)
+    >>> r = simulate_road(car, Orifice(5e-9), "A", 1.0, duration=8.0, n_paths=16,
+    ...                   key=jax.random.key(0), burn_in=2.0)
+    >>> int(r.status), round(float(r.acc_wk_rms), 2)
+    (0, 0.14)
     """
-    n_paths = _check_integer("n_paths", n_paths, 2)
+    n_paths = _check_integer("n_paths", n_paths, 3)
     check_positive("speed (m/s)", speed)
-    if np.ndim(speed) != 0:
-        raise ValueError(f"speed (m/s) must be a scalar; got shape {np.shape(speed)}")
     check_positive("duration (s)", duration)
     duration = float(duration)
     check_interval("burn_in (s)", burn_in, 0.0, duration, unit="s")
-    burn_in = float(burn_in)
-    check_interval("dt (s)", dt, 0.0, burn_in, unit="s")
+    check_interval("dt (s)", dt, 0.0, float(burn_in), unit="s")
     if not isinstance(orifice, Orifice):
         raise TypeError(f"orifice must be an Orifice; got {orifice!r}")
-    w = _road_intensity(road_class, speed)
-    return _random_road(car, orifice, w, key, n_paths, duration, burn_in, float(dt))
+    if contacts is None:
+        contacts = Contacts()
+    elif not isinstance(contacts, Contacts):
+        raise TypeError(f"contacts must be a Contacts; got {contacts!r}")
+    contacts = jax.tree_util.tree_map(lambda v: jnp.asarray(v, float), contacts)
+    w = _intensity(road_class, speed)
+    r_c = _control_resistance(control, car, orifice)
+    n_steps = max(2, math.ceil(duration / float(dt)))
+    h = duration / n_steps
+    i_b = min(n_steps - 1, math.ceil(float(burn_in) / h - 1e-9))
+    chunk = min(_CHUNK, n_steps)
+    cfg = (n_paths, n_steps, chunk, r_c is not None)
+    steps = (jnp.asarray(h), jnp.asarray(i_b))
+    vals, result, physical, ok, status = _simulate_road(
+        car, orifice, w, contacts, jnp.nan if r_c is None else r_c, key, steps, cfg
+    )
+    rms, extra = vals
+    return RandomRoadResponse(*rms, result, physical, ok, i_b * h, duration, status, **extra, dt=h)
+
+
+def random_road_response(car, orifice, road_class, speed, **kwargs) -> RandomRoadResponse:
+    """Deprecated: the old name of `simulate_road` (removed in the next release).
+
+    Examples
+    --------
+    >>> import warnings, jax, jaxsusp
+    >>> from jaxsusp.nonlinear import Orifice, random_road_response
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     r = random_road_response(jaxsusp.QuarterCar.paper_table1(), Orifice(5e-9), "A",
+    ...                              1.0, duration=3.0, n_paths=3, key=jax.random.key(0),
+    ...                              burn_in=1.0)
+    >>> caught[0].category.__name__
+    'DeprecationWarning'
+    """
+    warnings.warn(
+        "jaxsusp.nonlinear.random_road_response is deprecated: use "
+        "jaxsusp.nonlinear.simulate_road (same arguments)",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return simulate_road(car, orifice, road_class, speed, **kwargs)
