@@ -86,8 +86,9 @@ class RandomRoadResponse(NamedTuple):
     tyre_load_ratio_se: jax.Array
     """Standard error of tyre_load_ratio."""
     result: jax.Array
-    """diffrax result per path: successful, or event_occurred where the path left the
-    physical range."""
+    """diffrax result per path: successful; event_occurred where the path left the
+    physical range; singular where its values became non-finite (a step too long for
+    the path's stiffest moment, e.g. a hard stop impact: reduce dt)."""
     physical: jax.Array
     """Per path: False if a volume, area or pressure became non-positive."""
     ok: jax.Array
@@ -234,11 +235,11 @@ def _case(car, orifice, w, contacts, r_c, key, steps, cfg):
     rms = jnp.sqrt(est)
     se = jnp.sqrt(var) / (2.0 * rms)
     vals = [*rms, rms[3] / static, *se, se[3] / static]
+    finite = jnp.all(jnp.isfinite(sums), axis=1)
+    R = diffrax.RESULTS
     result = jax.vmap(
-        lambda p: diffrax.RESULTS.where(
-            p, diffrax.RESULTS.successful, diffrax.RESULTS.event_occurred
-        )
-    )(physical)
+        lambda p, f: R.where(p, R.where(f, R.successful, R.singular), R.event_occurred)
+    )(physical, finite)
     status = jnp.where(jnp.all(ok), int(Status.OK), int(Status.FAILED)).astype(jnp.int32)
     extra = dict(
         contact_fraction=1.0 - off_frac,
@@ -253,18 +254,22 @@ def _case(car, orifice, w, contacts, r_c, key, steps, cfg):
 
 
 def _control_estimate(x, y, mu):
-    """Control-variate estimates of E[x_j] (x, y of shape (paths, 4)) with y_j's known mean mu_j.
+    """Control-variate estimates of E[x_j] (x of shape (paths, 4)) from controls y (paths, p)
+    of known means mu (p,), every control in each regression.
 
-    Returns the estimates, their variances (residual spread, ddof 2) and the plain
+    Returns the estimates, their variances (residual spread, ddof p + 1) and the plain
     Monte-Carlo variances of the mean of x.
     """
-    n = x.shape[0]
+    n, p = y.shape
     xc, yc = x - x.mean(0), y - y.mean(0)
-    syy = jnp.sum(yc * yc, 0)
-    beta = jnp.sum(xc * yc, 0) / jnp.where(syy > 0, syy, 1.0)
-    est = x.mean(0) - beta * (y.mean(0) - mu)
-    resid = xc - beta * yc
-    var = jnp.sum(resid * resid, 0) / (n - 2) / n
+    # Scaled controls: the normal equations are then well conditioned.
+    scale = jnp.sqrt(jnp.mean(yc * yc, 0))
+    scale = jnp.where(scale > 0, scale, 1.0)
+    ys = yc / scale
+    beta = jnp.linalg.solve(ys.T @ ys + 1e-12 * n * jnp.eye(p), ys.T @ xc)  # (p, 4)
+    est = x.mean(0) - ((y.mean(0) - mu) / scale) @ beta
+    resid = xc - ys @ beta
+    var = jnp.sum(resid * resid, 0) / (n - p - 1) / n
     return est, var, jnp.var(x, axis=0, ddof=1) / n
 
 
@@ -304,7 +309,22 @@ def _control_resistance(control, car, orifice):
     return jnp.asarray(control, dtype=float)
 
 
-_CHUNK = 1000  # steps per block of Gaussian increments drawn at once
+def _default_dt(contacts):
+    """2 ms, or shorter with end stops (see `simulate_road`'s ``dt``)."""
+    if contacts is None:
+        return 2e-3
+    finite = np.isfinite(np.asarray(contacts.bump_travel, float)) | np.isfinite(
+        np.asarray(contacts.rebound_travel, float)
+    )
+    if not np.any(finite):
+        return 2e-3
+    k = float(np.max(np.asarray(contacts.k_stop, float)))
+    return min(2e-3, 5e-4 * math.sqrt(2e5 / k))
+
+
+_CHUNK = 1000
+# The regression on 4 controls keeps n_paths - 5 degrees of freedom for the residual spread.
+_MIN_PATHS_CONTROL = 8  # steps per block of Gaussian increments drawn at once
 
 
 def simulate_road(
@@ -317,7 +337,7 @@ def simulate_road(
     n_paths: int,
     key,
     burn_in: float = 5.0,
-    dt: float = 2e-3,
+    dt: float | None = None,
     contacts: Contacts | None = None,
     control=None,
 ) -> RandomRoadResponse:
@@ -357,14 +377,18 @@ def simulate_road(
     duration : float
         Length of each path, s, > burn_in.
     n_paths : int
-        Number of independent paths, >= 3.
+        Number of independent paths, >= 2 (>= 8 with a control).
     key : jax.random key
         Fixes the paths: the same key and dt give the same result, bit for bit.
     burn_in : float
         Start of each path discarded, s, in (0, duration). Default 5 s.
-    dt : float
-        Largest step, s, in (0, burn_in). Default 2 ms: the step's bias of the RMS
-        values is below 0.3 % (benchmarks/nonlinear_random_road.py).
+    dt : float, optional
+        Largest step, s, in (0, burn_in). Default 2 ms without end stops (the step's
+        bias of the RMS values is below the standard errors of
+        benchmarks/nonlinear_random_road.py's check), and
+        ``min(2 ms, 0.5 ms sqrt(2e5 N/m / k_stop))`` with stops: the stops' stiffness
+        grows with their compression, and an explicit step that is too long for a
+        hard impact makes the path non-finite (flagged, and FAILED).
     contacts : Contacts, optional
         A unilateral tyre and end stops, as in `simulate` (default: bilateral tyre,
         no stops).
@@ -385,7 +409,7 @@ def simulate_road(
     ------
     ValueError
         For an unknown class, speed not in (0, inf) m/s, n_paths not an integer
-        >= 3, burn_in not in (0, duration) s, dt not in (0, burn_in) s, or a
+        >= 2 (>= 8 with a control), burn_in not in (0, duration) s, dt not in (0, burn_in) s, or a
         control resistance not in (0, inf) Pa/(kg/s).
     TypeError
         For an orifice that is not an `Orifice` or contacts that are not `Contacts`.
@@ -400,21 +424,22 @@ def simulate_road(
     >>> int(r.status), round(float(r.acc_wk_rms), 2)
     (0, 0.14)
     """
-    n_paths = _check_integer("n_paths", n_paths, 3)
+    if not isinstance(orifice, Orifice):
+        raise TypeError(f"orifice must be an Orifice; got {orifice!r}")
+    if contacts is not None and not isinstance(contacts, Contacts):
+        raise TypeError(f"contacts must be a Contacts; got {contacts!r}")
+    r_c = _control_resistance(control, car, orifice)
+    n_paths = _check_integer("n_paths", n_paths, 2 if r_c is None else _MIN_PATHS_CONTROL)
     check_positive("speed (m/s)", speed)
     check_positive("duration (s)", duration)
     duration = float(duration)
     check_interval("burn_in (s)", burn_in, 0.0, duration, unit="s")
+    if dt is None:
+        dt = _default_dt(contacts)
     check_interval("dt (s)", dt, 0.0, float(burn_in), unit="s")
-    if not isinstance(orifice, Orifice):
-        raise TypeError(f"orifice must be an Orifice; got {orifice!r}")
-    if contacts is None:
-        contacts = Contacts()
-    elif not isinstance(contacts, Contacts):
-        raise TypeError(f"contacts must be a Contacts; got {contacts!r}")
+    contacts = Contacts() if contacts is None else contacts
     contacts = jax.tree_util.tree_map(lambda v: jnp.asarray(v, float), contacts)
     w = _intensity(road_class, speed)
-    r_c = _control_resistance(control, car, orifice)
     n_steps = max(2, math.ceil(duration / float(dt)))
     h = duration / n_steps
     i_b = min(n_steps - 1, math.ceil(float(burn_in) / h - 1e-9))
