@@ -42,6 +42,7 @@ _STEADY = {
     "result": ("1", "diffrax result code of the last period (flag_meanings)"),
     "physical": ("1", "no volume, area or pressure became non-positive"),
     "ok": ("1", "successful, physical and converged"),
+    "status": ("1", "jaxsusp.Status code (0 ok, 1 max iterations, 4 failed: values NaN)"),
 }
 _ROAD = {
     "acc_rms": ("m/s^2", "RMS sprung-mass vertical acceleration"),

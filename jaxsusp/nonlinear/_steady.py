@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import _xarray
 from .._jit import lazy_filter_jit
+from .._status import nan_where_failed, status_code
 from ._batch import _broadcast_vmap
 from .field import _scales, _solve
 from .linearised import _describing_one, _linear_phasors, _ratios
@@ -81,6 +82,10 @@ class FrequencyResponse(NamedTuple):
     """False if a volume, area or pressure became non-positive."""
     ok: jax.Array
     """Successful, physical and converged."""
+    status: jax.Array = None
+    """`jaxsusp.Status` per case: OK; MAX_ITERATIONS (not converged within max_periods: the
+    last iterate is returned); FAILED (a solver error, an unphysical state, non-finite
+    values or invalid input: every value is NaN)."""
     to_xarray = _xarray.to_xarray
 
 
@@ -116,13 +121,16 @@ def _one_period(car, orifice, Z, f, y, cfg, adjoint=None):
     omega = 2.0 * jnp.pi * f
     period = 1.0 / f
     sc = _scales(car, jnp.abs(Z))
+    contacts = cfg.get("contacts")
+    # 4 first-harmonic quadratures, and the time off the ground with a unilateral tyre
+    n_extra = 5 if contacts is not None and contacts.unilateral_tyre else 4
     sol = _solve(
         car,
         orifice,
         Harmonic(Z, f),
         sc,
         omega,
-        jnp.concatenate([y, jnp.zeros(4)]),
+        jnp.concatenate([y, jnp.zeros(n_extra)]),
         0.0,
         1.0,
         diffrax.SaveAt(t1=True),
@@ -151,6 +159,9 @@ def _response(X, Xu, conv, periods, result, good):
         physical=physical,
         ok=ok,
     )
-    nan = jnp.nan
-    fix = {k: jnp.where(good, getattr(out, k), nan) for k in out._fields[:8]}
-    return out._replace(**fix)
+    values = jnp.stack([getattr(out, k) for k in out._fields[:8]])
+    finite = jnp.all(jnp.isfinite(values), axis=0)
+    failed = (result != _SUCCESS) | ~physical | ~good | ~finite
+    status = status_code(ok & ~failed, failed=failed)
+    fix = nan_where_failed(status, {k: getattr(out, k) for k in out._fields[:8]})
+    return out._replace(**fix, ok=ok & ~failed, status=status)

@@ -12,6 +12,7 @@ from .._validate import as_array, check_positive, is_traced
 from ..model.car import QuarterCar
 from . import _integrate, _shooting
 from ._steady import FrequencyResponse
+from .contacts import Contacts
 from .field import _cfg, _cfg_valid
 from .orifice import Orifice, _orifice_valid
 
@@ -68,6 +69,7 @@ def frequency_response(
     atol: float | None = None,
     max_steps: int = 20_000,
     solver=None,
+    contacts: Contacts | None = None,
 ) -> FrequencyResponse:
     """Periodic steady-state first-harmonic response to the road ``z = Z sin(2 pi f t)``.
 
@@ -115,11 +117,15 @@ def frequency_response(
         Solver step cap per period.
     solver : diffrax solver, optional
         Default `diffrax.Dopri8()`.
+    contacts : Contacts, optional
+        A unilateral tyre and end stops, as in `simulate` (default: bilateral tyre,
+        no stops). The start is still the linear steady state.
 
     Returns
     -------
     FrequencyResponse
-        Every field of the broadcast batch shape. The batch advances a step
+        Every field of the broadcast batch shape; ``status`` per case (a failed case
+        has NaN in every value field). The batch advances a step
         (an iteration or two periods) per compiled call for the cases not yet
         converged, in chunks of 4, 16 or 64 cases of similar cost, so early
         cases stop costing time; each case's result is the same, bit for bit,
@@ -131,6 +137,8 @@ def frequency_response(
     ValueError
         For non-positive amplitude, frequency or tolerances, max_periods < 2,
         an unknown method or start.
+    TypeError
+        For contacts that are not a `Contacts`.
 
     Examples
     --------
@@ -154,6 +162,10 @@ def frequency_response(
         raise ValueError(f"start must be one of {_STARTS}; got {start!r}")
     max_periods = _check_max_periods(max_periods)
     cfg = _cfg(solver, rtol, atol, max_steps)
+    if contacts is not None:
+        if not isinstance(contacts, Contacts):
+            raise TypeError(f"contacts must be a Contacts; got {contacts!r}")
+        cfg["contacts"] = contacts
     cfg.update(tol=tol if is_traced(tol) else float(tol), max_periods=max_periods, start=start)
     Z, f = as_array(amplitude), as_array(frequencies)
     traced = is_traced(car, orifice, Z, f, tol, max_periods, rtol, atol)
