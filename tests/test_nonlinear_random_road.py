@@ -1,4 +1,4 @@
-"""The nonlinear car on ISO 8608 random roads, as an SDE (jaxsusp.nonlinear.random_road_response).
+"""The nonlinear car on ISO 8608 random roads, as an SDE (jaxsusp.nonlinear.simulate_road).
 
 References: the exact Lyapunov variances of the linear car with the tangent
 resistance (docs/model.md §9) where the orifice stays laminar; closed forms
@@ -7,7 +7,6 @@ variance W dt, and the stationary variance W tau / 2 of a first-order lag
 driven by a Brownian road), written here without jaxsusp code.
 """
 
-import functools
 import math
 
 import diffrax
@@ -18,25 +17,19 @@ import pytest
 
 import jaxsusp
 import jaxsusp.road as road
-from jaxsusp.nonlinear import Orifice, random_road_response, tangent_resistance
-from jaxsusp.nonlinear._sde import _grid, _solve_paths, _TabulatedBrownian, _tree
+from jaxsusp import Status
+from jaxsusp.nonlinear import Orifice, random_road_response, simulate_road, tangent_resistance
+from jaxsusp.nonlinear._sde import _increments, _shark_paths, _TabulatedBrownian
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 ORIFICE = Orifice(5e-9)
 FIELDS = ("acc_rms", "acc_wk_rms", "travel_rms", "tyre_force_rms", "tyre_load_ratio")
 # One configuration for the default run: one compiled program.
-RUN = dict(duration=8.0, n_paths=16, burn_in=2.0, dt=1e-3)
-_QUICK_COMPILE = (
-    {"xla_cpu_use_fusion_emitters": False, "xla_backend_optimization_level": 0}
-    if jax.default_backend() == "cpu"
-    else None
-)
+RUN = dict(duration=8.0, n_paths=16, burn_in=2.0, dt=2e-3)
 
 
 def _run(road_class, speed, seed, **kw):
-    return random_road_response(
-        CAR, ORIFICE, road_class, speed, key=jax.random.key(seed), **{**RUN, **kw}
-    )
+    return simulate_road(CAR, ORIFICE, road_class, speed, key=jax.random.key(seed), **{**RUN, **kw})
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +40,7 @@ def small():
 
 
 def test_small_roughness_agrees_with_lyapunov(small):
-    lin = road.random_road_response(CAR, float(tangent_resistance(CAR, ORIFICE)), "A", 1e-3)
+    lin = road.road_response(CAR.design(float(tangent_resistance(CAR, ORIFICE))), CAR, "A", 1e-3)
     assert small.ok.shape == (RUN["n_paths"],) and bool(np.all(small.ok))
     assert bool(np.all(small.physical))
     for f in FIELDS:
@@ -57,6 +50,15 @@ def test_small_roughness_agrees_with_lyapunov(small):
         assert 0 < se < 0.05 * val, (f, val, se)
         assert abs(val - ref) < 3.0 * se, (f, val, ref, se)
     assert small.burn_in == RUN["burn_in"] and small.duration == RUN["duration"]
+    assert int(small.status) == Status.OK and small.dt == RUN["dt"]
+    # No contacts: the tyre never leaves the road and no stop is reached.
+    assert bool(np.all(small.contact_fraction == 1.0)) and bool(np.all(small.peak_stop_force == 0))
+
+
+def test_old_name_warns_and_gives_the_same_result(small):
+    with pytest.warns(DeprecationWarning, match="simulate_road"):
+        old = random_road_response(CAR, ORIFICE, "A", 1e-3, key=jax.random.key(0), **RUN)
+    assert float(old.acc_wk_rms) == float(small.acc_wk_rms)
 
 
 def test_same_key_same_result_other_key_other_result(small):
@@ -84,6 +86,7 @@ def test_unphysical_paths_are_flagged():
     assert bool(np.all(r.ok <= r.physical))
     for f in FIELDS:
         assert np.isnan(float(getattr(r, f))) and np.isnan(float(getattr(r, f + "_se")))
+    assert int(r.status) == Status.FAILED
 
 
 @pytest.mark.parametrize(
@@ -99,6 +102,9 @@ def test_unphysical_paths_are_flagged():
         (dict(dt=0.0), "dt"),
         (dict(dt=3.0), "dt"),  # dt > burn_in
         (dict(dt=float("nan")), "dt"),
+        (dict(control=-1.0), "control"),
+        (dict(control="exact"), "control"),
+        (dict(control=True, n_paths=4), "n_paths"),
     ],
 )
 def test_bad_run_settings_raise(kw, match):
@@ -112,7 +118,8 @@ def test_bad_run_settings_raise(kw, match):
         ("Z", 10.0, "road_class"),
         ("A", 0.0, "speed"),
         ("A", -5.0, "speed"),
-        ("A", [1.0, 2.0], "speed"),
+        ("A", [1.0, -2.0], "speed"),
+        (["A", "Q"], 1.0, "road_class"),
     ],
 )
 def test_bad_road_raises(road_class, speed, match):
@@ -120,53 +127,78 @@ def test_bad_road_raises(road_class, speed, match):
         _run(road_class, speed, 0)
 
 
-def _lag_drift(t, y, args):
+def _lag_drift(y):
     # y = (road height z, lagged height x): x' = (z - x) / tau, z = sqrt(W) B.
-    return jnp.stack([0.0 * y[0], (y[0] - y[1]) / args])
+    return jnp.stack([0.0 * y[0], (y[0] - y[1]) / TAU]), y
+
+
+TAU = 0.02
 
 
 def test_noise_scaling_closed_forms():
     """Increments of the road state have variance W dt; e = x - z has variance W tau / 2."""
-    W, tau, t_end, n_paths = 3.7e-4, 0.02, 3.0, 16
-    grid = _grid(t_end, 0.5, 1e-3)
+    W, h, n_steps, i_b, n_paths = 3.7e-4, 1e-3, 3000, 500, 16
     noise = jnp.array([math.sqrt(W), 0.0])
 
-    # A small program: compiled without XLA's backend optimisations (much quicker to build).
-    @functools.partial(jax.jit, compiler_options=_QUICK_COMPILE)
-    def run(key):
-        sol = _solve_paths(_lag_drift, noise, jnp.zeros(2), tau, grid, None, key, n_paths)
-        # The tabulated increments are those the tree itself gives, step by step.
-        tree = _tree(grid, jax.random.key(3))
-        tab = _TabulatedBrownian.of_tree(tree, grid)
-        pairs = [
-            (
-                tab.evaluate(grid[i], grid[i + 1], True, True),
-                tree.evaluate(grid[i], grid[i + 1], use_levy=True),
-            )
-            for i in (1700, 2999)
-        ]
-        return sol, jnp.array([[a.W - b.W, a.H - b.H] for a, b in pairs])
+    def observe(obs, y, aux, in_window, counted):
+        dz2, e2, prev = obs
+        return (
+            dz2 + counted * (y[0] - prev) ** 2,
+            e2 + in_window * (y[1] - y[0]) ** 2,
+            y[0],
+        )
 
-    sol, diff = run(jax.random.key(7))
-    assert float(jnp.max(jnp.abs(diff))) < 1e-10  # W, H ~ 1e-2 here
-    ys = np.asarray(sol.ys)[:, : grid.shape[0]]  # every step from t = 0
-    dz = np.diff(ys[:, :, 0], axis=1) / np.sqrt(np.diff(np.asarray(grid)))
-    m = dz.size
-    assert abs(np.mean(dz**2) / W - 1.0) < 4.0 * math.sqrt(2.0 / m)
-    keep = np.asarray(grid) >= 0.5  # after 25 tau
-    e2 = np.mean((ys[:, keep, 1] - ys[:, keep, 0]) ** 2, axis=1)
+    @jax.jit
+    def run(key):
+        keys = jax.random.split(key, n_paths)
+        return jax.vmap(
+            lambda k: _shark_paths(
+                _lag_drift, noise, jnp.zeros(2), h, i_b, n_steps, 1000, observe, (0.0, 0.0, 0.0), k
+            )
+        )(keys)
+
+    dz2, e2, _ = (np.asarray(x) for x in run(jax.random.key(7)))
+    m = n_paths * (n_steps - 1)
+    assert abs(dz2.sum() / m / (W * h) - 1.0) < 4.0 * math.sqrt(2.0 / m)
+    e2 = e2 / (n_steps - i_b)  # after 25 tau
     mean, se = e2.mean(), e2.std(ddof=1) / math.sqrt(n_paths)
     assert se < 0.05 * mean
-    assert abs(mean - W * tau / 2.0) < 3.5 * se, (mean, W * tau / 2, se)
-    assert bool(np.all(sol.result == diffrax.RESULTS.successful))
+    assert abs(mean - W * TAU / 2.0) < 3.5 * se, (mean, W * TAU / 2, se)
+
+
+def test_scan_is_diffrax_shark_on_the_same_increments():
+    """`_shark_paths` takes the steps `diffrax.ShARK` takes on the same W and H."""
+    W, h, n_steps = 3.7e-4, 1e-3, 400
+    noise = jnp.array([math.sqrt(W), 0.0])
+    key = jax.random.key(5)
+
+    def observe(obs, y, aux, in_window, counted):
+        return jnp.where(counted > 0, y, obs)
+
+    last = _shark_paths(
+        _lag_drift, noise, jnp.zeros(2), h, 0, n_steps, 128, observe, jnp.zeros(2), key
+    )
+    dw, dh = _increments(key, h, n_steps, 128)
+    grid = h * jnp.arange(n_steps + 1)
+    bm = _TabulatedBrownian(grid, dw, dh)
+    terms = diffrax.MultiTerm(
+        diffrax.ODETerm(lambda t, y, a: _lag_drift(y)[0]),
+        diffrax.ControlTerm(lambda t, y, a: noise, bm),
+    )
+    sol = diffrax.diffeqsolve(
+        terms, diffrax.ShARK(), 0.0, grid[-2], None, jnp.zeros(2),
+        saveat=diffrax.SaveAt(t1=True), stepsize_controller=diffrax.StepTo(ts=grid[:-1]),
+        max_steps=n_steps,
+    )  # fmt: skip
+    np.testing.assert_allclose(np.asarray(last), np.asarray(sol.ys[-1]), rtol=1e-10, atol=1e-13)
 
 
 @pytest.mark.slow
 def test_small_roughness_agrees_with_lyapunov_many_paths():
-    r = random_road_response(
+    r = simulate_road(
         CAR, ORIFICE, "A", 1e-3, duration=22.0, n_paths=64, burn_in=2.0, key=jax.random.key(11)
     )
-    lin = road.random_road_response(CAR, float(tangent_resistance(CAR, ORIFICE)), "A", 1e-3)
+    lin = road.road_response(CAR.design(float(tangent_resistance(CAR, ORIFICE))), CAR, "A", 1e-3)
     for f in FIELDS:
         val, se, ref = (float(x) for x in (getattr(r, f), getattr(r, f + "_se"), getattr(lin, f)))
         assert se < 0.015 * val, (f, val, se)
@@ -176,7 +208,7 @@ def test_small_roughness_agrees_with_lyapunov_many_paths():
 @pytest.mark.slow
 def test_under_jit_same_result_and_nan_for_bad_speed():
     def f(v):
-        return random_road_response(
+        return simulate_road(
             CAR, ORIFICE, "A", v, duration=3.0, n_paths=2, burn_in=1.0, key=jax.random.key(0)
         )
 

@@ -1,31 +1,23 @@
-"""Fixed-step integration of an SDE with additive scalar noise, one path per key.
+"""Fixed-step integration of an SDE with additive noise, one path per key.
 
-    dy = f(t, y) dt + g dB(t),   g a constant vector, B a standard Brownian motion
+    dy = f(y) dt + g dB(t),   g a constant vector, B a standard Brownian motion
 
-Each path's B is a `diffrax.VirtualBrownianTree` with space-time Lévy area
-(`SpaceTimeLevyArea`): the path is fixed by its key, whatever the steps. The
-solver is `diffrax.ShARK`, the additive-noise stochastic Runge-Kutta method
-(two drift evaluations a step, strong order 1.5 for additive noise). Beside
-the increment of B over a step it uses the space-time Lévy area H, i.e. the
-time integral of B over the step, which is what reaches a state that
-integrates the noisy one (the wheel velocity integrates the road height). A
-scheme that sees only the increments (Euler-Maruyama, Heun) misses that
-part of the variance, an error of order dt in the variances.
+The scheme is ShARK (`diffrax.ShARK`'s tableau), the additive-noise stochastic
+Runge-Kutta method: two drift evaluations a step, strong order 1.5 for
+additive noise. Beside the increment W of B over a step it uses the
+space-time Lévy area H (the time integral of B over the step, centred), which
+is what reaches a state that integrates the noisy one (the wheel velocity
+integrates the road height). A scheme that sees only the increments
+(Euler-Maruyama, Heun) misses that part of the variance, an error of order dt
+in the variances.
 
-The steps are fixed (`diffrax.StepTo` on a grid), so the tree is queried on
-known intervals only. `_TabulatedBrownian` asks the tree for all of them at
-once (one vectorised search) before the solve and hands them to ShARK by
-step index: the same increments and Lévy areas the tree gives inside the
-loop (to rounding), for about a tenth of the cost, since a query inside the
-loop is a ~16-level binary search of small operations run one after another.
-
-`_shark_paths` is the same ShARK scheme written out as a `jax.lax.scan` over
-uniform steps, for the random-road SDE: it draws each step's increment
-``W ~ N(0, h)`` and space-time Lévy area ``H ~ N(0, h / 12)`` (independent, as
-for a Brownian motion) from the path's key in blocks, and hands each step's
-state to an observer, so nothing is saved per step. It gives the very states
-`diffrax.ShARK` gives on the same increments (to rounding), at a fraction of
-the cost of `diffrax.diffeqsolve`'s loop.
+`_shark_paths` writes the scheme out as a `jax.lax.scan` over uniform steps:
+it draws each step's ``W ~ N(0, h)`` and ``H ~ N(0, h / 12)`` (independent, as
+for a Brownian motion) from the path's key in blocks and hands each step's
+state to an observer, so nothing is saved per step. On the same increments it
+gives the states `diffrax.ShARK` gives (to rounding; `_TabulatedBrownian`
+hands such increments to diffrax, for the tests), at a small fraction of the
+cost of `diffrax.diffeqsolve`'s loop and of a `diffrax.VirtualBrownianTree`.
 """
 
 from __future__ import annotations
@@ -37,28 +29,11 @@ import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 
 
-def _grid(t_end, t_mark, dt):
-    """Step times 0 .. t_end (s), with t_mark on the grid and no step longer than dt."""
-    n1 = max(1, int(-(-t_mark // dt)))
-    n2 = max(1, int(-(-(t_end - t_mark) // dt)))
-    first = jnp.linspace(0.0, t_mark, n1 + 1)
-    second = jnp.linspace(t_mark, t_end, n2 + 1)[1:]
-    return jnp.concatenate([first, second])
-
-
-def _tree(grid, key):
-    """The path's `diffrax.VirtualBrownianTree` on [grid[0], grid[-1]], resolving B below a step."""
-    tol = 0.5 * jnp.min(jnp.diff(grid))
-    return diffrax.VirtualBrownianTree(
-        grid[0], grid[-1], tol=tol, shape=(), key=key, levy_area=diffrax.SpaceTimeLevyArea
-    )
-
-
 class _TabulatedBrownian(diffrax.AbstractBrownianPath):
-    """A `VirtualBrownianTree`'s increments and space-time Lévy areas on the steps of a grid.
+    """Given increments W and space-time Lévy areas H of B on the steps of a grid.
 
     Only valid for queries over one step ``[grid[i], grid[i + 1]]`` (what a
-    fixed-step solver on that grid asks for).
+    fixed-step solver on that grid, `diffrax.StepTo`, asks for).
     """
 
     grid: jax.Array
@@ -74,11 +49,6 @@ class _TabulatedBrownian(diffrax.AbstractBrownianPath):
     def t1(self):
         return self.grid[-1]
 
-    @classmethod
-    def of_tree(cls, tree, grid):
-        inc = jax.vmap(lambda a, b: tree.evaluate(a, b, use_levy=True))(grid[:-1], grid[1:])
-        return cls(grid, inc.W, inc.H)
-
     def evaluate(self, t0, t1=None, left=True, use_levy=False):
         del left
         # The midpoint is robust to rounding of the step's end times.
@@ -87,42 +57,6 @@ class _TabulatedBrownian(diffrax.AbstractBrownianPath):
         if not use_levy:
             return self.W[i]
         return diffrax.SpaceTimeLevyArea(dt=t1 - t0, W=self.W[i], H=self.H[i])
-
-
-def _solve_path(drift, noise, y0, args, grid, save_ts, key):
-    """One path of ``dy = drift(t, y, args) dt + noise dB`` with ShARK on the steps ``grid``.
-
-    B is the `VirtualBrownianTree` of ``key`` (`_tree`). Returns the diffrax
-    solution saved at ``save_ts`` (None: at every step, then ``grid.shape[0]``
-    states from t0 on and one inf row), with ``throw=False`` (a failed path
-    carries its ``result``).
-    """
-    bm = _TabulatedBrownian.of_tree(_tree(grid, key), grid)
-    terms = diffrax.MultiTerm(
-        diffrax.ODETerm(drift), diffrax.ControlTerm(lambda t, y, a: noise, bm)
-    )
-    return diffrax.diffeqsolve(
-        terms,
-        diffrax.ShARK(),
-        grid[0],
-        grid[-1],
-        None,
-        y0,
-        args=args,
-        saveat=diffrax.SaveAt(t0=True, steps=True)
-        if save_ts is None
-        else diffrax.SaveAt(ts=save_ts),
-        stepsize_controller=diffrax.StepTo(ts=grid),
-        max_steps=grid.shape[0],
-        adjoint=diffrax.DirectAdjoint(),
-        throw=False,
-    )
-
-
-def _solve_paths(drift, noise, y0, args, grid, save_ts, key, n_paths):
-    """`_solve_path` for each of n_paths keys split from ``key`` (vmap over keys)."""
-    keys = jax.random.split(key, n_paths)
-    return jax.vmap(lambda k: _solve_path(drift, noise, y0, args, grid, save_ts, k))(keys)
 
 
 # ShARK's tableau (diffrax.ShARK, Foster, dos Reis and Strange 2023, eq. 6.1), additive noise:
@@ -154,7 +88,7 @@ def _shark_paths(drift, noise, y0, h, i_b, n_steps, chunk, observe, obs0, key):
     root_h, root_h12 = jnp.sqrt(h), jnp.sqrt(h / 12.0)
 
     def block(carry, k):
-        z = jax.random.normal(jax.random.fold_in(key, k), (chunk, 2), dtype=y0.dtype)
+        z = _block_normals(key, k, chunk, y0.dtype)
         idx = k * chunk + jnp.arange(chunk)
 
         def step(carry, inp):
@@ -170,6 +104,18 @@ def _shark_paths(drift, noise, y0, h, i_b, n_steps, chunk, observe, obs0, key):
 
     (_, obs), _ = jax.lax.scan(block, (y0, obs0), jnp.arange(n_blocks))
     return obs
+
+
+def _block_normals(key, k, chunk, dtype):
+    """The standard normals of block k of a path: (chunk, 2), columns for W and H."""
+    return jax.random.normal(jax.random.fold_in(key, k), (chunk, 2), dtype=dtype)
+
+
+def _increments(key, h, n_steps, chunk, dtype=float):
+    """The (W, H) that `_shark_paths` draws for its first n_steps steps, shapes (n_steps,)."""
+    n_blocks = -(-n_steps // chunk)
+    z = jnp.concatenate([_block_normals(key, k, chunk, dtype) for k in range(n_blocks)])
+    return jnp.sqrt(h) * z[:n_steps, 0], jnp.sqrt(h / 12.0) * z[:n_steps, 1]
 
 
 def _foh(a, b, h):
