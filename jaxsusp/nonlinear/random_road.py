@@ -160,21 +160,20 @@ def _mv(m, x):
     return jnp.sum(m * x[..., None, :], axis=-1)
 
 
-def _case(car, orifice, w, contacts, r_c, key, steps, cfg):
-    """Per-path statistics of one case (car, orifice, road, control) on ``n_paths`` paths."""
-    n_paths, n_steps, chunk, control = cfg
-    h, i_b = steps
-    good = _orifice_valid(orifice) & (w > 0) & jnp.isfinite(w)
-    if control:
-        good = good & (r_c > 0) & jnp.isfinite(r_c)
-        r_c = jnp.where(good, r_c, 1e6)
-    w = jnp.where(good, w, 1e-6)
+def _road_system(car, orifice, contacts, w, r_c, h, control):
+    """The SDE of one case: ``(drift, noise, observe, obs0, ss)`` for `_sde._shark_paths`.
+
+    State: the car's 5 scaled states, the road height / L, and with ``control`` the linear
+    car's (e, d, q, v_s, v_u) (SI). ``observe`` runs the Wk filters and sums the squared
+    outputs, the time off the ground and on a stop; it keeps the peak stop force and
+    counts the steps in an invalid state. ``ss`` is the control's `RoadStateSpace`.
+    """
     length = jnp.sqrt(w / car.omega_s)  # typical road-height scale over 1/omega_s, m
     sc = _scales(car, length)
     wk = wk_state_space()
     foh = _foh(wk.a, wk.b, h)
-    static = (car.m_s + car.m_u) * car.g
     noise = jnp.zeros(6).at[5].set(jnp.sqrt(w) / sc.L)
+    ss = None
     if control:
         ss = road_state_space(car.design(r_c), car)
         a_lin = ss.a[:5, :5]
@@ -213,6 +212,20 @@ def _case(car, orifice, w, contacts, r_c, key, steps, cfg):
     n_u = 2 if control else 1
     n_sums = 2 * _N_SQ + 2 if control else _N_SQ + 2
     obs0 = (jnp.zeros((n_u, wk.a.shape[0])), jnp.zeros(n_u), jnp.zeros(n_sums), 0.0, 0.0)
+    return drift, noise, observe, obs0, ss
+
+
+def _case(car, orifice, w, contacts, r_c, key, steps, cfg):
+    """Per-path statistics of one case (car, orifice, road, control) on ``n_paths`` paths."""
+    n_paths, n_steps, chunk, control = cfg
+    h, i_b = steps
+    good = _orifice_valid(orifice) & (w > 0) & jnp.isfinite(w)
+    if control:
+        good = good & (r_c > 0) & jnp.isfinite(r_c)
+        r_c = jnp.where(good, r_c, 1e6)
+    w = jnp.where(good, w, 1e-6)
+    static = (car.m_s + car.m_u) * car.g
+    drift, noise, observe, obs0, ss = _road_system(car, orifice, contacts, w, r_c, h, control)
     y0 = jnp.zeros(noise.shape[0])
     keys = jax.random.split(key, n_paths)
     sums, peak, bad = jax.vmap(
