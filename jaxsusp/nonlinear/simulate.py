@@ -10,10 +10,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._jit import batch_width, lazy_filter_jit, pad_batch, pad_repeating
+from .._status import nan_where_failed, status_code
 from .._validate import as_array, check_positive, is_traced
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
-from .contacts import Contacts
+from .contacts import Contacts, _stop_force, _tyre_force
 from .field import (
     _air_mass,
     _cfg,
@@ -48,9 +49,11 @@ class Simulation(NamedTuple):
     P_2: jax.Array
     """Reservoir pressure, Pa (absolute)."""
     acceleration: jax.Array
-    """Sprung-mass acceleration (F_as - m_s g) / m_s, m/s²."""
+    """Sprung-mass acceleration (F_as - m_s g + F_stop) / m_s, m/s² (F_stop: the end stops'
+    force with ``contacts``, else 0)."""
     tyre_force: jax.Array
-    """Dynamic tyre (holding) force k_t (z - z_u), N; the total adds (m_s + m_u) g."""
+    """Dynamic tyre (holding) force k_t (z - z_u), N, held at -(m_s + m_u) g while the wheel
+    is off the ground (unilateral tyre); the total adds (m_s + m_u) g."""
     air_mass: jax.Array
     """m_1 + m_2 with m_i = (P_0 / (R T_0)) (P_i / P_0)^(1/n) V_i, kg."""
     result: diffrax.RESULTS
@@ -89,8 +92,8 @@ def _simulate_one(car, orifice, road, t1, ts, cfg):
         v_u=sc.L * sc.w * ys[:, 3],
         P_1=P_1,
         P_2=P_2,
-        acceleration=q["force"] / car.m_s,
-        tyre_force=car.k_t * (z - z_u),
+        acceleration=(q["force"] + _stop_force(contacts, z_s - z_u)) / car.m_s,
+        tyre_force=_tyre_force(car, contacts, car.k_t * (z - z_u))[0],
         air_mass=_air_mass(car, z_s, z_u, P_1, P_2),
         result=sol.result,
         physical=physical,
@@ -251,6 +254,9 @@ class StepResponse(NamedTuple):
     """diffrax result per case."""
     ok: jax.Array
     """Successful and physical, per case."""
+    status: jax.Array = None
+    """`jaxsusp.Status` per case: OK, or FAILED (a solver error or an unphysical state:
+    every history but ts is NaN)."""
 
 
 def step_response(
@@ -278,6 +284,7 @@ def step_response(
     Returns
     -------
     StepResponse
+        A case that is not ok has status FAILED and NaN histories.
 
     Examples
     --------
@@ -289,4 +296,6 @@ def step_response(
     (2, 41)
     """
     sim = simulate(car, orifice, step(height, rise_time), t1, ts, **kwargs)
-    return StepResponse(sim.ts, sim.z_s, sim.acceleration, sim.tyre_force, sim.result, sim.ok)
+    status = status_code(sim.ok, failed=~jnp.asarray(sim.ok))
+    z_s, acc, hold = nan_where_failed(status, (sim.z_s, sim.acceleration, sim.tyre_force))
+    return StepResponse(sim.ts, z_s, acc, hold, sim.result, sim.ok, status)
