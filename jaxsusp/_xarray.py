@@ -213,8 +213,16 @@ def random_road_response_to_xarray(r, coords=None, dims=None, **inputs):
         ok=("1", "the path succeeded and stayed physical"),
         burn_in=("s", "time discarded at the start of each path"),
         duration=("s", "length of each path"),
+        status=("1", "jaxsusp.Status code (0 ok, 4 failed: values NaN)"),
+        contact_fraction=("1", "fraction of the window with the tyre on the road"),
+        off_ground_time=("s", "time off the ground in the window"),
+        stop_fraction=("1", "fraction of the window on a bump or rebound stop"),
+        peak_stop_force=("N", "largest end-stop force in the window"),
+        variance_reduction=("1", "plain over control-variate variance, least over the fields"),
+        control_resistance=("Pa/(kg/s)", "orifice resistance of the linear control car"),
+        dt=("s", "integration step"),
     )
-    fields = {k: getattr(r, k) for k in r._fields}
+    fields = {k: getattr(r, k) for k in r._fields if getattr(r, k) is not None}
     shape = _array(r.ok).shape
     return dataset("RandomRoadResponse", fields, spec, shape=shape, coords=coords, dims=dims,
                    defaults=("path",), inputs=inputs)  # fmt: skip

@@ -14,7 +14,7 @@ from .._status import nan_where_failed, status_code
 from .._validate import as_array, check_positive, is_traced
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
-from .contacts import Contacts, _stop_force, _tyre_force
+from .contacts import Contacts, _stop_force
 from .field import (
     _air_mass,
     _cfg,
@@ -52,8 +52,8 @@ class Simulation(NamedTuple):
     """Sprung-mass acceleration (F_as - m_s g + F_stop) / m_s, m/s² (F_stop: the end stops'
     force with ``contacts``, else 0)."""
     tyre_force: jax.Array
-    """Dynamic tyre (holding) force k_t (z - z_u), N, held at -(m_s + m_u) g while the wheel
-    is off the ground (unilateral tyre); the total adds (m_s + m_u) g."""
+    """Dynamic tyre (holding) force k_t (z - z_u), N; the total adds (m_s + m_u) g (with a
+    unilateral tyre the wheel is off the ground where this is below -(m_s + m_u) g)."""
     air_mass: jax.Array
     """m_1 + m_2 with m_i = (P_0 / (R T_0)) (P_i / P_0)^(1/n) V_i, kg."""
     result: diffrax.RESULTS
@@ -93,7 +93,7 @@ def _simulate_one(car, orifice, road, t1, ts, cfg):
         P_1=P_1,
         P_2=P_2,
         acceleration=(q["force"] + _stop_force(contacts, z_s - z_u)) / car.m_s,
-        tyre_force=_tyre_force(car, contacts, car.k_t * (z - z_u))[0],
+        tyre_force=car.k_t * (z - z_u),
         air_mass=_air_mass(car, z_s, z_u, P_1, P_2),
         result=sol.result,
         physical=physical,
