@@ -1,19 +1,32 @@
-"""Where the linear random-road result stops holding: the nonlinear SDE against Lyapunov.
+"""The nonlinear SDE on random roads: its cost, its control variate, its step, and where the
+linear result stops holding.
 
-For the Table 1 car with the orifice C = 5e-9 m³/(s Pa) (b = 0.3, a = 0.999),
-runs `jaxsusp.nonlinear.random_road_response` over ISO 8608 classes A-D and a
-few speeds and divides its acc_wk_rms and travel_rms by the exact linear
-values (`jaxsusp.road.random_road_response`) with the tangent resistance
-(the small-amplitude limit) and with eq. 21's secant resistance. Prints the
-agreement at small roughness (with standard errors), the table of ratios,
-and saves docs/gallery/nonlinear_random_road.png.
+1. Cost per path-second (warm, best of 3) on the Table 1 car, C = 3e-8, class B at
+   20 m/s, 16 paths of 12 s: the baseline (``--baseline-ref``, default the commit
+   before `simulate_road`: `random_road_response` with diffrax's loop and a
+   VirtualBrownianTree, dt = 1 ms), run in a subprocess on that commit's tree in the
+   same run, against `simulate_road` plain (dt = 2 ms) and with the control variate;
+   then 2 loads x 2 road cases x 64 paths as one compiled program against one call per
+   case.
+2. The control variate: per-field variance-reduction factors over the control
+   resistance R_c, and the path-seconds each estimate needs for a 1 % standard error.
+3. The step: the linear regime (class A at 1 mm/s), where the control makes the
+   estimate's standard error tiny, against Lyapunov at dt = 1, 2 and 4 ms; and the
+   nonlinear case at dt = 1 and 2 ms (control-variate estimates, with SEs).
+4. For C = 5e-9, classes A-D and a few speeds: acc_wk_rms and travel_rms over the
+   exact linear values (`road_response`) with the tangent and with eq. 21's secant
+   resistance; the agreement at small roughness; docs/gallery/nonlinear_random_road.png.
 
-    python benchmarks/nonlinear_random_road.py [--paths 16] [--duration 12]
+    python benchmarks/nonlinear_random_road.py [--paths 16] [--duration 12] [--skip-table]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -25,12 +38,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxsusp  # noqa: E402
-import jaxsusp.road as road  # noqa: E402
+from jaxsusp.criteria import road_response  # noqa: E402
 from jaxsusp.criteria.road import ROAD_CLASSES  # noqa: E402
 from jaxsusp.nonlinear import (  # noqa: E402
     Orifice,
-    random_road_response,
     secant_resistance,
+    simulate_road,
     tangent_resistance,
 )
 
@@ -43,8 +56,8 @@ OUT = Path(__file__).resolve().parents[1] / "docs" / "gallery" / "nonlinear_rand
 
 def _agreement(car, orifice, run):
     r_t = float(tangent_resistance(car, orifice))
-    nl = random_road_response(car, orifice, "A", 1e-3, key=jax.random.key(0), **run)
-    lin = road.random_road_response(car, r_t, "A", 1e-3)
+    nl = simulate_road(car, orifice, "A", 1e-3, key=jax.random.key(0), **run)
+    lin = road_response(car.design(r_t), car, "A", 1e-3)
     print("Small roughness (class A at 1 mm/s) against Lyapunov with the tangent resistance:")
     print(f"{'field':16s} {'nonlinear':>12s} {'SE':>10s} {'Lyapunov':>12s} {'(nl-lin)/SE':>12s}")
     for f in FIELDS:
@@ -69,11 +82,11 @@ def _ratios(car, orifice, run):
     cases = [("A", v) for v in LOW_SPEEDS] + [(c, v) for c in CLASSES for v in SPEEDS]
     for c, v in cases:
         t0 = time.perf_counter()
-        nl = random_road_response(car, orifice, c, v, key=jax.random.key(1), **run)
+        nl = simulate_road(car, orifice, c, v, key=jax.random.key(1), **run)
         jax.block_until_ready(nl.acc_wk_rms)
         row = dict(cls=c, speed=v, n_ok=int(np.sum(nl.ok)), s=time.perf_counter() - t0)
         for kind, r_f in r_lin.items():
-            lin = road.random_road_response(car, r_f, c, v)
+            lin = road_response(car.design(r_f), car, c, v)
             for f in ("acc_wk_rms", "travel_rms"):
                 row[f"{f}/{kind}"] = float(getattr(nl, f)) / float(getattr(lin, f))
                 row[f"{f}/{kind} se"] = float(getattr(nl, f + "_se")) / float(getattr(lin, f))
@@ -140,14 +153,233 @@ def _figure(rows):
     print(f"\nsaved {OUT}")
 
 
+BASELINE_REF = "ff24fe6"  # main before simulate_road (random_road_response, diffrax loop)
+COST_CASE = dict(C=3e-8, road_class="B", speed=20.0, n_paths=16, duration=12.0, burn_in=2.0)
+
+_BASELINE_SCRIPT = """
+import json, sys, time, jax
+jax.config.update("jax_enable_x64", True)
+import jaxsusp
+from jaxsusp.nonlinear import Orifice, random_road_response
+c = json.loads(sys.argv[1])
+car = jaxsusp.QuarterCar.paper_table1()
+kw = dict(duration=c["duration"], n_paths=c["n_paths"], burn_in=c["burn_in"])
+def run():
+    r = random_road_response(car, Orifice(c["C"]), c["road_class"], c["speed"],
+                             key=jax.random.key(0), **kw)
+    jax.block_until_ready(r.acc_wk_rms)
+    return r
+t = time.perf_counter(); run(); first = time.perf_counter() - t
+warm = []
+for _ in range(3):
+    t = time.perf_counter(); r = run(); warm.append(time.perf_counter() - t)
+print(json.dumps(dict(first=first, warm=min(warm), a_w=float(r.acc_wk_rms),
+                      a_w_se=float(r.acc_wk_rms_se))))
+"""
+
+
+def _baseline(ref):
+    """The baseline's first-call and warm seconds, run on commit ``ref``'s tree."""
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(
+            ["git", "-C", str(root), "archive", ref, "jaxsusp"], check=True, capture_output=True
+        ).stdout
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        out = subprocess.run(
+            [sys.executable, "-c", _BASELINE_SCRIPT, json.dumps(COST_CASE)],
+            env={"PYTHONPATH": tmp, "PATH": "/usr/bin:/bin"},
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _timed(fn, repeat=3):
+    t = time.perf_counter()
+    r = fn()
+    jax.block_until_ready(r.acc_wk_rms)
+    first = time.perf_counter() - t
+    warm = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        r = fn()
+        jax.block_until_ready(r.acc_wk_rms)
+        warm.append(time.perf_counter() - t)
+    return r, first, min(warm)
+
+
+def _cost(car, ref):
+    c = COST_CASE
+    path_s = c["n_paths"] * c["duration"]
+    kw = dict(duration=c["duration"], n_paths=c["n_paths"], burn_in=c["burn_in"])
+    args = (car, Orifice(c["C"]), c["road_class"], c["speed"])
+    print(
+        f"1. Cost per path-second: C = {c['C']:g}, class {c['road_class']} at {c['speed']} m/s, "
+        f"{c['n_paths']} paths of {c['duration']} s (warm: best of 3)"
+    )
+    print(f"{'':34s} {'first s':>8s} {'warm s':>8s} {'ms/path-s':>10s} {'a_w':>8s} {'SE':>7s}")
+    base = None
+    if ref:
+        base = _baseline(ref)
+        print(
+            f"{'baseline ' + ref + ' (dt 1 ms)':34s} {base['first']:8.2f} {base['warm']:8.3f} "
+            f"{1e3 * base['warm'] / path_s:10.3f} {base['a_w']:8.4f} {base['a_w_se']:7.4f}"
+        )
+    rows = {}
+    for name, extra in (
+        ("simulate_road (dt 2 ms)", {}),
+        ("simulate_road, control R_c = 4e6", dict(control=4e6)),
+    ):
+        r, first, warm = _timed(
+            lambda extra=extra: simulate_road(*args, key=jax.random.key(0), **kw, **extra)
+        )
+        rows[name] = warm
+        print(
+            f"{name:34s} {first:8.2f} {warm:8.3f} {1e3 * warm / path_s:10.3f} "
+            f"{float(r.acc_wk_rms):8.4f} {float(r.acc_wk_rms_se):7.4f}"
+        )
+    if base:
+        for name, warm in rows.items():
+            print(f"   speed-up of {name}: {base['warm'] / warm:.1f}x")
+    # 2 loads x 2 road cases x 64 paths: one program against one call per case
+    loads = np.array([350.0, 650.0])
+    cars = car.with_load(loads[:, None])
+    cls, spd = np.array([["B", "C"]]), np.array([[20.0, 12.0]])
+    kw64 = dict(duration=12.0, n_paths=64, burn_in=2.0, control=4e6)
+    r, first, warm = _timed(
+        lambda: simulate_road(cars, Orifice(c["C"]), cls, spd, key=jax.random.key(0), **kw64),
+        repeat=2,
+    )
+    t = time.perf_counter()
+    for i in range(2):
+        for j in range(2):
+            rr = simulate_road(
+                car.with_load(loads[i]),
+                Orifice(c["C"]),
+                cls[0, j],
+                spd[0, j],
+                key=jax.random.key(0),
+                **kw64,
+            )
+            jax.block_until_ready(rr.acc_wk_rms)
+    seq = time.perf_counter() - t
+    total = 4 * 64 * 12.0
+    print(
+        f"2 loads x 2 cases x 64 paths of 12 s with the control, one program: first {first:.1f} s, "
+        f"warm {warm:.2f} s ({1e3 * warm / total:.3f} ms/path-s); one call per case, warm: "
+        f"{seq:.2f} s"
+    )
+    print(
+        "   status",
+        np.asarray(r.status).tolist(),
+        " a_w SE / a_w (%):",
+        np.round(100 * np.asarray(r.acc_wk_rms_se / r.acc_wk_rms), 2).tolist(),
+    )
+
+
+def _control(car, run):
+    c = COST_CASE
+    args = (car, Orifice(c["C"]), c["road_class"], c["speed"])
+    orifice = Orifice(c["C"])
+    r_t, r_s = float(tangent_resistance(car, orifice)), float(secant_resistance(car, orifice))
+    plain = simulate_road(*args, key=jax.random.key(5), **run)
+    rcs = np.array([r_t, r_s, 2e6, 4e6, 8e6, 16e6])
+    cv = simulate_road(*args, key=jax.random.key(5), control=rcs, **run)
+    path_s = run["n_paths"] * (run["duration"] - run["burn_in"])
+    print(
+        f"\n2. Control variate, same case, {run['n_paths']} paths of {run['duration']} s: "
+        "variance of each field's estimate, plain / control (per-field factor), and the "
+        "path-seconds (after burn-in) for a 1 % standard error"
+    )
+    fields = FIELDS[:4]
+    print(
+        f"{'R_c Pa/(kg/s)':>22s} " + " ".join(f"{f:>15s}" for f in fields) + f" {'1% path-s':>10s}"
+    )
+    need = (
+        max(
+            (float(getattr(plain, f + "_se")) / (0.01 * float(getattr(plain, f)))) ** 2
+            for f in fields
+        )
+        * path_s
+    )
+    print(f"{'plain':>22s} " + " ".join(f"{1.0:15.2f}" for _ in fields) + f" {need:10.0f}")
+    for i, rc in enumerate(rcs):
+        label = {0: "tangent ", 1: "secant "}.get(i, "") + f"{rc:.3g}"
+        fac = [
+            (float(getattr(plain, f + "_se")) / float(getattr(cv, f + "_se")[i])) ** 2
+            for f in fields
+        ]
+        need = (
+            max(
+                (float(getattr(cv, f + "_se")[i]) / (0.01 * float(getattr(cv, f)[i]))) ** 2
+                for f in fields
+            )
+            * path_s
+        )
+        print(f"{label:>22s} " + " ".join(f"{x:15.2f}" for x in fac) + f" {need:10.0f}")
+
+
+def _step(car):
+    print(
+        "\n3. The step. Linear regime (class A at 1 mm/s, C = 5e-9, 32 paths of 12 s, "
+        "control: the tangent car): estimate / Lyapunov - 1, in % (SE)"
+    )
+    orifice = Orifice(5e-9)
+    lin = road_response(car.design(float(tangent_resistance(car, orifice))), car, "A", 1e-3)
+    run = dict(duration=12.0, n_paths=32, burn_in=2.0)
+    for dt in (1e-3, 2e-3, 4e-3):
+        r = simulate_road(
+            car, orifice, "A", 1e-3, key=jax.random.key(9), dt=dt, control="tangent", **run
+        )
+        cells = [
+            f"{100 * (float(getattr(r, f)) / float(getattr(lin, f)) - 1):+.3f} "
+            f"({100 * float(getattr(r, f + '_se')) / float(getattr(lin, f)):.3f})"
+            for f in FIELDS[:4]
+        ]
+        print(
+            f"   dt {1e3 * dt:.0f} ms: " + "  ".join(f"{f} {c}" for f, c in zip(FIELDS[:4], cells))
+        )
+    print("   Nonlinear (C = 3e-8, class B at 20 m/s, 64 paths of 12 s, control 4e6):")
+    c = COST_CASE
+    for dt in (1e-3, 2e-3):
+        r = simulate_road(
+            car,
+            Orifice(c["C"]),
+            "B",
+            20.0,
+            key=jax.random.key(11),
+            dt=dt,
+            control=4e6,
+            duration=12.0,
+            n_paths=64,
+            burn_in=2.0,
+        )
+        print(
+            f"   dt {1e3 * dt:.0f} ms: "
+            + "  ".join(
+                f"{f} {float(getattr(r, f)):.5g}±{float(getattr(r, f + '_se')):.2g}"
+                for f in FIELDS[:4]
+            )
+        )
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--paths", type=int, default=16)
     p.add_argument("--duration", type=float, default=12.0)
+    p.add_argument("--baseline-ref", default=BASELINE_REF, help="'' to skip the baseline")
+    p.add_argument("--skip-table", action="store_true", help="only parts 1-3")
     a = p.parse_args()
     car = jaxsusp.QuarterCar.paper_table1()
+    _cost(car, a.baseline_ref)
+    _control(car, dict(duration=a.duration, n_paths=a.paths, burn_in=2.0))
+    _step(car)
+    if a.skip_table:
+        return
     orifice = Orifice(5e-9)
-    run = dict(duration=a.duration, n_paths=a.paths, burn_in=2.0, dt=1e-3)
+    run = dict(duration=a.duration, n_paths=a.paths, burn_in=2.0)
     _agreement(car, orifice, run)
     rows = _ratios(car, orifice, run)
     _print(rows, a.paths)
