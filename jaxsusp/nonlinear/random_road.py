@@ -372,10 +372,12 @@ def simulate_road(
     With ``control``, the linear car of docs/model.md §2-§4 with orifice resistance
     R_c (`road_state_space` of ``car.design(R_c)``) runs on the same road in the
     same solve. Its per-path mean squares have an exactly known expectation, so
-    they serve as control variates (one per field, coefficient by regression over
-    the paths); ``variance_reduction`` reports the gain. The estimates stay
-    unbiased whatever R_c is: a better R_c (the equivalent-linear one) only
-    reduces the standard errors.
+    they serve as control variates: each field's estimate is
+    ``mean(x) - beta . (mean(y) - E[y])`` with ``y`` the linear car's four mean
+    squares and ``beta`` regressed over the paths, its variance the residual
+    spread (ddof 5); ``variance_reduction`` reports the gain. The estimates stay
+    unbiased whatever R_c is (to O(1/n_paths) from the estimated beta): a better
+    R_c (the equivalent-linear one) only reduces the standard errors.
 
     Parameters
     ----------
