@@ -173,7 +173,7 @@ t = time.perf_counter(); run(); first = time.perf_counter() - t
 warm = []
 for _ in range(3):
     t = time.perf_counter(); r = run(); warm.append(time.perf_counter() - t)
-print(json.dumps(dict(first=first, warm=min(warm), a_w=float(r.acc_wk_rms),
+print(json.dumps(dict(file=jaxsusp.__file__, first=first, warm=min(warm), a_w=float(r.acc_wk_rms),
                       a_w_se=float(r.acc_wk_rms_se))))
 """
 
@@ -189,6 +189,7 @@ def _baseline(ref):
         out = subprocess.run(
             [sys.executable, "-c", _BASELINE_SCRIPT, json.dumps(COST_CASE)],
             env={"PYTHONPATH": tmp, "PATH": "/usr/bin:/bin"},
+            cwd=tmp,  # not this checkout: python -c puts the working directory first
             check=True,
             capture_output=True,
             text=True,
@@ -223,6 +224,7 @@ def _cost(car, ref):
     base = None
     if ref:
         base = _baseline(ref)
+        print(f"(baseline imported from {base['file']})")
         print(
             f"{'baseline ' + ref + ' (dt 1 ms)':34s} {base['first']:8.2f} {base['warm']:8.3f} "
             f"{1e3 * base['warm'] / path_s:10.3f} {base['a_w']:8.4f} {base['a_w_se']:7.4f}"
