@@ -159,6 +159,7 @@ def _response(X, Xu, conv, periods, result, good):
         physical=physical,
         ok=ok,
     )
+    good = jnp.asarray(good, bool)
     values = jnp.stack([getattr(out, k) for k in out._fields[:8]])
     finite = jnp.all(jnp.isfinite(values), axis=0)
     failed = (result != _SUCCESS) | ~physical | ~good | ~finite
