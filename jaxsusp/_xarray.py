@@ -220,6 +220,7 @@ def random_road_response_to_xarray(r, coords=None, dims=None, **inputs):
         peak_stop_force=("N", "largest end-stop force in the window"),
         variance_reduction=("1", "plain over control-variate variance, least over the fields"),
         control_resistance=("Pa/(kg/s)", "orifice resistance of the linear control car"),
+        step_bias=("1", "exact relative RMS bias of the step for the linear car"),
         dt=("s", "integration step"),
     )
     fields = {k: getattr(r, k) for k in r._fields if getattr(r, k) is not None}

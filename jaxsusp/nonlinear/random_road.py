@@ -112,6 +112,10 @@ class RandomRoadResponse(NamedTuple):
     estimate over the control-variate one (1 without a control)."""
     control_resistance: jax.Array = None
     """Orifice resistance of the linear control car, Pa/(kg/s) (NaN without a control)."""
+    step_bias: jax.Array = None
+    """The step's exact relative bias of the RMS values for the linear car at the control
+    resistance (the tangent one without a control), the largest over the fields: a
+    measure of the step's bias for the nonlinear car (keep it well below the SEs)."""
     dt: float = None
     """The step used, s (duration / steps)."""
 
@@ -152,6 +156,46 @@ def _window_mean(ss, w, t_b, h, m):
     s = jnp.linalg.solve(jnp.eye(n * n) - jnp.kron(phi, phi), rhs.reshape(-1)).reshape(n, n)
     p_mean = p_inf - s / m
     return jnp.einsum("ij,jk,ik->i", c, p_mean, c)
+
+
+def _step_bias(ss, h, foh, wk):
+    """Relative bias of the four RMS outputs of the linear car ``ss`` from the step h, exact.
+
+    ShARK on the linear SDE ``dx = A x dt + g dB`` is the recurrence
+    ``x' = M x + nu``, ``M = I + h A + (h A)² / 2``,
+    ``nu = (g + h A g / 2) W + (h A g + h² A² g / 2) H``; with the Wk filter's step
+    (``foh``) on the sampled acceleration, a linear recurrence whose stationary covariance
+    solves a Stein equation. Returns ``rms_discrete / rms_exact - 1`` (4,), unit noise.
+    """
+    a, b, c = ss
+    A, g = a[:5, :5], b[:5]
+    n = wk.a.shape[0]
+    c_acc = c[0, :5]
+    M = jnp.eye(5) + h * A + 0.5 * h * h * A @ A
+    va = g + 0.5 * h * A @ g
+    vb = h * A @ g + 0.5 * h * h * A @ (A @ g)
+    q = h * jnp.outer(va, va) + (h / 12.0) * jnp.outer(vb, vb)
+    g1c = jnp.outer(foh[2], c_acc)
+    F = jnp.block([[M, jnp.zeros((5, n))], [jnp.outer(foh[1], c_acc) + g1c @ M, foh[0]]])
+    B = jnp.concatenate([jnp.eye(5), g1c])
+    m = 5 + n
+    rhs = (B @ q @ B.T).reshape(-1)
+    P = jnp.linalg.solve(jnp.eye(m * m) - jnp.kron(F, F), rhs).reshape(m, m)
+    pad = jnp.zeros(n)
+    rows = jnp.stack(
+        [
+            jnp.concatenate([c_acc, pad]),
+            jnp.concatenate([wk.d * c_acc, wk.c]),
+            jnp.concatenate([c[2, :5], pad]),
+            jnp.concatenate([c[3, :5], pad]),
+        ]
+    )
+    disc = jnp.einsum("ij,jk,ik->i", rows, P, rows)
+    eye = jnp.eye(a.shape[0])
+    q_c = jnp.outer(b, b)
+    p_c = jnp.linalg.solve(jnp.kron(a, eye) + jnp.kron(eye, a), -q_c.reshape(-1))
+    cont = jnp.einsum("ij,jk,ik->i", c, p_c.reshape(a.shape), c)
+    return jnp.sqrt(disc / cont) - 1.0
 
 
 def _mv(m, x):
@@ -226,6 +270,9 @@ def _case(car, orifice, w, contacts, r_c, key, steps, cfg):
     w = jnp.where(good, w, 1e-6)
     static = (car.m_s + car.m_u) * car.g
     drift, noise, observe, obs0, ss = _road_system(car, orifice, contacts, w, r_c, h, control)
+    wk = wk_state_space()
+    lin = ss if control else road_state_space(car.design(tangent_resistance(car, orifice)), car)
+    bias = jnp.max(jnp.abs(_step_bias(lin, h, _foh(wk.a, wk.b, h), wk)))
     y0 = jnp.zeros(noise.shape[0])
     keys = jax.random.split(key, n_paths)
     sums, peak, bad = jax.vmap(
@@ -260,6 +307,7 @@ def _case(car, orifice, w, contacts, r_c, key, steps, cfg):
         stop_fraction=stop_frac,
         peak_stop_force=peak,
         variance_reduction=reduction,
+        step_bias=bias,
         control_resistance=r_c if control else jnp.full((), jnp.nan),
     )
     values = nan_where_failed(status, (vals, extra))

@@ -1,0 +1,91 @@
+"""The step's bias of simulate_road, computed exactly for the linear car.
+
+ShARK on a linear SDE is a linear recurrence, so the stationary covariance of the
+discrete scheme (with the Wk filter's step on the sampled acceleration) solves a Stein
+equation: `_step_bias` gives the step's bias of every RMS value exactly. References:
+one ShARK step of `diffrax.ShARK` on the linear car against the recurrence's ``M x +
+va W + vb H``, and SciPy's `solve_discrete_lyapunov` / `solve_continuous_lyapunov` with
+the recurrence written again here.
+"""
+
+import diffrax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import scipy.linalg as sl
+
+import jaxsusp
+from jaxsusp.criteria import road_state_space, wk_state_space
+from jaxsusp.nonlinear._sde import _foh, _TabulatedBrownian
+from jaxsusp.nonlinear.random_road import _step_bias
+
+CAR = jaxsusp.QuarterCar.paper_table1()
+
+
+def _recurrence(A, g, h):
+    M = np.eye(5) + h * A + 0.5 * h * h * A @ A
+    va = g + 0.5 * h * A @ g
+    vb = h * A @ g + 0.5 * h * h * A @ A @ g
+    return M, va, vb
+
+
+def test_one_shark_step_is_the_recurrence():
+    a, b, _ = (np.asarray(x) for x in road_state_space(CAR.design(2e6), CAR))
+    A, g = a[:5, :5], 0.01 * b[:5]
+    h, W, H = 2e-3, 0.03, -0.011
+    x0 = np.array([0.01, -0.003, 0.002, 0.1, -0.4])
+    grid = jnp.array([0.0, h])
+    bm = _TabulatedBrownian(grid, jnp.array([W]), jnp.array([H]))
+    terms = diffrax.MultiTerm(
+        diffrax.ODETerm(lambda t, y, _: jnp.asarray(A) @ y),
+        diffrax.ControlTerm(lambda t, y, _: jnp.asarray(g), bm),
+    )
+    sol = diffrax.diffeqsolve(
+        terms, diffrax.ShARK(), 0.0, h, h, jnp.asarray(x0), saveat=diffrax.SaveAt(t1=True)
+    )
+    M, va, vb = _recurrence(A, g, h)
+    np.testing.assert_allclose(np.asarray(sol.ys[-1]), M @ x0 + va * W + vb * H, rtol=1e-12)
+
+
+def _scipy_bias(R, h):
+    a, b, c = (np.asarray(x) for x in road_state_space(CAR.design(R), CAR))
+    aw, bw, cw, dw = (np.asarray(x) for x in wk_state_space())
+    n = aw.shape[0]
+    Phi = sl.expm(aw * h)
+    # x_w(t + h) for u linear over the step, by quadrature of e^{aw (h - s)} bw u(s)
+    s = np.linspace(0.0, h, 2001)
+    kern = np.stack([sl.expm(aw * (h - si)) @ bw for si in s])
+    G0 = np.trapezoid(kern * (1 - s / h)[:, None], s, axis=0)
+    G1 = np.trapezoid(kern * (s / h)[:, None], s, axis=0)
+    M, va, vb = _recurrence(a[:5, :5], b[:5], h)
+    q = h * np.outer(va, va) + h / 12 * np.outer(vb, vb)
+    cacc = c[0, :5]
+    F = np.block([[M, np.zeros((5, n))], [np.outer(G0, cacc) + np.outer(G1, cacc) @ M, Phi]])
+    B = np.vstack([np.eye(5), np.outer(G1, cacc)])
+    P = sl.solve_discrete_lyapunov(F, B @ q @ B.T)
+    z = np.zeros(n)
+    rows = np.array([np.r_[cacc, z], np.r_[dw * cacc, cw], np.r_[c[2, :5], z], np.r_[c[3, :5], z]])
+    disc = np.einsum("ij,jk,ik->i", rows, P, rows)
+    pc = sl.solve_continuous_lyapunov(a, -np.outer(b, b))
+    return np.sqrt(disc / np.einsum("ij,jk,ik->i", c, pc, c)) - 1
+
+
+@pytest.mark.parametrize("R", [5.3e5, 4e6, 1.6e7])
+def test_step_bias_against_scipy(R):
+    h = 2e-3
+    wk = wk_state_space()
+    got = np.asarray(_step_bias(road_state_space(CAR.design(R), CAR), h, _foh(wk.a, wk.b, h), wk))
+    np.testing.assert_allclose(got, _scipy_bias(R, h), rtol=1e-4, atol=1e-7)
+
+
+def test_default_step_is_fine_for_ordinary_orifices():
+    # 2 ms: below 0.15 % on every RMS value up to R = 4e6 Pa/(kg/s); a stiff (nearly closed)
+    # orifice needs shorter steps, as the result's step_bias says.
+    wk = wk_state_space()
+    for R, bound in ((5.3e5, 1.5e-3), (4e6, 1.5e-3), (1.6e7, 1e-2)):
+        b = np.asarray(
+            _step_bias(road_state_space(CAR.design(R), CAR), 2e-3, _foh(wk.a, wk.b, 2e-3), wk)
+        )
+        assert np.max(np.abs(b)) < bound, (R, b)
+    b1 = _step_bias(road_state_space(CAR.design(1.6e7), CAR), 1e-3, _foh(wk.a, wk.b, 1e-3), wk)
+    assert float(jnp.max(jnp.abs(b1))) < 1.5e-3
