@@ -342,6 +342,18 @@ def _simulate_road(car, orifice, w, contacts, r_c, key, steps, cfg):
     return _broadcast_vmap(one, car, orifice, w, contacts, r_c)
 
 
+def _as_arrays(tree):
+    """Every number leaf of ``tree`` as a JAX array (filter_jit makes Python and NumPy
+    scalars static: a new program for every value)."""
+
+    def f(x):
+        if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.number)):
+            return x
+        return jnp.asarray(x, dtype=float)
+
+    return jax.tree_util.tree_map(f, tree)
+
+
 def _check_integer(name, x, lo):
     if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)) or x < lo:
         raise ValueError(f"{name} must be an integer >= {lo}; got {x!r}")
@@ -507,10 +519,13 @@ def simulate_road(
     h = duration / n_steps
     i_b = min(n_steps - 1, math.ceil(float(burn_in) / h - 1e-9))
     chunk = min(_CHUNK, n_steps)
-    cfg = (n_paths, n_steps, chunk, r_c is not None)
+    cfg = (n_paths, n_steps, chunk, r_c is not None)  # static: sizes and the control
     steps = (jnp.asarray(h), jnp.asarray(i_b))
+    # Numbers as arrays: runtime inputs of the one compiled program, whatever their values.
+    car, orifice = _as_arrays(car), _as_arrays(orifice)
+    r_c = jnp.asarray(jnp.nan if r_c is None else r_c, dtype=float)
     vals, result, physical, ok, status = _simulate_road(
-        car, orifice, w, contacts, jnp.nan if r_c is None else r_c, key, steps, cfg
+        car, orifice, w, contacts, r_c, key, steps, cfg
     )
     rms, extra = vals
     return RandomRoadResponse(*rms, result, physical, ok, i_b * h, duration, status, **extra, dt=h)
