@@ -217,3 +217,17 @@ def test_under_jit_same_result_and_nan_for_bad_speed():
     assert float(jitted(1.0).acc_wk_rms) == float(eager.acc_wk_rms)
     bad = jitted(-1.0)
     assert np.isnan(float(bad.acc_wk_rms)) and not bool(np.any(bad.ok))
+
+
+def test_other_cars_and_roads_reuse_the_program(small):
+    from compile_events import compiles
+
+    # `small` compiled the program of RUN; another load, orifice, class and speed reuse it
+    with compiles() as names:
+        r = _run("B", 0.5, 0, **{})
+        simulate_road(
+            CAR.with_load(np.float64(400.0)), Orifice(2e-9), np.str_("C"), np.float64(2.0),
+            key=jax.random.key(0), **RUN,
+        )  # fmt: skip
+    assert int(r.status) == Status.OK
+    assert not [n for n in names if "simulate_road" in n], names
