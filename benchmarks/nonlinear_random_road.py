@@ -10,9 +10,9 @@ linear result stops holding.
    case.
 2. The control variate: per-field variance-reduction factors over the control
    resistance R_c, and the path-seconds each estimate needs for a 1 % standard error.
-3. The step: the linear regime (class A at 1 mm/s), where the control makes the
-   estimate's standard error tiny, against Lyapunov at dt = 1, 2 and 4 ms; and the
-   nonlinear case at dt = 1 and 2 ms (control-variate estimates, with SEs).
+3. The step: its exact bias of the RMS values for the linear car at several
+   resistances and steps (`step_bias`); the nonlinear case at dt = 1 and 2 ms
+   (control-variate estimates, with SEs).
 4. For C = 5e-9, classes A-D and a few speeds: acc_wk_rms and travel_rms over the
    exact linear values (`road_response`) with the tangent and with eq. 21's secant
    resistance; the agreement at small roughness; docs/gallery/nonlinear_random_road.png.
@@ -34,11 +34,12 @@ import jax
 import matplotlib
 
 matplotlib.use("Agg")
+import jax.numpy as jnp  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxsusp  # noqa: E402
-from jaxsusp.criteria import road_response  # noqa: E402
+from jaxsusp.criteria import road_response, road_state_space, wk_state_space  # noqa: E402
 from jaxsusp.criteria.road import ROAD_CLASSES  # noqa: E402
 from jaxsusp.nonlinear import (  # noqa: E402
     Orifice,
@@ -46,6 +47,8 @@ from jaxsusp.nonlinear import (  # noqa: E402
     simulate_road,
     tangent_resistance,
 )
+from jaxsusp.nonlinear._sde import _foh  # noqa: E402
+from jaxsusp.nonlinear.random_road import _step_bias  # noqa: E402
 
 CLASSES = ("A", "B", "C", "D")
 SPEEDS = (1.0, 3.0, 10.0, 30.0)
@@ -325,30 +328,24 @@ def _control(car, run):
 
 def _step(car):
     print(
-        "\n3. The step. Linear regime (class A at 1 mm/s, C = 5e-9, 32 paths of 12 s, "
-        "control: the tangent car): estimate / Lyapunov - 1, in % (SE)"
+        "\n3. The step: its exact bias of the RMS values for the linear car (the Stein equation "
+        "of the ShARK recurrence with the Wk step, `step_bias`), in %, largest over the fields"
     )
-    orifice = Orifice(5e-9)
-    lin = road_response(car.design(float(tangent_resistance(car, orifice))), car, "A", 1e-3)
-    run = dict(duration=12.0, n_paths=32, burn_in=2.0)
-    for dt in (1e-3, 2e-3, 4e-3):
-        r = simulate_road(
-            car, orifice, "A", 1e-3, key=jax.random.key(9), dt=dt, control="tangent", **run
-        )
+    wk = wk_state_space()
+    orifice = Orifice(3e-8)
+    r_t, r_s = float(tangent_resistance(car, orifice)), float(secant_resistance(car, orifice))
+    print(f"{'R Pa/(kg/s)':>22s} " + " ".join(f"{f'dt {1e3 * h:g} ms':>11s}" for h in STEPS))
+    for label, r in (("tangent", r_t), ("secant", r_s), ("", 4e6), ("", 1.6e7)):
+        ss = road_state_space(car.design(r), car)
         cells = [
-            f"{100 * (float(getattr(r, f)) / float(getattr(lin, f)) - 1):+.3f} "
-            f"({100 * float(getattr(r, f + '_se')) / float(getattr(lin, f)):.3f})"
-            for f in FIELDS[:4]
+            100 * float(jnp.max(jnp.abs(_step_bias(ss, h, _foh(wk.a, wk.b, h), wk)))) for h in STEPS
         ]
-        print(
-            f"   dt {1e3 * dt:.0f} ms: " + "  ".join(f"{f} {c}" for f, c in zip(FIELDS[:4], cells))
-        )
+        print(f"{(label + ' ' + f'{r:.3g}').strip():>22s} " + " ".join(f"{x:11.4f}" for x in cells))
     print("   Nonlinear (C = 3e-8, class B at 20 m/s, 64 paths of 12 s, control 4e6):")
-    c = COST_CASE
     for dt in (1e-3, 2e-3):
         r = simulate_road(
             car,
-            Orifice(c["C"]),
+            orifice,
             "B",
             20.0,
             key=jax.random.key(11),
@@ -364,7 +361,11 @@ def _step(car):
                 f"{f} {float(getattr(r, f)):.5g}±{float(getattr(r, f + '_se')):.2g}"
                 for f in FIELDS[:4]
             )
+            + f"  step_bias {100 * float(r.step_bias):.3f} %"
         )
+
+
+STEPS = (5e-4, 1e-3, 2e-3, 4e-3)
 
 
 def main():
