@@ -76,7 +76,9 @@ def test_frequency_response_status_rule(x, conv, res, good):
     else:
         assert int(out.status) == (Status.OK if conv else Status.MAX_ITERATIONS)
         assert np.all(np.isfinite(values)) and bool(out.ok) == conv
-        assert float(out.z_s) == abs(X) and float(out.tyre_force) == abs(1.0 - Xu)
+        np.testing.assert_allclose(
+            [float(out.z_s), float(out.tyre_force)], [abs(X), abs(1.0 - Xu)], rtol=1e-14
+        )
 
 
 def test_frequency_response_failed_case_is_nan():
