@@ -257,6 +257,10 @@ def _cost(car, ref):
         lambda: simulate_road(cars, Orifice(c["C"]), cls, spd, key=jax.random.key(0), **kw64),
         repeat=2,
     )
+    one = dict(key=jax.random.key(0), **kw64)
+    jax.block_until_ready(
+        simulate_road(car.with_load(loads[0]), Orifice(c["C"]), "B", 20.0, **one).acc_wk_rms
+    )  # compile the one-case program first
     t = time.perf_counter()
     for i in range(2):
         for j in range(2):
