@@ -30,6 +30,7 @@ from .profiles import harmonic as harmonic
 from .profiles import step as step
 from .random_road import RandomRoadResponse as RandomRoadResponse
 from .random_road import random_road_response as random_road_response
+from .random_road import simulate_road as simulate_road
 from .simulate import SimulatedStep as SimulatedStep
 from .simulate import Simulation as Simulation
 from .simulate import simulate as simulate
@@ -58,6 +59,7 @@ __all__ = [
     "secant_resistance",
     "simulate",
     "simulate_step",
+    "simulate_road",
     "step",
     "tangent_resistance",
 ]
