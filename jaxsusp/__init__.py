@@ -4,14 +4,16 @@ import os as _os
 
 # XLA's C++ logs a line each time a compiled program loads from the on-disk cache
 # ("pjrt_executable.cc:642] Assume version compatibility"); quiet them unless the user
-# chose a level. The variable works only if set before jaxlib loads; when jax was
-# imported first (it sets the variable to "1" itself), jax's public jax_logging_level
-# sets the C++ level (and jax's loggers) instead.
-_LEVEL = _os.environ.get("TF_CPP_MIN_LOG_LEVEL")
-_USER_LOG_LEVEL = "JAX_LOGGING_LEVEL" in _os.environ or (
-    _LEVEL is not None and not ("jax" in __import__("sys").modules and _LEVEL == "1")
+# chose a level. jax sets TF_CPP_MIN_LOG_LEVEL=1 itself when it is unset, and child
+# processes inherit that, so "1" counts as jax's default, not a choice (0 or
+# JAX_LOGGING_LEVEL shows the warnings). The variable works only if set before jaxlib
+# loads; when jax was imported first, jax's public jax_logging_level sets the C++ level
+# (and jax's loggers) instead.
+_USER_LOG_LEVEL = (
+    "JAX_LOGGING_LEVEL" in _os.environ or _os.environ.get("TF_CPP_MIN_LOG_LEVEL", "1") != "1"
 )
-_os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "3")
+if not _USER_LOG_LEVEL:
+    _os.environ["TF_CPP_MIN_LOG_LEVEL"] = "3"
 
 import jax as _jax  # noqa: E402
 

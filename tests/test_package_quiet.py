@@ -57,7 +57,8 @@ def test_a_script_run_twice_with_the_cache_is_quiet_the_second_time(tmp_path):
     out1, err1 = _run(tmp_path, env)
     assert "rms is compiling its programs" in err1, err1  # the notices work: cold run
     assert not CPP_LOG.search(err1), err1
-    out2, err2 = _run(tmp_path, env)
+    # jax sets TF_CPP_MIN_LOG_LEVEL=1 in a parent that imported it; children inherit it.
+    out2, err2 = _run(tmp_path, {**env, "TF_CPP_MIN_LOG_LEVEL": "1"})
     assert out2 == out1
     assert not CPP_LOG.search(err2), err2
     assert "rms is compiling" not in err2 and "sweep" not in err2, err2
