@@ -9,11 +9,13 @@ from .rms import squared_integrals as squared_integrals
 from .road import CRITERIA as CRITERIA
 from .road import N0 as N0
 from .road import ROAD_CLASSES as ROAD_CLASSES
+from .road import STATES as STATES
 from .road import RoadResponse as RoadResponse
 from .road import random_road_response as random_road_response
 from .road import road_criterion as road_criterion
 from .road import road_psd as road_psd
 from .road import road_response as road_response
+from .road import road_state_covariance as road_state_covariance
 from .road import road_velocity_psd as road_velocity_psd
 from .wk import WK_PARAMETERS as WK_PARAMETERS
 from .wk import wk_weighting as wk_weighting

@@ -49,7 +49,7 @@ from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
 from ..model.design import Design
 from ..model.polynomials import check_design, padded_design, sanitise
-from .lyapunov import lyapunov_block
+from .lyapunov import _sylvester, lyapunov_block
 from .wk import _WK
 
 N0 = 0.1
@@ -321,6 +321,82 @@ def road_response(design: Design, car: QuarterCar, road_class: str, speed) -> Ro
         raise TypeError(f"design must be a Design, got {type(design).__name__}")
     design, g_v, restore = padded_design(design, road_velocity_psd(road_class, speed))
     return restore(_road_response(design, car, g_v))
+
+
+STATES = ("e", "d", "q", "v_s", "v_u")
+"""The linear car's states in `road_state_covariance`: suspension extension e = z_s - z_u (m),
+the Zener damper's extension d (m), tyre deflection q = z_u - z (m), v_s and v_u (m/s)."""
+
+
+def _car_covariance(design, car, g_v):
+    """(5 x 5 covariance of the car's states, ok) of one scalar design on the PSD g_v."""
+    design, ok = sanitise(design)
+    ok = ok & (g_v > 0) & jnp.isfinite(g_v)
+    g_v = jnp.where(ok, g_v, 1.0)
+    a11, _, _, q11, _, _ = _system(design, car, g_v)
+    p = _sylvester(a11, a11, -q11)
+    return jnp.where(ok, 0.5 * (p + p.T), jnp.nan), ok
+
+
+@lazy_jit()
+def _state_covariance(design, car, g_v):
+    leaves = [jnp.asarray(x, dtype=float) for x in (*_fields(design), g_v)]
+    shape = jnp.broadcast_shapes(*(x.shape for x in leaves))
+    flat = [jnp.broadcast_to(x, shape).reshape(-1) for x in leaves]
+    p, _ = jax.vmap(_car_covariance, in_axes=(0, None, 0))(Design(*flat[:4]), car, flat[4])
+    return p.reshape(shape + (5, 5))
+
+
+def road_state_covariance(design: Design, car: QuarterCar, road_class: str, speed):
+    """Stationary covariance of the linear car's five states on an ISO 8608 road, SI units.
+
+    The car block ``P11`` of the Lyapunov equation of docs/model.md §9,
+    ``A P + P A^T + B W B^T = 0`` with ``W = G_v / 2``, for the states `STATES`
+    ``(e, d, q, v_s, v_u)``: suspension extension, the Zener damper's extension,
+    tyre deflection and the two velocities (the same SI model as `road_response`;
+    the Wk filter is not needed for it and not solved). Any linear output ``c x``
+    of the car has the variance ``c P c``: for example the pressure difference
+    across the orifice (docs/nonlinear.md, "Equivalent linearisation").
+
+    Parameters
+    ----------
+    design
+        a `Design`; scalar fields or broadcastable arrays of batch shape B.
+    car
+        the `QuarterCar` giving m_s, k_s and g.
+    road_class
+        ISO 8608 class, ``"A"`` to ``"H"``.
+    speed
+        V in m/s, > 0; broadcast with the design's fields.
+
+    Returns
+    -------
+    jax.Array
+        shape ``broadcast(B, speed) + (5, 5)``: m² for the displacements, m²/s² for
+        the velocities, m²/s across them. NaN for an invalid design or speed under jit.
+
+    Raises
+    ------
+    ValueError
+        as `road_response`.
+
+    Works under `jax.jit`, `jax.vmap` and `jax.grad`.
+
+    Examples
+    --------
+    >>> import jaxsusp, jaxsusp.road as road
+    >>> from jaxsusp.criteria import road_state_covariance
+    >>> car = jaxsusp.QuarterCar.paper_table1()
+    >>> p = road_state_covariance(car.design(8e6), car, "B", 20.0)
+    >>> r = road.road_response(car.design(8e6), car, "B", 20.0)
+    >>> bool(abs(float(p[0, 0]) ** 0.5 / float(r.travel_rms) - 1) < 1e-12)
+    True
+    """
+    design = check_design(design)
+    if not isinstance(design, Design):
+        raise TypeError(f"design must be a Design, got {type(design).__name__}")
+    design, g_v, restore = padded_design(design, road_velocity_psd(road_class, speed))
+    return restore(_state_covariance(design, car, g_v))
 
 
 def random_road_response(car: QuarterCar, R_F, road_class: str, speed) -> RoadResponse:

@@ -12,6 +12,8 @@ case) and ``ok``. One bad case never aborts a batch.
 from ..model.hardware import B_STAR as B_STAR
 from ._steady import FrequencyResponse as FrequencyResponse
 from .contacts import Contacts as Contacts
+from .equivalent import EquivalentRoadResponse as EquivalentRoadResponse
+from .equivalent import equivalent_road_response as equivalent_road_response
 from .linearised import LinearFrequencyResponse as LinearFrequencyResponse
 from .linearised import describing_resistance as describing_resistance
 from .linearised import linear_frequency_response as linear_frequency_response
@@ -37,6 +39,7 @@ from .simulate import step_response as step_response
 __all__ = [
     "B_STAR",
     "Contacts",
+    "EquivalentRoadResponse",
     "FrequencyResponse",
     "Harmonic",
     "LinearFrequencyResponse",
@@ -48,6 +51,7 @@ __all__ = [
     "Step",
     "StepResponse",
     "describing_resistance",
+    "equivalent_road_response",
     "frequency_response",
     "harmonic",
     "iso6358_flow",
