@@ -29,27 +29,26 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _xarray_base
-from .._jit import lazy_jit
+from .._jit import lazy_jit, pad_batch
 from .._status import Status, nan_where_failed, status_code
-from .._validate import check_interval, check_positive
+from .._validate import check_interval, check_positive, is_traced
 from ..criteria.road import road_response, road_state_covariance, road_velocity_psd
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
 from .contacts import Contacts
 from .orifice import Orifice, _flow, _orifice_valid, tangent_resistance
 
-# Gaussian expectations over dp = sigma u: Gauss-Legendre in t = sqrt(|u|) on each
-# half-line (u = +-t², du = 2 t dt) smooths the |u|^(3/2) cusp of the turbulent flow
-# at dp = 0; the Gaussian tail beyond |u| = 8.5 weighs < 1e-16.
-_N_DP = 32
+# Gaussian expectations over dp = sigma u (u >= 0 on each sign): Gauss-Legendre in
+# t = sqrt(u) (u = t², du = 2 t dt), which removes the square-root branch point of the
+# subsonic flow at dp = 0, on two panels split where the laminar branch ends (a kink),
+# for each node of the mean pressure given dp (Gauss-Hermite, probabilists'). The
+# Gaussian tail beyond |u| = 8.5 weighs < 1e-16.
+_N_DP = 16
 _T_MAX = math.sqrt(8.5)
-_t, _w = np.polynomial.legendre.leggauss(_N_DP)
-_T = 0.5 * _T_MAX * (_t + 1.0)
-_U = np.concatenate([_T**2, -(_T**2)])
-_W_U = np.tile(0.5 * _T_MAX * _w * 2.0 * _T * np.exp(-0.5 * _T**4) / math.sqrt(2 * math.pi), 2)
-# The mean pressure given dp: Gauss-Hermite (probabilists') over its conditional spread.
-_xi, _wxi = np.polynomial.hermite_e.hermegauss(5)
-_XI, _W_XI = _xi, _wxi / math.sqrt(2 * math.pi)
+_X, _W_X = np.polynomial.legendre.leggauss(_N_DP)
+_XI, _W_XI = np.polynomial.hermite_e.hermegauss(5)
+_W_XI = _W_XI / math.sqrt(2 * math.pi)
+_SIGNS = np.array([1.0, -1.0])
 
 
 class EquivalentRoadResponse(NamedTuple):
@@ -116,26 +115,38 @@ _to_xarray = _xarray_base._plain("EquivalentRoadResponse", _SPEC)
 
 
 def _pressure_rows(car):
-    """Rows (on the states e, d) of p_1 = P_1 - P_0 and p_2 = P_2 - P_0 in the linear car, Pa/m."""
+    """Rows (on the states e, d) of dp = P_1 - P_2 and of the mean pressure change
+    (p_1 + p_2) / 2 in the linear car, Pa/m (docs/nonlinear.md)."""
     k_d = car.k_v1 - car.k_v12  # = k_s - k_sv, the Zener branch
     C_1 = car.V_10 / (car.n * car.R * car.T_0)
-    row_1 = jnp.stack([-car.k_v1, k_d]) / car.A_0
-    row_2 = jnp.stack([jnp.zeros_like(k_d), -C_1 * k_d / car.C_2]) / car.A_0
-    return row_1, row_2
+    row_1 = jnp.stack([-car.k_v1, k_d]) / car.A_0  # p_1
+    row_2 = jnp.stack([jnp.zeros_like(k_d), -C_1 * k_d / car.C_2]) / car.A_0  # p_2
+    # p_1 - p_2 = -(k_v1 / A_0)(e - d) exactly: k_d (1 + C_1 / C_2) = k_v1.
+    row_dp = jnp.stack([-car.k_v1, car.k_v1]) / car.A_0
+    return row_dp, 0.5 * (row_1 + row_2)
 
 
-def _gaussian_resistance(car, orifice, cov):
-    """E[dp²] / E[G dp] for (p_1, p_2) Gaussian with covariance ``cov`` (2 x 2, Pa²)."""
-    var_dp = cov[0, 0] + cov[1, 1] - 2.0 * cov[0, 1]
+def _gaussian_resistance(car, orifice, var_dp, cov_m, var_m):
+    """E[dp²] / E[G dp] and sigma = sqrt(var_dp), for dp and the mean pressure change pm
+    jointly Gaussian (var_dp, cov(pm, dp), var_m in Pa²) about the rest pressure P_0."""
     var_dp = jnp.maximum(var_dp, (1e-9 * car.P_0) ** 2)
     sigma = jnp.sqrt(var_dp)
-    # Mean pressure pm = (p_1 + p_2) / 2 given dp: mean beta dp, spread s_c.
-    cov_m = 0.5 * (cov[0, 0] - cov[1, 1])
-    var_m = 0.25 * (cov[0, 0] + cov[1, 1] + 2.0 * cov[0, 1])
-    beta = cov_m / var_dp
+    beta = cov_m / var_dp  # pm given dp: mean beta dp, spread s_c
     s_c = jnp.sqrt(jnp.maximum(var_m - cov_m * beta, 0.0))
-    dp = sigma * jnp.asarray(_U)[:, None]
-    pm = beta * dp + s_c * jnp.asarray(_XI)[None, :]
+    sgn = jnp.asarray(_SIGNS)[:, None, None]
+    xi = jnp.asarray(_XI)[None, :, None]
+    # Where the laminar branch ends, |dp| = (1 - a) P_U with P_U = P_0 + pm + |dp| / 2.
+    one_a = 1.0 - orifice.a
+    dp_lam = one_a * (car.P_0 + s_c * xi) / (1.0 - one_a * (0.5 + beta * sgn))
+    t_l = jnp.sqrt(jnp.clip(dp_lam / sigma, 0.0, _T_MAX**2))
+    x, w_x = jnp.asarray(_X), jnp.asarray(_W_X)
+    t = jnp.concatenate([0.5 * t_l * (x + 1.0), t_l + 0.5 * (_T_MAX - t_l) * (x + 1.0)], axis=-1)
+    dt = jnp.concatenate([0.5 * t_l * w_x + 0.0 * x, 0.5 * (_T_MAX - t_l) * w_x + 0.0 * x], axis=-1)
+    u = t**2
+    w = dt * 2.0 * t * jnp.exp(-0.5 * u**2) / math.sqrt(2 * math.pi)
+    w = w * jnp.asarray(_W_XI)[None, :, None]
+    dp = sgn * sigma * u
+    pm = beta * dp + s_c * xi
     G = _flow(
         car.P_0 + pm + 0.5 * dp,
         car.P_0 + pm - 0.5 * dp,
@@ -146,7 +157,6 @@ def _gaussian_resistance(car, orifice, cov):
         car.rho_ANR,
         car.T_ANR,
     )
-    w = jnp.asarray(_W_U)[:, None] * jnp.asarray(_W_XI)[None, :]
     return jnp.sum(w * dp**2) / jnp.sum(w * G * dp), sigma
 
 
@@ -154,9 +164,10 @@ def _map(car, orifice, speed_a, log_R):
     """log R_eq(R) at R = exp(log_R), and the RMS dp there (the fixed-point map)."""
     R = jnp.exp(log_R)
     P = road_state_covariance(car.design(R), car, "A", speed_a)[:2, :2]
-    row_1, row_2 = _pressure_rows(car)
-    rows = jnp.stack([row_1, row_2])
-    R_new, sigma = _gaussian_resistance(car, orifice, rows @ P @ rows.T)
+    row_dp, row_m = _pressure_rows(car)
+    R_new, sigma = _gaussian_resistance(
+        car, orifice, row_dp @ P @ row_dp, row_m @ P @ row_dp, row_m @ P @ row_m
+    )
     return jnp.log(R_new), sigma
 
 
@@ -325,12 +336,16 @@ def equivalent_road_response(
     # same road on class A is met at speed V Gd(n0) / Gd_A(n0), a traced number, so one
     # compiled program serves every class.
     speed_a = g_v / road_velocity_psd("A", 1.0)
-    return _equivalent(
-        car,
-        orifice,
-        speed_a,
-        contacts,
+    args = (car, orifice, speed_a, contacts)
+    settings = (
         jnp.asarray(k_sigma, float),
         jnp.asarray(tol, float),
         jnp.asarray(max_iterations, jnp.int32),
     )
+    leaves, treedef = jax.tree_util.tree_flatten(args)
+    if is_traced(leaves) or all(np.size(x) == 1 for x in leaves):
+        return _equivalent(*args, *settings)
+    # A concrete batch: flat columns padded to a compiled width, so batches of other
+    # shapes reuse one program.
+    flat, restore = pad_batch(leaves)
+    return restore(_equivalent(*jax.tree_util.tree_unflatten(treedef, flat), *settings))
