@@ -75,6 +75,9 @@ class EquivalentRoadResponse(NamedTuple):
     """Equivalent linear resistance of the orifice, Pa/(kg/s)."""
     dp_rms: jax.Array
     """RMS pressure difference P_1 - P_2 across the orifice at R_eq, Pa."""
+    mean_travel: jax.Array
+    """Mean travel z_s - z_u from static equilibrium (rectification by the nonlinear spring
+    and orifice), m; included in travel_rms."""
     residual: jax.Array
     """|R_eq(R) - R| / R at the returned R = R_eq: the fixed-point test's value."""
     iterations: jax.Array
@@ -82,8 +85,9 @@ class EquivalentRoadResponse(NamedTuple):
     status: jax.Array
     """`jaxsusp.Status` code: OK (converged), MAX_ITERATIONS, STALLED or FAILED (all NaN)."""
     stops_within_reach: jax.Array
-    """``k_sigma`` times travel_rms reaches the nearer stop of ``contacts`` (the Gaussian
-    statistics put the stops within reach: the result does not hold there)."""
+    """The mean travel plus or minus ``k_sigma`` standard deviations reaches a stop of
+    ``contacts`` or an end of a tabulated spring's table (the Gaussian statistics put
+    the stops within reach: the result does not hold there)."""
     lift_off_within_reach: jax.Array
     """``k_sigma`` times tyre_load_ratio reaches 1 (the wheel would leave the road)."""
 
@@ -105,10 +109,11 @@ _SPEC = {
     "tyre_load_ratio": ("1", "RMS tyre force over the static wheel load (m_s + m_u) g"),
     "R_eq": ("Pa/(kg/s)", "equivalent linear resistance of the orifice"),
     "dp_rms": ("Pa", "RMS pressure difference across the orifice"),
+    "mean_travel": ("m", "mean travel from static equilibrium (included in travel_rms)"),
     "residual": ("1", "|R_eq(R) - R| / R at the returned R"),
     "iterations": ("1", "Newton steps of the fixed point"),
     "status": ("1", "jaxsusp.Status code (0 OK: converged)"),
-    "stops_within_reach": ("1", "k_sigma travel_rms reaches a stop"),
+    "stops_within_reach": ("1", "mean +- k_sigma std of the travel reaches a stop"),
     "lift_off_within_reach": ("1", "k_sigma tyre_load_ratio reaches 1"),
 }
 _to_xarray = _xarray_base._plain("EquivalentRoadResponse", _SPEC)
@@ -126,9 +131,10 @@ def _pressure_rows(car):
     return row_dp, 0.5 * (row_1 + row_2)
 
 
-def _gaussian_resistance(car, orifice, var_dp, cov_m, var_m):
-    """E[dp²] / E[G dp] and sigma = sqrt(var_dp), for dp and the mean pressure change pm
-    jointly Gaussian (var_dp, cov(pm, dp), var_m in Pa²) about the rest pressure P_0."""
+def _orifice_moments(car, orifice, var_dp, cov_m, var_m):
+    """(E[dp²] / E[G dp], sigma) of the ISO 6358 flow for dp = P_1 - P_2 and the mean
+    pressure change pm = (P_1 + P_2) / 2 - P_0 jointly Gaussian about the rest state:
+    var(dp) = var_dp = sigma², cov(pm, dp) = cov_m, var(pm) = var_m, in Pa²."""
     var_dp = jnp.maximum(var_dp, (1e-9 * car.P_0) ** 2)
     sigma = jnp.sqrt(var_dp)
     beta = cov_m / var_dp  # pm given dp: mean beta dp, spread s_c
@@ -160,15 +166,107 @@ def _gaussian_resistance(car, orifice, var_dp, cov_m, var_m):
     return jnp.sum(w * dp**2) / jnp.sum(w * G * dp), sigma
 
 
-def _map(car, orifice, speed_a, log_R):
-    """log R_eq(R) at R = exp(log_R), and the RMS dp there (the fixed-point map)."""
-    R = jnp.exp(log_R)
+def _covariances(car, speed_a, R):
+    """Covariance of (e, d) (m²) of the linear car with resistance R, and the moments
+    (var dp, cov(pm, dp), var pm) of its orifice pressures (Pa²)."""
     P = road_state_covariance(car.design(R), car, "A", speed_a)[:2, :2]
     row_dp, row_m = _pressure_rows(car)
-    R_new, sigma = _gaussian_resistance(
-        car, orifice, row_dp @ P @ row_dp, row_m @ P @ row_dp, row_m @ P @ row_m
-    )
+    return P, (row_dp @ P @ row_dp, row_m @ P @ row_dp, row_m @ P @ row_m)
+
+
+def _map(car, orifice, speed_a, log_R):
+    """log R_eq(R) at R = exp(log_R), and the RMS dp there (the fixed-point map)."""
+    _, moments = _covariances(car, speed_a, jnp.exp(log_R))
+    R_new, sigma = _orifice_moments(car, orifice, *moments)
     return jnp.log(R_new), sigma
+
+
+def _newton_solve(tol, max_iterations):
+    """``solve(f, x0)`` for `jax.lax.custom_root`: Newton steps on f (R^k -> R^k) until
+    max |f| < tol at the returned point; aux (f there, steps, stalled)."""
+
+    def solve(f, x0):
+        def cond(s):
+            x, r, i, stalled = s
+            return ~(jnp.max(jnp.abs(r)) < tol) & (i < max_iterations) & ~stalled
+
+        def body(s):
+            x, r, i, _ = s
+            x_new = x - jnp.linalg.solve(jax.jacfwd(f)(x), r)
+            ok = jnp.all(jnp.isfinite(x_new))
+            x_new = jnp.where(ok, x_new, x)
+            return x_new, f(x_new), i + 1, ~ok | jnp.all(x_new == x)
+
+        x, r, i, stalled = jax.lax.while_loop(
+            cond, body, (x0, f(x0), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
+        )
+        return x, (r, i, stalled)
+
+    return solve
+
+
+def _tangent_solve(g, y):
+    return jnp.linalg.solve(jax.jacfwd(g)(y), y)
+
+
+# The mean shift: expectations over the Gaussian (e, d) in the coordinates z_1 along
+# e - d (so along the orifice's dp) and z_2 across it (Gauss-Hermite, smooth). Along z_1
+# the flow has a square-root cusp where the nonlinear dp vanishes (at z_1*, found by
+# Newton steps): Gauss-Legendre in t on z_1 = z_1* +- t² on each side.
+_N_MEAN = 24
+_X_M, _W_M = np.polynomial.legendre.leggauss(_N_MEAN)
+_Z2, _W_Z2 = np.polynomial.hermite_e.hermegauss(7)
+_W_Z2 = _W_Z2 / math.sqrt(2 * math.pi)
+
+
+def _mean_equations(car, orifice, P, R_eq):
+    """f(mu) for the means mu = (mean travel, m; mean air-mass change of the spring, kg):
+    E[F_as] = m_s g and E[G] = 0 over the Gaussian fluctuations of (e, d), with the
+    nonlinear spring (its area and volume laws, polytropic air) and orifice; scaled."""
+    C_1 = car.V_10 / (car.n * car.R * car.T_0)
+    c_m = C_1 * (car.k_v1 - car.k_v12) / car.A_0  # spring air mass per unit d, kg/m
+    q = jnp.array([1.0, -1.0])
+    s = jnp.sqrt(q @ P @ q)
+    m_1 = P @ q / s  # (e, d) = m_1 z_1 + m_2 z_2 with z_1 = (e - d) / s
+    res = P - jnp.outer(m_1, m_1)  # rank one, orthogonal to q
+    a, b, c = jnp.maximum(res[0, 0], 0.0), res[0, 1], jnp.maximum(res[1, 1], 0.0)
+    big = a >= c
+    m_2 = jnp.where(big, jnp.stack([a, b]), jnp.stack([b, c])) / jnp.sqrt(
+        jnp.maximum(jnp.where(big, a, c), 1e-300)
+    )
+    rho0 = car.P_0 / (car.R * car.T_0)
+    m10, m20 = rho0 * car.V_10, rho0 * car.V_20
+    lo, hi = car.spring.height_range()
+    scale_F = car.k_sv * jnp.sqrt(P[0, 0])
+    scale_G = car.k_v1 * s / car.A_0 / R_eq
+    z2 = jnp.asarray(_Z2)[:, None]
+
+    def state(mu, z1):
+        e = mu[0] + m_1[0] * z1 + m_2[0] * z2
+        d = m_1[1] * z1 + m_2[1] * z2
+        h = jnp.clip(car.h_0 + e, lo, hi)
+        dm = mu[1] + c_m * d
+        P_1 = car.P_0 * ((m10 + dm) / (rho0 * car.volume(h))) ** car.n
+        P_2 = car.P_0 * ((m20 - dm) / (rho0 * car.V_20)) ** car.n
+        return P_1, P_2, car.area(h)
+
+    def f(mu):
+        z1 = jnp.zeros_like(z2)
+        for _ in range(4):  # the cusp, dp(z_1*) = 0; dp falls with z_1 at about k_v1 s / A_0
+            P_1, P_2, _ = state(mu, z1)
+            z1 = z1 + (P_1 - P_2) / (car.k_v1 * s / car.A_0)
+        t_max = jnp.sqrt(8.5 + jnp.abs(z1))
+        t = 0.5 * t_max * (jnp.asarray(_X_M) + 1.0)
+        sides = jnp.asarray(_SIGNS)[:, None, None]
+        zz = z1[None] + sides * t**2  # (2, 7, N)
+        w = 0.5 * t_max * jnp.asarray(_W_M) * 2.0 * t
+        w = w * jnp.exp(-0.5 * zz**2) / math.sqrt(2 * math.pi) * jnp.asarray(_W_Z2)[:, None]
+        P_1, P_2, A = state(mu, zz)
+        F = (P_1 - car.P_A) * A - car.m_s * car.g
+        G = _flow(P_1, P_2, orifice, car.T_0, car.P_0, car.n, car.rho_ANR, car.T_ANR)
+        return jnp.stack([jnp.sum(w * F) / scale_F, jnp.sum(w * G) / scale_G])
+
+    return f
 
 
 def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
@@ -215,22 +313,40 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
         residual_fn, u0, solve, lambda g, y: y / g(1.0), has_aux=True
     )
     R_eq = jnp.exp(u)
-    sigma = _map(car, orifice, speed_a, u)[1]
+    P, moments = _covariances(car, speed_a, R_eq)
+    sigma = jnp.sqrt(moments[0])
+    # The mean shift (rectification) of the nonlinear spring and orifice, at the
+    # fluctuations of the fixed point: E[F_as] = m_s g and E[G] = 0.
+    mu, (r_mu, _, stalled_mu) = jax.lax.custom_root(
+        _mean_equations(car, orifice, P, R_eq),
+        jnp.zeros(2),
+        _newton_solve(tol, max_iterations),
+        _tangent_solve,
+        has_aux=True,
+    )
     resp = road_response(car.design(R_eq), car, "A", speed_a)
-    residual = jnp.abs(jnp.expm1(r))
+    resp = resp._replace(travel_rms=jnp.sqrt(resp.travel_rms**2 + mu[0] ** 2))
+    residual = jnp.maximum(jnp.abs(jnp.expm1(r)), jnp.max(jnp.abs(r_mu)))
     finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(x) for x in resp]))
     status = status_code(
-        residual < tol, failed=~(good & finite), stalled=stalled, max_iterations=None
+        residual < tol, failed=~(good & finite), stalled=stalled | stalled_mu, max_iterations=None
     )
-    clearance = jnp.minimum(contacts.bump_travel, contacts.rebound_travel)
+    # The stops of ``contacts``, and the ends of a tabulated spring's table (the model
+    # has no spring beyond them), against the Gaussian travel: mean +- k_sigma std.
+    lo, hi = car.spring.height_range()
+    bump = jnp.minimum(contacts.bump_travel, car.h_0 - lo)
+    rebound = jnp.minimum(contacts.rebound_travel, hi - car.h_0)
+    std = jnp.sqrt(jnp.maximum(resp.travel_rms**2 - mu[0] ** 2, 0.0))
+    reach = (k_sigma * std - mu[0] >= bump) | (mu[0] + k_sigma * std >= rebound)
     out = EquivalentRoadResponse(
         *resp,
         R_eq=R_eq,
         dp_rms=sigma,
+        mean_travel=mu[0],
         residual=residual,
         iterations=iterations,
         status=status,
-        stops_within_reach=k_sigma * resp.travel_rms >= clearance,
+        stops_within_reach=reach,
         lift_off_within_reach=k_sigma * resp.tyre_load_ratio >= 1.0,
     )
     return nan_where_failed(status, out)
