@@ -89,7 +89,8 @@ def monte_carlo(
     a_k = sqrt(2 G_z(f_k) / period), G_z(f) = Gd(f / V) / V; built by an inverse FFT on
     the half-step grid. RK4 from rest on the road's start height, averages over one
     road period after ``burn_in`` (the response is then periodic, so Wk applies exactly
-    in the frequency domain). Returns (means, standard errors) per field.
+    in the frequency domain). Returns the RMS values and their standard errors per
+    field (travel about the static equilibrium), and the mean travel with its error.
     """
     rng = np.random.default_rng(seed)
     h = dt / 2
@@ -129,6 +130,7 @@ def monte_carlo(
     n_burn, n_avg = int(round(burn_in / dt)), int(round(period / dt))
     acc = np.empty((n_avg, n_paths))
     sq = np.zeros((2, n_paths))
+    x_sum = np.zeros(n_paths)
     for i in range(n_burn + n_avg):
         j = (2 * i) % n
         za, zb, zc = z_road[:, j], z_road[:, (j + 1) % n], z_road[:, (j + 2) % n]
@@ -136,6 +138,7 @@ def monte_carlo(
         if i >= n_burn:
             acc[i - n_burn] = a1
             sq += np.stack([(y[0] - y[2]) ** 2, (za - y[2]) ** 2])
+            x_sum += y[0] - y[2]
         k2, _ = field(y + 0.5 * dt * k1, zb)
         k3, _ = field(y + 0.5 * dt * k2, zb)
         k4, _ = field(y + dt * k3, zc)
@@ -152,7 +155,9 @@ def monte_carlo(
     se = ms.std(1, ddof=1) / math.sqrt(n_paths) / (2 * np.sqrt(mean))
     rms = np.sqrt(mean)
     load = (m_s + m_u) * p["g"]
-    return np.r_[rms, rms[3] / load], np.r_[se, se[3] / load]
+    x_mean = x_sum / n_avg
+    mean_travel = (x_mean.mean(), x_mean.std(ddof=1) / math.sqrt(n_paths))
+    return np.r_[rms, rms[3] / load], np.r_[se, se[3] / load], mean_travel
 
 
 def _check_against_mc(case, n_paths, seed):
@@ -160,11 +165,14 @@ def _check_against_mc(case, n_paths, seed):
     car, p = _car(**p_kw)
     r = equivalent_road_response(car, Orifice(C), cls, speed)
     assert bool(r.converged) and int(r.status) == Status.OK
-    mc, se = monte_carlo(p, C, cls, speed, n_paths=n_paths, seed=seed)
+    mc, se, (mean, se_mean) = monte_carlo(p, C, cls, speed, n_paths=n_paths, seed=seed)
     for i, f in enumerate(FIELDS):
         got = float(getattr(r, f))
         assert 0 < se[i] < 0.03 * mc[i], (f, mc[i], se[i])
         assert abs(got - mc[i]) <= 0.05 * mc[i] + 2 * se[i], (f, got, mc[i], se[i])
+    # The mean travel (rectification), a second-order effect: within 15 % + 2 SE.
+    got = float(r.mean_travel)
+    assert mean > 0 and abs(got - mean) <= 0.15 * mean + 2 * se_mean, (got, mean, se_mean)
 
 
 def test_within_five_percent_of_an_independent_monte_carlo():
@@ -278,8 +286,11 @@ def test_fixed_point_matches_scipy(kw, C, cls, speed):
     assert bool(r.converged)
     assert_close(r.R_eq, R, rtol=2e-5, what="R_eq")
     assert_close(r.dp_rms, s, rtol=2e-5, what="dp_rms")
+    # The linear car's travel is the fluctuation; travel_rms adds the mean shift.
+    std = math.sqrt(float(r.travel_rms) ** 2 - float(r.mean_travel) ** 2)
     for f, v in ref.items():
-        assert_close(getattr(r, f), v, rtol=2e-5, what=f)
+        got = std if f == "travel_rms" else getattr(r, f)
+        assert_close(got, v, rtol=2e-5, what=f)
     assert float(r.residual) < 1e-8
 
 
@@ -310,7 +321,7 @@ def test_converged_never_holds_with_a_residual_above_tol():
         res = np.asarray(r.residual)
         assert conv.shape == (5, 3)
         assert np.all(res[conv] < tol), (tol, cap)
-        assert np.all(res[~conv] >= tol), (tol, cap)
+        assert np.all(np.isfinite(res)) and np.all(res[~conv] >= tol), (tol, cap)
         assert np.all(np.asarray(r.status)[~conv] == Status.MAX_ITERATIONS)
         seen[tol, cap] = conv
     assert np.all(seen[1e-8, 30])
@@ -323,17 +334,31 @@ def test_converged_never_holds_with_a_residual_above_tol():
 
 def test_stops_and_lift_off_within_reach():
     rough = equivalent_road_response(CAR, Orifice(1e-8), "C", 15.0)
-    assert 0.01 < float(rough.travel_rms) < 0.05  # about 2.8 cm: its stops are near
-    near = Contacts(bump_travel=0.07, rebound_travel=0.09)
+    assert 0.01 < float(rough.travel_rms) < 0.05  # about 2.5 cm: its stops are near
+    near = Contacts(bump_travel=0.07, rebound_travel=0.075)
     r = equivalent_road_response(CAR, Orifice(1e-8), "C", 15.0, contacts=near)
-    assert bool(r.stops_within_reach) == (3 * float(r.travel_rms) >= 0.07)
+    std = math.sqrt(float(r.travel_rms) ** 2 - float(r.mean_travel) ** 2)
+    assert float(r.mean_travel) > 0  # the car rides high: the rebound stop is the nearer
+    reach = 3 * std - float(r.mean_travel) >= 0.07 or float(r.mean_travel) + 3 * std >= 0.075
+    assert bool(r.stops_within_reach) == reach
     assert bool(r.stops_within_reach)
     far = equivalent_road_response(CAR, Orifice(1e-8), "A", 5.0, contacts=near)
     assert not bool(far.stops_within_reach)
     assert not bool(rough.stops_within_reach)  # no stops given
     assert bool(rough.lift_off_within_reach) == (3 * float(rough.tyre_load_ratio) >= 1)
     one_sigma = equivalent_road_response(CAR, Orifice(1e-8), "C", 15.0, contacts=near, k_sigma=1)
-    assert bool(one_sigma.stops_within_reach) == (float(r.travel_rms) >= 0.07)
+    assert not bool(one_sigma.stops_within_reach)  # 1 std of about 2.4 cm reaches neither
+
+
+def test_table_ends_of_a_tabulated_spring_count_as_stops():
+    h = np.linspace(0.12, 0.21, 10)
+    spring = jaxsusp.AirSpring.from_table(
+        h, 0.0167 - 0.11 * (h - 0.165), 0.0029 + 0.0169 * (h - 0.165)
+    )
+    car = jaxsusp.QuarterCar(spring=spring)
+    calm = equivalent_road_response(car, Orifice(3e-8), "A", 5.0)
+    rough = equivalent_road_response(car, Orifice(1e-8), "C", 15.0)  # 3 std > 45 mm
+    assert not bool(calm.stops_within_reach) and bool(rough.stops_within_reach)
 
 
 # ------------------------------------------------------------- errors
@@ -395,25 +420,34 @@ def test_vmap_jit_and_broadcast_agree_with_single_cases():
         assert np.isnan(float(getattr(batched, f)[2])), f
 
 
+def _gradient_case(theta):
+    log_C, V_20, m_s, V = theta
+    car = CAR.with_reservoir(V_20).with_load(m_s)
+    r = equivalent_road_response(car, Orifice(jnp.exp(log_C)), "B", V)
+    return jnp.stack([r.acc_wk_rms, r.travel_rms, jnp.log(r.R_eq), r.mean_travel])
+
+
+THETA = jnp.array([math.log(2e-8), 0.015, 320.0, 18.0])
+
+
 def test_gradient_matches_central_difference():
-    """d/d(log C, V_20, m_s, V) of a_w and the travel, implicit, against central differences."""
-
-    def fields(theta):
-        log_C, V_20, m_s, V = theta
-        car = CAR.with_reservoir(V_20).with_load(m_s)
-        r = equivalent_road_response(car, Orifice(jnp.exp(log_C)), "B", V)
-        return jnp.stack([r.acc_wk_rms, r.travel_rms, jnp.log(r.R_eq)])
-
-    theta = jnp.array([math.log(2e-8), 0.015, 320.0, 18.0])
-    jac = jax.jacfwd(fields)(theta)
-    jac_rev = jax.jacrev(fields)(theta)
-    assert_close(jac_rev, jac, rtol=1e-8, atol=1e-14, what="reverse vs forward")
+    """d/d(log C, V_20, m_s, V) of a_w, travel, R_eq and the mean travel, by the implicit
+    function theorem on both fixed points, against central differences."""
+    jac = jax.jacfwd(_gradient_case)(THETA)
     steps = np.array([1e-4, 1e-6, 1e-2, 1e-3])
     for j, h in enumerate(steps):  # eager calls: the compiled single-case program
         e = np.zeros(4)
         e[j] = h
-        fd = (np.asarray(fields(theta + e)) - np.asarray(fields(theta - e))) / (2 * h)
+        fd = (np.asarray(_gradient_case(THETA + e)) - np.asarray(_gradient_case(THETA - e))) / (
+            2 * h
+        )
         assert_close(jac[:, j], fd, rtol=1e-5, atol=1e-8, what=f"d/dtheta[{j}]")
+
+
+@pytest.mark.slow
+def test_reverse_mode_matches_forward_mode():
+    jac = jax.jacfwd(_gradient_case)(THETA)
+    assert_close(jax.jacrev(_gradient_case)(THETA), jac, rtol=1e-8, atol=1e-14, what="reverse")
 
 
 def test_to_xarray_has_units():

@@ -246,9 +246,16 @@ def _mean_equations(car, orifice, P, R_eq):
         d = m_1[1] * z1 + m_2[1] * z2
         h = jnp.clip(car.h_0 + e, lo, hi)
         dm = mu[1] + c_m * d
-        P_1 = car.P_0 * ((m10 + dm) / (rho0 * car.volume(h))) ** car.n
+        V_1, A = car.volume(h), car.area(h)
+        # Far in the tails (beyond ~5 std, weight < 1e-6) a large travel can leave the
+        # physical range (no volume, area or air left): such nodes count as rest states.
+        valid = (V_1 > 0) & (A > 0) & (m10 + dm > 0) & (m20 - dm > 0)
+        dm = jnp.where(valid, dm, 0.0)
+        V_1 = jnp.where(valid, V_1, car.V_10)
+        P_1 = car.P_0 * ((m10 + dm) / (rho0 * V_1)) ** car.n
         P_2 = car.P_0 * ((m20 - dm) / (rho0 * car.V_20)) ** car.n
-        return P_1, P_2, car.area(h)
+        A = jnp.where(valid, A, car.A_0)
+        return P_1, P_2, A
 
     def f(mu):
         z1 = jnp.zeros_like(z2)
