@@ -1,0 +1,181 @@
+"""The equivalent-linear road response: its speed, and its error against the nonlinear SDE.
+
+(a) Times `jaxsusp.nonlinear.equivalent_road_response` on 1,000 designs (a 40 x 25
+grid of conductance C from 3e-9 to 1e-7 m³/(s Pa) and reservoir V_20 from 4 to
+30 L, the Table 1 car, class B at 20 m/s) in one call, after compilation
+(minimum of ``--repeat`` runs), against two baselines in the same run: the exact
+linear `road_response` with the tangent resistance on the same designs, and one
+case of the nonlinear SDE (`random_road_response`) per path-second.
+
+(b) Prints the error table of the equivalent-linear fields against the SDE, with the
+SDE's standard error, over the cases of docs/nonlinear.md ("Equivalent
+linearisation"): classes A-D, 5-40 m/s, C 3e-9 to 1e-7, V_20 4-30 L, the Table 1
+car and a datasheet spring at 350 and 650 kg. Each SDE case is 12 paths of 43 s
+(3 s burn-in, key 1000 + case index); the whole table takes about an hour on two
+shared cores. ``--cases 0,3`` runs a few; ``--no-table`` skips it.
+
+    python benchmarks/equivalent_road.py [--repeat 5] [--cases all|i,j,...] [--no-table]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import jaxsusp
+from jaxsusp.criteria import road_response
+from jaxsusp.model.spring import AirSpring
+from jaxsusp.nonlinear import (
+    Orifice,
+    equivalent_road_response,
+    random_road_response,
+    tangent_resistance,
+)
+
+FIELDS = ("acc_rms", "acc_wk_rms", "travel_rms", "tyre_force_rms", "tyre_load_ratio")
+SHORT = dict(acc_rms="a", acc_wk_rms="a_w", travel_rms="travel", tyre_force_rms="F_t")
+SHORT["tyre_load_ratio"] = "F_t/W"
+
+
+def datasheet_spring():
+    """Notebook 07's rolling-lobe spring: forces at 3, 5, 7 bar gauge over 13 heights."""
+    height = np.linspace(0.10, 0.22, 13)
+    gauge = np.array([3e5, 5e5, 7e5])
+    d = height - 0.16
+    forces = np.round(gauge[:, None] * (0.0170 - 0.090 * d + 0.6 * d**2 - 4.0 * d**3), -1)
+    return AirSpring.from_datasheet(height, gauge, forces, 0.0030 + 0.0172 * d + 0.02 * d**2)
+
+
+def car_of(kind, V_20, m_s):
+    """The Table 1 car ("T1"), or the datasheet spring's car ("DS", levelled at m_s)."""
+    if kind == "T1":
+        return jaxsusp.QuarterCar(V_20=V_20)
+    spring = datasheet_spring()
+    return jaxsusp.QuarterCar(spring=spring, h_0=0.16, m_s=m_s, m_u=45.0, k_t=2.5e5, V_20=V_20)
+
+
+# (car, m_s kg, V_20 L, class, speed m/s, C m³/(s Pa))
+CASES = [
+    ("T1", 285, 12, "A", 10, 3e-8),
+    ("T1", 285, 12, "A", 40, 3e-9),
+    ("T1", 285, 12, "B", 5, 1e-8),
+    ("T1", 285, 12, "B", 20, 3e-8),
+    ("T1", 285, 12, "B", 20, 3e-9),
+    ("T1", 285, 12, "B", 20, 1e-7),
+    ("T1", 285, 12, "B", 40, 1e-8),
+    ("T1", 285, 12, "C", 5, 3e-8),
+    ("T1", 285, 12, "C", 10, 1e-7),
+    ("T1", 285, 12, "C", 20, 3e-8),
+    ("T1", 285, 12, "D", 5, 3e-8),
+    ("T1", 285, 12, "D", 10, 1e-7),
+    ("T1", 285, 4, "B", 20, 3e-8),
+    ("T1", 285, 30, "B", 20, 3e-8),
+    ("T1", 285, 30, "C", 10, 1e-8),
+    ("T1", 285, 4, "A", 20, 3e-9),
+    ("T1", 285, 30, "B", 30, 1e-7),
+    ("DS", 350, 30, "B", 20, 8.96e-8),
+    ("DS", 650, 30, "B", 20, 8.96e-8),
+    ("DS", 350, 8, "C", 10, 3e-8),
+    ("DS", 650, 8, "A", 40, 1e-8),
+    ("DS", 350, 20, "D", 5, 1e-7),
+    ("DS", 350, 4, "B", 40, 3e-9),
+    ("DS", 650, 12, "C", 20, 3e-8),
+]
+SDE_RUN = dict(duration=43.0, n_paths=12, burn_in=3.0)
+
+
+def _best(fn, repeat):
+    jax.block_until_ready(fn())  # compile
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        jax.block_until_ready(fn())
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def timing(repeat):
+    car0 = jaxsusp.QuarterCar.paper_table1()
+    C = np.geomspace(3e-9, 1e-7, 40)[:, None]
+    V_20 = np.linspace(0.004, 0.030, 25)[None, :]
+    car = car0.with_reservoir(np.broadcast_to(V_20, (40, 25)))
+    orifice = Orifice(np.broadcast_to(C, (40, 25)))
+    n = 1000
+
+    def equivalent():
+        return equivalent_road_response(car, orifice, "B", 20.0)
+
+    R_t = np.asarray(tangent_resistance(car0, orifice))
+    designs = car.design(R_t)
+
+    def tangent():
+        return road_response(designs, car0, "B", 20.0)
+
+    t_eq = _best(equivalent, repeat)
+    t_lin = _best(tangent, repeat)
+    r = equivalent()
+    ok = np.asarray(r.converged)
+    # One SDE case (the Table 1 car, C = 3e-8), 8 paths of 10 s: its cost per path-second.
+    run = dict(duration=10.0, n_paths=8, burn_in=2.0)
+
+    def sde():
+        return random_road_response(car0, Orifice(3e-8), "B", 20.0, key=jax.random.key(0), **run)
+
+    t_sde = _best(sde, 1)
+    print(f"uptime: {os.getloadavg()}")
+    print(
+        f"(a) {n} designs (C x V_20 grid, Table 1 car, class B at 20 m/s), warm, best of {repeat}:"
+    )
+    print(f"  equivalent_road_response : {t_eq * 1e3:8.1f} ms  = {t_eq / n * 1e3:.3f} ms/design")
+    print(f"  road_response (tangent)  : {t_lin * 1e3:8.1f} ms  = {t_lin / n * 1e3:.4f} ms/design")
+    print(f"  ratio equivalent / tangent linear: {t_eq / t_lin:.1f}")
+    print(f"  converged: {int(ok.sum())}/{n}, largest residual {float(np.max(r.residual)):.1e}, "
+          f"Newton steps {int(np.min(r.iterations))}-{int(np.max(r.iterations))}")  # fmt: skip
+    path_s = run["n_paths"] * run["duration"]
+    print(f"  one SDE case, {run['n_paths']} paths x {run['duration']:g} s: {t_sde:.2f} s "
+          f"({t_sde / path_s * 1e3:.1f} ms per path-second; {t_sde / (t_eq / n):.0f} x one "
+          f"equivalent design)")  # fmt: skip
+
+
+def table(indices):
+    print("\n(b) equivalent-linear / SDE - 1, with the SDE's relative standard error in ()")
+    head = " | ".join(SHORT[f] for f in FIELDS)
+    print(
+        f"| car | m_s | V_20 L | class | V m/s | C | SDE paths ok | {head} | mean travel mm "
+        "| stops in reach |"
+    )
+    for i in indices:
+        kind, m_s, V, rc, speed, C = CASES[i]
+        car = car_of(kind, V * 1e-3, m_s)
+        eq = equivalent_road_response(car, Orifice(C), rc, float(speed))
+        sde = random_road_response(car, Orifice(C), rc, float(speed), key=jax.random.key(1000 + i),
+                                   **SDE_RUN)  # fmt: skip
+        cells = []
+        for f in FIELDS:
+            v, se = float(getattr(sde, f)), float(getattr(sde, f + "_se"))
+            cells.append(f"{float(getattr(eq, f)) / v - 1:+.3f} ({se / v:.3f})" if v == v else "–")
+        print(f"| {kind} | {m_s} | {V} | {rc} | {speed} | {C:.3g} | {int(jnp.sum(sde.ok))}/"
+              f"{SDE_RUN['n_paths']} | " + " | ".join(cells)
+              + f" | {float(eq.mean_travel) * 1e3:.2f} | {bool(eq.stops_within_reach)} |",
+              flush=True)  # fmt: skip
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--cases", default="all", help="'all' or comma-separated indices")
+    ap.add_argument("--no-table", action="store_true")
+    args = ap.parse_args()
+    timing(args.repeat)
+    if not args.no_table:
+        idx = range(len(CASES)) if args.cases == "all" else [int(x) for x in args.cases.split(",")]
+        table(idx)
+
+
+if __name__ == "__main__":
+    main()
