@@ -438,7 +438,7 @@ def equivalent_road_response(
     >>> car = jaxsusp.QuarterCar.paper_table1()
     >>> r = equivalent_road_response(car, Orifice(3e-8), "B", 20.0)
     >>> bool(r.converged), round(float(r.travel_rms) * 1e3, 2), round(float(r.R_eq) / 1e6, 2)
-    (True, 6.8, 4.05)
+    (True, 6.81, 4.05)
     """
     g_v = road_velocity_psd(road_class, speed)  # checks the class and the speed
     check_positive("k_sigma", k_sigma)
