@@ -15,8 +15,9 @@ that minimises the mean-square error under those Gaussian statistics,
 
 and R is iterated to the self-consistent ``R = R_eq(R)`` (Newton steps in log R)
 through the exact Lyapunov solve of the linear car (`road_state_covariance`). The
-fixed point is differentiated by the implicit function theorem
-(`jax.lax.custom_root`), not through the iterations.
+mean travel (the nonlinear spring and orifice rectify) then solves ``E[F_as] = m_s g``
+and ``E[G] = 0`` over the Gaussian fluctuations. Both fixed points are differentiated
+by the implicit function theorem (`jax.lax.custom_root`), not through the iterations.
 """
 
 from __future__ import annotations
@@ -79,7 +80,9 @@ class EquivalentRoadResponse(NamedTuple):
     """Mean travel z_s - z_u from static equilibrium (rectification by the nonlinear spring
     and orifice), m; included in travel_rms."""
     residual: jax.Array
-    """|R_eq(R) - R| / R at the returned R = R_eq: the fixed-point test's value."""
+    """The fixed-point test's value at the returned point: the larger of |R_eq(R) - R| / R
+    and the mean equations' residual (mean force over k_sv std(travel), mean flow over
+    dp_rms / R_eq)."""
     iterations: jax.Array
     """Newton steps taken."""
     status: jax.Array
@@ -110,7 +113,7 @@ _SPEC = {
     "R_eq": ("Pa/(kg/s)", "equivalent linear resistance of the orifice"),
     "dp_rms": ("Pa", "RMS pressure difference across the orifice"),
     "mean_travel": ("m", "mean travel from static equilibrium (included in travel_rms)"),
-    "residual": ("1", "|R_eq(R) - R| / R at the returned R"),
+    "residual": ("1", "max of |R_eq(R) - R| / R and the scaled mean-equation residual"),
     "iterations": ("1", "Newton steps of the fixed point"),
     "status": ("1", "jaxsusp.Status code (0 OK: converged)"),
     "stops_within_reach": ("1", "mean +- k_sigma std of the travel reaches a stop"),
@@ -335,9 +338,8 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
     resp = resp._replace(travel_rms=jnp.sqrt(resp.travel_rms**2 + mu[0] ** 2))
     residual = jnp.maximum(jnp.abs(jnp.expm1(r)), jnp.max(jnp.abs(r_mu)))
     finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(x) for x in resp]))
-    status = status_code(
-        residual < tol, failed=~(good & finite), stalled=stalled | stalled_mu, max_iterations=None
-    )
+    ok = residual < tol
+    status = status_code(ok, failed=~(good & finite), stalled=(stalled | stalled_mu) & ~ok)
     # The stops of ``contacts``, and the ends of a tabulated spring's table (the model
     # has no spring beyond them), against the Gaussian travel: mean +- k_sigma std.
     lo, hi = car.spring.height_range()
@@ -389,13 +391,17 @@ def equivalent_road_response(
     ``R_eq(R) = E[dp²] / E[G dp]`` (Gaussian quadrature over dp and the mean
     pressure), and R is iterated to ``R = R_eq(R)`` by Newton steps in log R from the
     tangent resistance, through the exact Lyapunov solve (`road_state_covariance`).
-    The responses are then `road_response` of ``car.design(R_eq)``.
+    The responses are then `road_response` of ``car.design(R_eq)``, with the mean
+    travel of the nonlinear spring and orifice (``E[F_as] = m_s g``, ``E[G] = 0`` over
+    the Gaussian fluctuations, Newton steps) added to ``travel_rms`` as
+    ``sqrt(std² + mean²)``, about the static equilibrium as the SDE reports it.
 
-    The fixed-point test is ``|R_eq(R) - R| / R < tol`` evaluated at the returned R;
-    only then is ``converged`` True (``status`` OK). At the iteration cap the last
-    iterate is returned with ``status`` MAX_ITERATIONS. Gradients (`jax.grad`,
+    The fixed-point test is ``|R_eq(R) - R| / R < tol``, and the mean equations'
+    scaled residual ``< tol``, evaluated at the returned point (``residual`` is the
+    larger); only then is ``converged`` True (``status`` OK). At the iteration cap the
+    last iterate is returned with ``status`` MAX_ITERATIONS. Gradients (`jax.grad`,
     `jax.jvp`) with respect to the car, the orifice and the speed come from the
-    implicit function theorem on the fixed point (`jax.lax.custom_root`).
+    implicit function theorem on both fixed points (`jax.lax.custom_root`).
 
     Parameters
     ----------
@@ -409,7 +415,7 @@ def equivalent_road_response(
         V, m/s, > 0; broadcasts with the car and orifice.
     contacts : Contacts, optional
         The bump and rebound stops to check the travel against (as `simulate`);
-        default none (``stops_within_reach`` is then False).
+        default none. The ends of a tabulated spring's table count as stops too.
     k_sigma : float
         How many standard deviations count as "within reach", > 0 (default 3).
     tol : float
