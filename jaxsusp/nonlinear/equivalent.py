@@ -203,7 +203,7 @@ def _newton_solve(tol, max_iterations):
         x, r, i, stalled = jax.lax.while_loop(
             cond, body, (x0, f(x0), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
         )
-        return x, (r, i, stalled)
+        return x, (r, i.astype(r.dtype), stalled.astype(r.dtype))
 
     return solve
 
@@ -317,11 +317,13 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
         u, r, _, i, stalled = jax.lax.while_loop(
             cond, body, (u, r0, dr0, jnp.zeros((), jnp.int32), jnp.zeros((), bool))
         )
-        return u, (r, i, stalled)
+        # Float aux only: custom_root's JVP on jax 0.9 gives integer aux int tangents.
+        return u, (r, i.astype(r.dtype), stalled.astype(r.dtype))
 
     u, (r, iterations, stalled) = jax.lax.custom_root(
         residual_fn, u0, solve, lambda g, y: y / g(1.0), has_aux=True
     )
+    iterations, stalled = iterations.astype(jnp.int32), stalled > 0
     R_eq = jnp.exp(u)
     P, moments = _covariances(car, speed_a, R_eq)
     sigma = jnp.sqrt(moments[0])
@@ -334,6 +336,7 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
         _tangent_solve,
         has_aux=True,
     )
+    stalled_mu = stalled_mu > 0
     resp = road_response(car.design(R_eq), car, "A", speed_a)
     resp = resp._replace(travel_rms=jnp.sqrt(resp.travel_rms**2 + mu[0] ** 2))
     residual = jnp.maximum(jnp.abs(jnp.expm1(r)), jnp.max(jnp.abs(r_mu)))
