@@ -160,12 +160,14 @@ def monte_carlo(
     return np.r_[rms, rms[3] / load], np.r_[se, se[3] / load], mean_travel
 
 
-def _check_against_mc(case, n_paths, seed):
+def _check_against_mc(case, n_paths, seed, burn_in=3.0):
     p_kw, C, cls, speed = case
     car, p = _car(**p_kw)
     r = equivalent_road_response(car, Orifice(C), cls, speed)
     assert bool(r.converged) and int(r.status) == Status.OK
-    mc, se, (mean, se_mean) = monte_carlo(p, C, cls, speed, n_paths=n_paths, seed=seed)
+    mc, se, (mean, se_mean) = monte_carlo(
+        p, C, cls, speed, n_paths=n_paths, seed=seed, burn_in=burn_in
+    )
     for i, f in enumerate(FIELDS):
         got = float(getattr(r, f))
         assert 0 < se[i] < 0.03 * mc[i], (f, mc[i], se[i])
@@ -191,7 +193,9 @@ def test_within_five_percent_of_an_independent_monte_carlo():
     ],
 )
 def test_within_five_percent_of_the_monte_carlo_wider(case):
-    _check_against_mc(case, n_paths=32, seed=2)
+    # 15 s from rest: the small orifice (C = 3e-9) leaves a lightly damped body mode
+    # that is still far from stationary after 3 s (the response then reads 11 % low).
+    _check_against_mc(case, n_paths=32, seed=2, burn_in=15.0)
 
 
 # ------------------------------------------------------------- the linearisation again
