@@ -11,12 +11,14 @@ from .rms import traced_squared_integrals as traced_squared_integrals
 from .road import CRITERIA as CRITERIA
 from .road import N0 as N0
 from .road import ROAD_CLASSES as ROAD_CLASSES
+from .road import STATES as STATES
 from .road import RoadResponse as RoadResponse
 from .road import criterion_field as criterion_field
 from .road import random_road_response as random_road_response
 from .road import road_criterion as road_criterion
 from .road import road_psd as road_psd
 from .road import road_response as road_response
+from .road import road_state_covariance as road_state_covariance
 from .road import road_velocity_psd as road_velocity_psd
 from .road import traced_road_field as traced_road_field
 from .state_space import ROAD_OUTPUTS as ROAD_OUTPUTS

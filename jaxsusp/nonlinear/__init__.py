@@ -13,6 +13,8 @@ from .._deprecate import deprecated_attributes as _deprecated_attributes
 from ..model.hardware import B_STAR as B_STAR
 from ._steady import FrequencyResponse as FrequencyResponse
 from .contacts import Contacts as Contacts
+from .equivalent import EquivalentRoadResponse as EquivalentRoadResponse
+from .equivalent import equivalent_road_response as equivalent_road_response
 from .linearised import LinearFrequencyResponse as LinearFrequencyResponse
 from .linearised import describing_resistance as describing_resistance
 from .linearised import linear_frequency_response as linear_frequency_response
@@ -39,6 +41,7 @@ from .simulate import step_response as step_response  # deprecated: simulate_ste
 
 __all__ = [
     "Contacts",
+    "EquivalentRoadResponse",
     "FrequencyResponse",
     "Harmonic",
     "LinearFrequencyResponse",
@@ -50,6 +53,7 @@ __all__ = [
     "Simulation",
     "Step",
     "describing_resistance",
+    "equivalent_road_response",
     "frequency_response",
     "harmonic",
     "iso6358_flow",

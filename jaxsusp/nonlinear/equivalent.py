@@ -1,0 +1,483 @@
+"""The nonlinear car on an ISO 8608 road by statistical (equivalent) linearisation.
+
+docs/nonlinear.md ("Equivalent linearisation") writes the method down. In short:
+the linear car of docs/model.md §9 with an orifice resistance R has Gaussian
+stationary states; across the orifice its pressure difference is
+
+    dp = P_1 - P_2 = -(k_v1 / A_0) (e - d)
+
+(e the suspension extension, d the Zener damper's extension), and the spring's
+pressure change is ``p_1 = -(k_v1 e - (k_s - k_sv) d) / A_0``. The ISO 6358 flow
+G(P_1, P_2) of docs/model.md §7 is replaced by the linear law ``G = dp / R_eq``
+that minimises the mean-square error under those Gaussian statistics,
+
+    1 / R_eq = E[G dp] / E[dp²],
+
+and R is iterated to the self-consistent ``R = R_eq(R)`` (Newton steps in log R)
+through the exact Lyapunov solve of the linear car (`road_state_covariance`). The
+mean travel (the nonlinear spring and orifice rectify) then solves ``E[F_as] = m_s g``
+and ``E[G] = 0`` over the Gaussian fluctuations. Both fixed points are differentiated
+by the implicit function theorem (`jax.lax.custom_root`), not through the iterations.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import _xarray_base
+from .._jit import lazy_jit, pad_batch
+from .._status import Status, nan_where_failed, status_code
+from .._validate import check_interval, check_positive, is_traced
+from ..criteria.road import road_response, road_state_covariance, road_velocity_psd
+from ..model.car import QuarterCar
+from ._batch import _broadcast_vmap
+from .contacts import Contacts
+from .orifice import Orifice, _flow, _orifice_valid, tangent_resistance
+
+# Gaussian expectations over dp = sigma u (u >= 0 on each sign): Gauss-Legendre in
+# t = sqrt(u) (u = t², du = 2 t dt), which removes the square-root branch point of the
+# subsonic flow at dp = 0, on two panels split where the laminar branch ends (a kink),
+# for each node of the mean pressure given dp (Gauss-Hermite, probabilists'). The
+# Gaussian tail beyond |u| = 8.5 weighs < 1e-16.
+_N_DP = 16
+_T_MAX = math.sqrt(8.5)
+_X, _W_X = np.polynomial.legendre.leggauss(_N_DP)
+_XI, _W_XI = np.polynomial.hermite_e.hermegauss(5)
+_W_XI = _W_XI / math.sqrt(2 * math.pi)
+_SIGNS = np.array([1.0, -1.0])
+
+
+class EquivalentRoadResponse(NamedTuple):
+    """Stationary RMS response of the nonlinear car on an ISO 8608 road by equivalent
+    linearisation (`equivalent_road_response`); every field has the batch shape.
+
+    The five response fields are those of `jaxsusp.criteria.RoadResponse` (SI), for the
+    linear car with the equivalent resistance ``R_eq``. ``converged`` is a view of
+    ``status``: True only where the returned ``R_eq`` passed the fixed-point test
+    ``residual < tol`` evaluated at that ``R_eq``.
+    """
+
+    acc_rms: jax.Array
+    """Sprung-mass vertical acceleration, m/s²."""
+    acc_wk_rms: jax.Array
+    """The same, weighted by ISO 2631-1 Wk, m/s²."""
+    travel_rms: jax.Array
+    """Suspension travel z_s - z_u, m."""
+    tyre_force_rms: jax.Array
+    """Dynamic tyre force k_t (z_r - z_u), N."""
+    tyre_load_ratio: jax.Array
+    """tyre_force_rms over the static wheel load (m_s + m_u) g."""
+    R_eq: jax.Array
+    """Equivalent linear resistance of the orifice, Pa/(kg/s)."""
+    dp_rms: jax.Array
+    """RMS pressure difference P_1 - P_2 across the orifice at R_eq, Pa."""
+    mean_travel: jax.Array
+    """Mean travel z_s - z_u from static equilibrium (rectification by the nonlinear spring
+    and orifice), m; included in travel_rms."""
+    residual: jax.Array
+    """The fixed-point test's value at the returned point: the larger of |R_eq(R) - R| / R
+    and the mean equations' residual (mean force over k_sv std(travel), mean flow over
+    dp_rms / R_eq)."""
+    iterations: jax.Array
+    """Newton steps taken."""
+    status: jax.Array
+    """`jaxsusp.Status` code: OK (converged), MAX_ITERATIONS, STALLED or FAILED (all NaN)."""
+    stops_within_reach: jax.Array
+    """The mean travel plus or minus ``k_sigma`` standard deviations reaches a stop of
+    ``contacts`` or an end of a tabulated spring's table (the Gaussian statistics put
+    the stops within reach: the result does not hold there)."""
+    lift_off_within_reach: jax.Array
+    """``k_sigma`` times tyre_load_ratio reaches 1 (the wheel would leave the road)."""
+
+    @property
+    def converged(self):
+        """True where the fixed-point test held at the returned R_eq (``status == OK``)."""
+        return Status.is_ok(self.status)
+
+    def to_xarray(self, coords=None, dims=None, **inputs):
+        """As `jaxsusp._xarray.to_xarray`: every field a variable with units."""
+        return _to_xarray(self, coords, dims, **inputs)
+
+
+_SPEC = {
+    "acc_rms": ("m/s^2", "RMS sprung-mass vertical acceleration"),
+    "acc_wk_rms": ("m/s^2", "RMS sprung-mass acceleration weighted by ISO 2631-1 Wk"),
+    "travel_rms": ("m", "RMS suspension travel z_s - z_u"),
+    "tyre_force_rms": ("N", "RMS dynamic tyre force k_t (z_r - z_u)"),
+    "tyre_load_ratio": ("1", "RMS tyre force over the static wheel load (m_s + m_u) g"),
+    "R_eq": ("Pa/(kg/s)", "equivalent linear resistance of the orifice"),
+    "dp_rms": ("Pa", "RMS pressure difference across the orifice"),
+    "mean_travel": ("m", "mean travel from static equilibrium (included in travel_rms)"),
+    "residual": ("1", "max of |R_eq(R) - R| / R and the scaled mean-equation residual"),
+    "iterations": ("1", "Newton steps of the fixed point"),
+    "status": ("1", "jaxsusp.Status code (0 OK: converged)"),
+    "stops_within_reach": ("1", "mean +- k_sigma std of the travel reaches a stop"),
+    "lift_off_within_reach": ("1", "k_sigma tyre_load_ratio reaches 1"),
+}
+_to_xarray = _xarray_base._plain("EquivalentRoadResponse", _SPEC)
+
+
+def _pressure_rows(car):
+    """Rows (on the states e, d) of dp = P_1 - P_2 and of the mean pressure change
+    (p_1 + p_2) / 2 in the linear car, Pa/m (docs/nonlinear.md)."""
+    k_d = car.k_v1 - car.k_v12  # = k_s - k_sv, the Zener branch
+    C_1 = car.V_10 / (car.n * car.R * car.T_0)
+    row_1 = jnp.stack([-car.k_v1, k_d]) / car.A_0  # p_1
+    row_2 = jnp.stack([jnp.zeros_like(k_d), -C_1 * k_d / car.C_2]) / car.A_0  # p_2
+    # p_1 - p_2 = -(k_v1 / A_0)(e - d) exactly: k_d (1 + C_1 / C_2) = k_v1.
+    row_dp = jnp.stack([-car.k_v1, car.k_v1]) / car.A_0
+    return row_dp, 0.5 * (row_1 + row_2)
+
+
+def _orifice_moments(car, orifice, var_dp, cov_m, var_m):
+    """(E[dp²] / E[G dp], sigma) of the ISO 6358 flow for dp = P_1 - P_2 and the mean
+    pressure change pm = (P_1 + P_2) / 2 - P_0 jointly Gaussian about the rest state:
+    var(dp) = var_dp = sigma², cov(pm, dp) = cov_m, var(pm) = var_m, in Pa²."""
+    var_dp = jnp.maximum(var_dp, (1e-9 * car.P_0) ** 2)
+    sigma = jnp.sqrt(var_dp)
+    beta = cov_m / var_dp  # pm given dp: mean beta dp, spread s_c
+    s_c = jnp.sqrt(jnp.maximum(var_m - cov_m * beta, 0.0))
+    sgn = jnp.asarray(_SIGNS)[:, None, None]
+    xi = jnp.asarray(_XI)[None, :, None]
+    # Where the laminar branch ends, |dp| = (1 - a) P_U with P_U = P_0 + pm + |dp| / 2.
+    one_a = 1.0 - orifice.a
+    dp_lam = one_a * (car.P_0 + s_c * xi) / (1.0 - one_a * (0.5 + beta * sgn))
+    t_l = jnp.sqrt(jnp.clip(dp_lam / sigma, 0.0, _T_MAX**2))
+    x, w_x = jnp.asarray(_X), jnp.asarray(_W_X)
+    t = jnp.concatenate([0.5 * t_l * (x + 1.0), t_l + 0.5 * (_T_MAX - t_l) * (x + 1.0)], axis=-1)
+    dt = jnp.concatenate([0.5 * t_l * w_x + 0.0 * x, 0.5 * (_T_MAX - t_l) * w_x + 0.0 * x], axis=-1)
+    u = t**2
+    w = dt * 2.0 * t * jnp.exp(-0.5 * u**2) / math.sqrt(2 * math.pi)
+    w = w * jnp.asarray(_W_XI)[None, :, None]
+    dp = sgn * sigma * u
+    pm = beta * dp + s_c * xi
+    G = _flow(
+        car.P_0 + pm + 0.5 * dp,
+        car.P_0 + pm - 0.5 * dp,
+        orifice,
+        car.T_0,
+        car.P_0,
+        car.n,
+        car.rho_ANR,
+        car.T_ANR,
+    )
+    return jnp.sum(w * dp**2) / jnp.sum(w * G * dp), sigma
+
+
+def _covariances(car, speed_a, R):
+    """Covariance of (e, d) (m²) of the linear car with resistance R, and the moments
+    (var dp, cov(pm, dp), var pm) of its orifice pressures (Pa²)."""
+    P = road_state_covariance(car.design(R), car, "A", speed_a)[:2, :2]
+    row_dp, row_m = _pressure_rows(car)
+    return P, (row_dp @ P @ row_dp, row_m @ P @ row_dp, row_m @ P @ row_m)
+
+
+def _map(car, orifice, speed_a, log_R):
+    """log R_eq(R) at R = exp(log_R), and the RMS dp there (the fixed-point map)."""
+    _, moments = _covariances(car, speed_a, jnp.exp(log_R))
+    R_new, sigma = _orifice_moments(car, orifice, *moments)
+    return jnp.log(R_new), sigma
+
+
+def _newton_solve(tol, max_iterations):
+    """``solve(f, x0)`` for `jax.lax.custom_root`: Newton steps on f (R^k -> R^k) until
+    max |f| < tol at the returned point; aux (f there, steps, stalled)."""
+
+    def solve(f, x0):
+        def cond(s):
+            x, r, i, stalled = s
+            return ~(jnp.max(jnp.abs(r)) < tol) & (i < max_iterations) & ~stalled
+
+        def body(s):
+            x, r, i, _ = s
+            x_new = x - jnp.linalg.solve(jax.jacfwd(f)(x), r)
+            ok = jnp.all(jnp.isfinite(x_new))
+            x_new = jnp.where(ok, x_new, x)
+            return x_new, f(x_new), i + 1, ~ok | jnp.all(x_new == x)
+
+        x, r, i, stalled = jax.lax.while_loop(
+            cond, body, (x0, f(x0), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
+        )
+        return x, (r, i.astype(r.dtype), stalled.astype(r.dtype))
+
+    return solve
+
+
+def _tangent_solve(g, y):
+    return jnp.linalg.solve(jax.jacfwd(g)(y), y)
+
+
+# The mean shift: expectations over the Gaussian (e, d) in the coordinates z_1 along
+# e - d (so along the orifice's dp) and z_2 across it (Gauss-Hermite, smooth). Along z_1
+# the flow has a square-root cusp where the nonlinear dp vanishes (at z_1*, found by
+# Newton steps): Gauss-Legendre in t on z_1 = z_1* +- t² on each side.
+_N_MEAN = 24
+_X_M, _W_M = np.polynomial.legendre.leggauss(_N_MEAN)
+_Z2, _W_Z2 = np.polynomial.hermite_e.hermegauss(7)
+_W_Z2 = _W_Z2 / math.sqrt(2 * math.pi)
+
+
+def _mean_equations(car, orifice, P, R_eq):
+    """f(mu) for the means mu = (mean travel, m; mean air-mass change of the spring, kg):
+    E[F_as] = m_s g and E[G] = 0 over the Gaussian fluctuations of (e, d), with the
+    nonlinear spring (its area and volume laws, polytropic air) and orifice; scaled."""
+    C_1 = car.V_10 / (car.n * car.R * car.T_0)
+    c_m = C_1 * (car.k_v1 - car.k_v12) / car.A_0  # spring air mass per unit d, kg/m
+    q = jnp.array([1.0, -1.0])
+    s = jnp.sqrt(q @ P @ q)
+    m_1 = P @ q / s  # (e, d) = m_1 z_1 + m_2 z_2 with z_1 = (e - d) / s
+    res = P - jnp.outer(m_1, m_1)  # rank one, orthogonal to q
+    a, b, c = jnp.maximum(res[0, 0], 0.0), res[0, 1], jnp.maximum(res[1, 1], 0.0)
+    big = a >= c
+    m_2 = jnp.where(big, jnp.stack([a, b]), jnp.stack([b, c])) / jnp.sqrt(
+        jnp.maximum(jnp.where(big, a, c), 1e-300)
+    )
+    rho0 = car.P_0 / (car.R * car.T_0)
+    m10, m20 = rho0 * car.V_10, rho0 * car.V_20
+    lo, hi = car.spring.height_range()
+    scale_F = car.k_sv * jnp.sqrt(P[0, 0])
+    scale_G = car.k_v1 * s / car.A_0 / R_eq
+    z2 = jnp.asarray(_Z2)[:, None]
+
+    def state(mu, z1):
+        e = mu[0] + m_1[0] * z1 + m_2[0] * z2
+        d = m_1[1] * z1 + m_2[1] * z2
+        h = jnp.clip(car.h_0 + e, lo, hi)
+        dm = mu[1] + c_m * d
+        V_1, A = car.volume(h), car.area(h)
+        # Far in the tails (beyond ~5 std, weight < 1e-6) a large travel can leave the
+        # physical range (no volume, area or air left): such nodes count as rest states.
+        valid = (V_1 > 0) & (A > 0) & (m10 + dm > 0) & (m20 - dm > 0)
+        dm = jnp.where(valid, dm, 0.0)
+        V_1 = jnp.where(valid, V_1, car.V_10)
+        P_1 = car.P_0 * ((m10 + dm) / (rho0 * V_1)) ** car.n
+        P_2 = car.P_0 * ((m20 - dm) / (rho0 * car.V_20)) ** car.n
+        A = jnp.where(valid, A, car.A_0)
+        return P_1, P_2, A
+
+    def f(mu):
+        z1 = jnp.zeros_like(z2)
+        for _ in range(4):  # the cusp, dp(z_1*) = 0; dp falls with z_1 at about k_v1 s / A_0
+            P_1, P_2, _ = state(mu, z1)
+            z1 = z1 + (P_1 - P_2) / (car.k_v1 * s / car.A_0)
+        t_max = jnp.sqrt(8.5 + jnp.abs(z1))
+        t = 0.5 * t_max * (jnp.asarray(_X_M) + 1.0)
+        sides = jnp.asarray(_SIGNS)[:, None, None]
+        zz = z1[None] + sides * t**2  # (2, 7, N)
+        w = 0.5 * t_max * jnp.asarray(_W_M) * 2.0 * t
+        w = w * jnp.exp(-0.5 * zz**2) / math.sqrt(2 * math.pi) * jnp.asarray(_W_Z2)[:, None]
+        P_1, P_2, A = state(mu, zz)
+        F = (P_1 - car.P_A) * A - car.m_s * car.g
+        G = _flow(P_1, P_2, orifice, car.T_0, car.P_0, car.n, car.rho_ANR, car.T_ANR)
+        return jnp.stack([jnp.sum(w * F) / scale_F, jnp.sum(w * G) / scale_G])
+
+    return f
+
+
+def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
+    """`equivalent_road_response` of one case (scalar leaves); speed_a is the class-A speed."""
+    good = _orifice_valid(orifice) & (speed_a > 0) & jnp.isfinite(speed_a)
+    speed_a = jnp.where(good, speed_a, 1.0)
+    orifice = jax.tree_util.tree_map(
+        lambda x, y: jnp.where(good, x, y), orifice, Orifice(1e-8, 0.3, 0.999)
+    )
+    u0 = jnp.log(tangent_resistance(car, orifice))
+
+    def residual_fn(u):
+        return _map(car, orifice, speed_a, u)[0] - u
+
+    def solve(f, u):
+        def evaluate(u):
+            return jax.jvp(f, (u,), (jnp.ones_like(u),))
+
+        def test(r):
+            return jnp.abs(jnp.expm1(r)) < tol
+
+        def cond(s):
+            u, r, _, i, stalled = s
+            return ~test(r) & (i < max_iterations) & jnp.isfinite(r) & ~stalled
+
+        def body(s):
+            u, r, dr, i, _ = s
+            # Newton on r(u) = log R_eq(e^u) - u; r' = s - 1 with s = dlog R_eq/dlog R < 1
+            # on physical cases; a plain (contracting) step where that slope is doubtful.
+            newton = dr < -0.1
+            step = jnp.where(newton, -r / jnp.where(newton, dr, -1.0), r)
+            step = jnp.clip(step, -2.0, 2.0)
+            u_new = u + step
+            r_new, dr_new = evaluate(u_new)
+            return u_new, r_new, dr_new, i + 1, u_new == u
+
+        r0, dr0 = evaluate(u)
+        u, r, _, i, stalled = jax.lax.while_loop(
+            cond, body, (u, r0, dr0, jnp.zeros((), jnp.int32), jnp.zeros((), bool))
+        )
+        # Float aux only: custom_root's JVP on jax 0.9 gives integer aux int tangents.
+        return u, (r, i.astype(r.dtype), stalled.astype(r.dtype))
+
+    u, (r, iterations, stalled) = jax.lax.custom_root(
+        residual_fn, u0, solve, lambda g, y: y / g(1.0), has_aux=True
+    )
+    iterations, stalled = iterations.astype(jnp.int32), stalled > 0
+    R_eq = jnp.exp(u)
+    P, moments = _covariances(car, speed_a, R_eq)
+    sigma = jnp.sqrt(moments[0])
+    # The mean shift (rectification) of the nonlinear spring and orifice, at the
+    # fluctuations of the fixed point: E[F_as] = m_s g and E[G] = 0.
+    mu, (r_mu, _, stalled_mu) = jax.lax.custom_root(
+        _mean_equations(car, orifice, P, R_eq),
+        jnp.zeros(2),
+        _newton_solve(tol, max_iterations),
+        _tangent_solve,
+        has_aux=True,
+    )
+    stalled_mu = stalled_mu > 0
+    resp = road_response(car.design(R_eq), car, "A", speed_a)
+    resp = resp._replace(travel_rms=jnp.sqrt(resp.travel_rms**2 + mu[0] ** 2))
+    residual = jnp.maximum(jnp.abs(jnp.expm1(r)), jnp.max(jnp.abs(r_mu)))
+    finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(x) for x in resp]))
+    ok = residual < tol
+    status = status_code(ok, failed=~(good & finite), stalled=(stalled | stalled_mu) & ~ok)
+    # The stops of ``contacts``, and the ends of a tabulated spring's table (the model
+    # has no spring beyond them), against the Gaussian travel: mean +- k_sigma std.
+    lo, hi = car.spring.height_range()
+    bump = jnp.minimum(contacts.bump_travel, car.h_0 - lo)
+    rebound = jnp.minimum(contacts.rebound_travel, hi - car.h_0)
+    std = jnp.sqrt(jnp.maximum(resp.travel_rms**2 - mu[0] ** 2, 0.0))
+    reach = (k_sigma * std - mu[0] >= bump) | (mu[0] + k_sigma * std >= rebound)
+    out = EquivalentRoadResponse(
+        *resp,
+        R_eq=R_eq,
+        dp_rms=sigma,
+        mean_travel=mu[0],
+        residual=residual,
+        iterations=iterations,
+        status=status,
+        stops_within_reach=reach,
+        lift_off_within_reach=k_sigma * resp.tyre_load_ratio >= 1.0,
+    )
+    return nan_where_failed(status, out)
+
+
+@lazy_jit()
+def _equivalent(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
+    def one(car, orifice, speed_a, contacts):
+        return _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations)
+
+    return _broadcast_vmap(one, car, orifice, speed_a, contacts)
+
+
+def equivalent_road_response(
+    car: QuarterCar,
+    orifice: Orifice,
+    road_class: str,
+    speed,
+    *,
+    contacts: Contacts | None = None,
+    k_sigma: float = 3.0,
+    tol: float = 1e-8,
+    max_iterations: int = 30,
+) -> EquivalentRoadResponse:
+    """Stationary RMS response of the nonlinear car on an ISO 8608 road, equivalent-linear.
+
+    Statistical linearisation of the ISO 6358 orifice (docs/nonlinear.md,
+    "Equivalent linearisation"): the linear car of docs/model.md §9 with resistance
+    R has Gaussian states, its orifice pressure difference
+    ``dp = -(k_v1 / A_0)(e - d)`` and spring pressure change
+    ``p_1 = -(k_v1 e - (k_s - k_sv) d) / A_0``; the flow G(P_0 + p_1, P_0 + p_2) of
+    docs/model.md §7 is replaced by the least-squares linear law ``dp / R_eq``,
+    ``R_eq(R) = E[dp²] / E[G dp]`` (Gaussian quadrature over dp and the mean
+    pressure), and R is iterated to ``R = R_eq(R)`` by Newton steps in log R from the
+    tangent resistance, through the exact Lyapunov solve (`road_state_covariance`).
+    The responses are then `road_response` of ``car.design(R_eq)``, with the mean
+    travel of the nonlinear spring and orifice (``E[F_as] = m_s g``, ``E[G] = 0`` over
+    the Gaussian fluctuations, Newton steps) added to ``travel_rms`` as
+    ``sqrt(std² + mean²)``, about the static equilibrium as the SDE reports it.
+
+    The fixed-point test is ``|R_eq(R) - R| / R < tol``, and the mean equations'
+    scaled residual ``< tol``, evaluated at the returned point (``residual`` is the
+    larger); only then is ``converged`` True (``status`` OK). At the iteration cap the
+    last iterate is returned with ``status`` MAX_ITERATIONS. Gradients (`jax.grad`,
+    `jax.jvp`) with respect to the car, the orifice and the speed come from the
+    implicit function theorem on both fixed points (`jax.lax.custom_root`).
+
+    Parameters
+    ----------
+    car : QuarterCar
+        The car; array fields (say ``m_s`` of levelled loads, ``V_20``) broadcast.
+    orifice : Orifice
+        The orifice; array fields broadcast.
+    road_class : str
+        ISO 8608 class, ``"A"`` to ``"H"``.
+    speed : float or array
+        V, m/s, > 0; broadcasts with the car and orifice.
+    contacts : Contacts, optional
+        The bump and rebound stops to check the travel against (as `simulate`);
+        default none. The ends of a tabulated spring's table count as stops too.
+    k_sigma : float
+        How many standard deviations count as "within reach", > 0 (default 3).
+    tol : float
+        Relative tolerance of the fixed-point test, in (0, 0.1) (default 1e-8).
+    max_iterations : int
+        Cap on the Newton steps, >= 1 (default 30).
+
+    Returns
+    -------
+    EquivalentRoadResponse
+        fields of the broadcast batch shape; NaN where ``status`` is FAILED (an
+        invalid orifice or speed under jit, or a non-finite result).
+
+    Raises
+    ------
+    ValueError
+        for an unknown road class (the message lists A..H), a speed not in (0, inf),
+        k_sigma not > 0, tol not in (0, 0.1) or max_iterations not an integer >= 1.
+
+    Works under `jax.jit`, `jax.vmap` and `jax.grad`.
+
+    Examples
+    --------
+    >>> import jaxsusp
+    >>> from jaxsusp.nonlinear import Orifice, equivalent_road_response
+    >>> car = jaxsusp.QuarterCar.paper_table1()
+    >>> r = equivalent_road_response(car, Orifice(3e-8), "B", 20.0)
+    >>> bool(r.converged), round(float(r.travel_rms) * 1e3, 2), round(float(r.R_eq) / 1e6, 2)
+    (True, 6.81, 4.05)
+    """
+    g_v = road_velocity_psd(road_class, speed)  # checks the class and the speed
+    check_positive("k_sigma", k_sigma)
+    check_interval("tol", tol, 0.0, 0.1)
+    if (
+        isinstance(max_iterations, (bool, np.bool_))
+        or not isinstance(max_iterations, (int, np.integer))
+        or max_iterations < 1
+    ):
+        raise ValueError(f"max_iterations must be an integer >= 1; got {max_iterations!r}")
+    if not isinstance(orifice, Orifice):
+        raise TypeError(f"orifice must be an Orifice; got {orifice!r}")
+    if contacts is None:
+        contacts = Contacts()
+    elif not isinstance(contacts, Contacts):
+        raise TypeError(f"contacts must be a Contacts or None; got {contacts!r}")
+    # Every variance depends on the road only through V Gd(n0) (docs/model.md §9): the
+    # same road on class A is met at speed V Gd(n0) / Gd_A(n0), a traced number, so one
+    # compiled program serves every class.
+    speed_a = g_v / road_velocity_psd("A", 1.0)
+    args = (car, orifice, speed_a, contacts)
+    settings = (
+        jnp.asarray(k_sigma, float),
+        jnp.asarray(tol, float),
+        jnp.asarray(max_iterations, jnp.int32),
+    )
+    leaves, treedef = jax.tree_util.tree_flatten(args)
+    if is_traced(leaves) or all(np.size(x) == 1 for x in leaves):
+        return _equivalent(*args, *settings)
+    # A concrete batch: flat columns padded to a compiled width, so batches of other
+    # shapes reuse one program.
+    flat, restore = pad_batch(leaves)
+    return restore(_equivalent(*jax.tree_util.tree_unflatten(treedef, flat), *settings))
