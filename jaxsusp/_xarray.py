@@ -108,25 +108,58 @@ def comfort_optimum_to_xarray(result, coords=None, dims=None, **inputs):
 
 
 def hardware_design_to_xarray(design, coords=None, dims=None, **inputs):
-    """A `HardwareDesign`: the road responses on dimension ``load`` (``coords={"load": loads}``)."""
+    """A `HardwareDesign`: the road responses on ``load`` (kg; the design's loads by default)
+    and, with several road cases, ``road`` (``"B 20 m/s"``, with ``road_class`` and ``speed``
+    coordinates); the SDE check, when run, as ``nonlinear_<field>`` (and ``_se``)."""
     scalars = ("V_20", "C", "R_F", "objective", "converged", "feasible", "least_travel_rms",
-               "least_violation")  # fmt: skip
+               "least_violation", "status", "verified")  # fmt: skip
     fields = {k: getattr(design, k) for k in scalars + ("volume_ratio", "plausible")}
     fields.update(design.responses._asdict())
+    spec_more = {}
+    for name in ("R_model", "body_frequency"):
+        if getattr(design, name, None) is not None:
+            fields[name] = getattr(design, name)
+    check = getattr(design, "nonlinear", None)
+    if check is not None:
+        for k in (*_ROAD, "ok"):
+            for suffix in ("", "_se") if k != "ok" else ("",):
+                fields[f"nonlinear_{k}{suffix}"] = getattr(check, k + suffix)
+                units, long = _ROAD.get(k, ("1", "every SDE path was successful and physical"))
+                what = "standard error of the SDE estimate of " if suffix else "nonlinear car (SDE): "
+                spec_more[f"nonlinear_{k}{suffix}"] = (units, what + long)
     unit = _ROAD.get(inputs.get("objective"), ("unknown (pass objective=)",))[0]
     spec = {
         **_HARDWARE,
         **_ROAD,
-        "objective": (unit, "worst case over the loads (or weighted mean) of the objective"),
-        "converged": ("1", "the refinement met the KKT conditions"),
+        **spec_more,
+        "objective": (unit, "worst case over loads and cases (or weighted mean) of the objective"),
+        "converged": ("1", "status == OK: the KKT conditions held (and the check passed)"),
         "feasible": ("1", "some design in the bounds meets the limits"),
         "least_travel_rms": ("m", "when infeasible: the least worst-case RMS travel; else NaN"),
         "least_violation": ("1", "when infeasible: the least worst-case response / limit - 1"),
+        "status": ("1", "jaxsusp.Status code (0 OK, 1 MAX_ITERATIONS, 2 STALLED, 3 INFEASIBLE)"),
+        "verified": ("1", "every limit held on the nonlinear car at estimate + k_se SE"),
+        "R_model": ("Pa/(kg/s)", "orifice resistance of the model (R_F or equivalent R_eq)"),
+        "body_frequency": ("Hz", "damped natural frequency of the body mode in the model"),
     }
-    inputs = dict(active=design.active, on_bound=design.on_bound, message=design.message, **inputs)
+    inputs = dict(active=design.active, on_bound=design.on_bound, message=design.message,
+                  model=getattr(design, "model", "tangent"), **inputs)  # fmt: skip
     shape = np.shape(_array(design.responses.acc_rms))
+    coords = dict(coords or {})
+    loads = getattr(design, "loads", ())
+    if loads and "load" not in coords and len(shape) >= 1 and shape[0] == len(loads):
+        coords["load"] = np.asarray(loads)
+    roads = getattr(design, "roads", ())
+    defaults = ("load",)
+    if len(shape) == 2 and roads and shape[1] == len(roads):
+        defaults = ("load", "road")
+        coords.setdefault("road", ([f"{c} {v:g} m/s" for c, v in roads], "1"))
+        coords.setdefault("road_class", ([c for c, _ in roads], "1"))
+        coords.setdefault("speed", np.array([v for _, v in roads]))
+    if dims is None:
+        dims = defaults[: len(shape)] if len(shape) <= 2 else None
     return dataset("HardwareDesign", fields, spec, shape=shape, coords=coords, dims=dims,
-                   defaults=("load",), inputs=inputs)  # fmt: skip
+                   defaults=defaults, inputs=inputs)  # fmt: skip
 
 
 def minima_line_to_xarray(line, coords=None, dims=None, **inputs):

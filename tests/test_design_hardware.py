@@ -8,7 +8,7 @@ from _hardware_reference import log_neighbours
 from scipy.integrate import quad
 from tolerance import assert_close
 
-from jaxsusp import QuarterCar
+from jaxsusp import QuarterCar, Status
 from jaxsusp.studies.hardware_design import design_hardware
 
 CAR = QuarterCar.paper_table1()
@@ -67,8 +67,9 @@ def worst(V_20, C):
 
 def design(travel_limit, **kwargs):
     return design_hardware(
-        CAR, LOADS, *ROAD, objective="acc_rms", travel_limit=travel_limit, **BOUNDS, **kwargs
-    )
+        CAR, LOADS, *ROAD, objective="acc_rms", travel_limit=travel_limit, **BOUNDS,
+        model="tangent", verify=False, **kwargs,
+    )  # fmt: skip
 
 
 # 16 mm: only the V_20 bound is active (C interior); 14 mm: the travel limit is active too.
@@ -127,9 +128,14 @@ def test_weighted_mean_is_not_above_worst_case(optimum):
 
 def test_infeasible_says_so_with_the_least_travel():
     d = design(0.012)
-    assert not d.feasible and not d.converged
-    assert np.isnan(d.V_20) and np.isnan(d.C) and np.isnan(d.objective)
+    assert not d.feasible and not d.converged and d.status == Status.INFEASIBLE
     assert "infeasible" in d.message and "least worst-case travel_rms" in d.message
+    # issue 26: the least-violation design is returned with its hardware and responses
+    assert 2e-3 <= d.V_20 <= 1.5e-2 and 1e-9 <= d.C <= 1e-7, (d.V_20, d.C)
+    acc, travel = worst(d.V_20, d.C)
+    assert_close(d.objective, acc, rtol=1e-7, what="objective at the least-violation design")
+    assert_close(travel, 0.012 * (1 + d.least_violation), rtol=1e-7, what="its violation")
+    assert d.binding.startswith("travel_rms at ") and " kg on class C at 20 m/s" in d.binding
     # nothing on a fine grid (by quad) reaches less travel than reported
     grid = [
         worst(V, C)[1] for V in np.geomspace(2e-3, 1.5e-2, 6) for C in np.geomspace(1e-9, 1e-7, 6)
@@ -147,7 +153,7 @@ def test_infeasible_says_so_with_the_least_travel():
     ],
 )
 def test_bad_inputs(kwargs, message):
-    args = dict(objective="acc_rms", **BOUNDS)
+    args = dict(objective="acc_rms", model="tangent", verify=False, **BOUNDS)
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
         design_hardware(CAR, LOADS, *ROAD, **args)

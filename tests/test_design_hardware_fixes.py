@@ -88,6 +88,7 @@ def datasheet():
     d = design_hardware(
         car, NB_LOADS, "B", 20.0, objective="acc_wk_rms", travel_limit=NB_TRAVEL,
         tyre_load_limit=NB_TYRE, V_20_bounds=NB_BOUNDS[0], C_bounds=NB_BOUNDS[1], grid=12,
+        model="tangent", verify=False,
     )  # fmt: skip
     return lin, d
 
@@ -140,6 +141,8 @@ def test_a_wrong_first_kkt_root_is_left_for_a_restart():
         levelled=False,
         V_20_bounds=UN_BOUNDS[0],
         C_bounds=UN_BOUNDS[1],
+        model="tangent",
+        verify=False,
     )
     assert d.feasible and d.converged, d.message
     assert d.active == ("travel_rms[0]", "V_20 upper")
@@ -160,9 +163,9 @@ def test_a_truly_infeasible_case_reports_the_least_violation():
     d = design_hardware(
         jaxsusp.QuarterCar.paper_table1(), [285.0, 400.0], "C", 20.0, objective="acc_rms",
         travel_limit=limit, tyre_load_limit=5.0, V_20_bounds=(2e-3, 1.5e-2),
-        C_bounds=(1e-9, 1e-7), grid=8,
+        C_bounds=(1e-9, 1e-7), grid=8, model="tangent", verify=False,
     )  # fmt: skip
-    assert not d.feasible and not d.converged and np.isnan(d.V_20)
+    assert not d.feasible and not d.converged and d.status == jaxsusp.Status.INFEASIBLE
     m = re.search(r"least worst-case violation of the limits .* is ([0-9.eE+-]+)", d.message)
     violation = float(m.group(1))
     assert_close(d.least_violation, violation, rtol=1e-3, what="least_violation field")
@@ -174,3 +177,10 @@ def test_a_truly_infeasible_case_reports_the_least_violation():
         for C in np.geomspace(1e-9, 1e-7, 4)
     ]
     assert limit < d.least_travel_rms <= min(grid) * (1 + 1e-9)
+    # issue 26: the returned hardware is the least-violation design, by quad
+    here = max(
+        road_rms(m_s, d.V_20, d.C, (0.165, P_A + m_s * G / 0.01667))[1] for m_s in (285.0, 400.0)
+    )
+    assert_close(
+        here, limit * (1 + d.least_violation), rtol=1e-6, what="travel at the returned design"
+    )

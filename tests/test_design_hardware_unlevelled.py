@@ -25,8 +25,9 @@ TRAVEL = 0.0155  # m: the light load's travel limit is active, and V_20 at its u
 @pytest.fixture(scope="module")
 def optimum():
     return design_hardware(
-        CAR, LOADS, "C", 20.0, objective="acc_rms", travel_limit=TRAVEL, levelled=False, **BOUNDS
-    )
+        CAR, LOADS, "C", 20.0, objective="acc_rms", travel_limit=TRAVEL, levelled=False,
+        model="tangent", verify=False, **BOUNDS,
+    )  # fmt: skip
 
 
 def _per_load(V_20, C):
@@ -79,5 +80,6 @@ def test_optimum_is_feasible_and_no_feasible_neighbour_is_better(optimum):
 def test_a_load_out_of_reach_is_refused_with_the_range():
     with pytest.raises(ValueError, match=r"m_s = 2000 kg is out of reach unlevelled.*\(0, \d+"):
         design_hardware(
-            CAR, [260.0, 2000.0], "C", 20.0, objective="acc_rms", levelled=False, **BOUNDS
-        )
+            CAR, [260.0, 2000.0], "C", 20.0, objective="acc_rms", levelled=False,
+            model="tangent", verify=False, **BOUNDS,
+        )  # fmt: skip

@@ -167,7 +167,7 @@ def test_hardware_design_on_load(tmp_path):
     loads = [285.0, 400.0]
     d = design_hardware(
         CAR, loads, "C", 20.0, objective="acc_rms", travel_limit=0.014,
-        V_20_bounds=(2e-3, 1.5e-2), C_bounds=(1e-9, 1e-7), grid=10,
+        V_20_bounds=(2e-3, 1.5e-2), C_bounds=(1e-9, 1e-7), grid=10, model="tangent", verify=False,
     )  # fmt: skip
     ds = d.to_xarray(coords={"load": loads}, objective="acc_rms", road_class="C", speed=20.0)
     assert ds.travel_rms.dims == ("load",) and ds.V_20.dims == ()

@@ -1,63 +1,150 @@
-"""Reservoir and orifice for several load cases on a random road, in SI units (docs/model.md §9, §11).
+"""Reservoir and orifice for several loads and road cases, verified on the nonlinear car (SI units;
+docs/model.md §7, §9, §11).
 
 `design_hardware` chooses the reservoir volume V_20 (m³) and the ISO 6358
-conductance C (m³/(s Pa)) of a car for a set of sprung masses on an ISO 8608
-road. It minimises the worst case over the loads (or a weighted mean) of one
-`jaxsusp.criteria.road.RoadResponse` field, subject to RMS travel and tyre-load
-limits in every load case, in log-scaled bounds. A coarse grid finds the
-region; Newton's method on the KKT conditions of the epigraph problem
+conductance C (m³/(s Pa)) of a car for a set of sprung masses (loads) on one
+or several ISO 8608 road cases (class, speed). It minimises the worst case over
+loads and cases (or a weighted mean) of one `RoadResponse` field, subject to
+RMS travel and tyre-load limits and, optionally, a band for the body mode's
+damped natural frequency, in every load and case, in log-scaled bounds.
 
-    min t   s.t.   J_k(x) <= t,   travel_k(x) <= travel_limit,   tyre_k(x) <= tyre_load_limit,   bounds
+The responses come from one of two models (``model=``):
+
+- ``"equivalent"`` (default): `jaxsusp.nonlinear.equivalent_road_response`,
+  the nonlinear car statistically linearised on that road (its orifice replaced
+  by the equivalent resistance R_eq of the response's own statistics);
+- ``"tangent"``: the linear car with the orifice resistance R_F of paper eq. 21
+  (`orifice_resistance`), exact by a Lyapunov solve (`road_response`).
+
+A coarse grid finds the region; Newton's method on the KKT conditions of the
+epigraph problem
+
+    min t   s.t.   J_p(x) <= t,   travel_p(x) <= travel_limit_p,   tyre_p(x) <= tyre_load_limit_p,
+                   f_lo <= f_body,p(x) <= f_hi,   bounds,          p = (load, case)
 
 refines it with exact gradients (JAX, forward mode) for every small active set
 near the grid's best feasible point, and keeps the best KKT point with
 non-negative multipliers that is feasible and no worse than that point. When
-none is found there (Newton met a root with negative multipliers, say), it
-restarts from the point's 8 grid neighbours, feasible or not, and keeps the
-best. When no grid point is feasible, the same Newton first minimises the worst
-scaled violation max_k(travel_k / travel_limit - 1, tyre_k / tyre_load_limit - 1)
-over the bounds: the design is infeasible only when that minimum is > 0, and
-otherwise the refinement starts from the feasible point found. It never returns
-an infeasible point as optimal, and ``converged`` is True only for a KKT point.
+none is found there, it restarts from the point's 8 grid neighbours. When no
+grid point is feasible, the same Newton first minimises the worst scaled
+violation over the bounds: the design is infeasible only when that minimum is
+> 0, and then the least-violation design is returned, flagged, with the binding
+load, road case and limit named.
+
+With ``verify=True`` (default) every load on every case is then simulated on
+the nonlinear SDE (`jaxsusp.nonlinear.random_road_response`). The design is
+``verified`` when every limit holds at the SDE estimate plus ``k_se`` standard
+errors. When one fails, the limits of the model are tightened by the simulated
+excess (limit_p <- model_p * limit / (estimate_p + k_se se_p) where it fails)
+and the design is solved again, until the simulation passes, nothing in the
+bounds meets the tightened limits, or ``max_rounds`` re-solves are spent; the
+message says which.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import nonlinear as _nl
 from .._jit import LazyJit
-from ..criteria.road import ROAD_CLASSES, RoadResponse, random_road_response
+from .._status import Status
+from ..criteria.road import ROAD_CLASSES, RoadResponse, road_response
 from ..model.car import QuarterCar
 from ..model.hardware import MAX_VOLUME_RATIO, orifice_resistance, volume_check
+from ..model.poles import natural_frequencies
 from ._hardware_refine import around, least_violation, refine, refine_restarts
+
+MODELS = ("equivalent", "tangent")
+"""The models `design_hardware` designs on (``model=``)."""
+
+C_CATALOGUE = 1e8
+"""1 m³/(s Pa) in the catalogue unit dm³/(s bar): 1e3 dm³ / (s 1e-5 bar)."""
+
+_FIELDS = RoadResponse._fields
+_LIMITS = ("travel_rms", "tyre_load_ratio")
+
+
+def _c_text(C) -> str:
+    """C in both units, e.g. ``8.96e-08 m³/(s Pa) = 8.96 dm³/(s bar)``."""
+    return f"{C:.3g} m³/(s Pa) = {C * C_CATALOGUE:.3g} dm³/(s bar)"
+
+
+class NonlinearCheck(NamedTuple):
+    """The SDE responses of the nonlinear car at the chosen hardware (`design_hardware` verify).
+
+    Every value field is shaped like ``HardwareDesign.responses`` (loads, or loads x
+    road cases); each ``*_se`` is its standard error over the paths. NaN where the
+    simulation of that load and case was not ok.
+    """
+
+    acc_rms: np.ndarray
+    """Sprung-mass acceleration, m/s²."""
+    acc_wk_rms: np.ndarray
+    """The same, ISO 2631-1 Wk weighted, m/s²."""
+    travel_rms: np.ndarray
+    """Suspension travel, m."""
+    tyre_force_rms: np.ndarray
+    """Dynamic tyre force, N."""
+    tyre_load_ratio: np.ndarray
+    """Tyre force over the static wheel load."""
+    acc_rms_se: np.ndarray
+    """Standard error of acc_rms, m/s²."""
+    acc_wk_rms_se: np.ndarray
+    """Standard error of acc_wk_rms, m/s²."""
+    travel_rms_se: np.ndarray
+    """Standard error of travel_rms, m."""
+    tyre_force_rms_se: np.ndarray
+    """Standard error of tyre_force_rms, N."""
+    tyre_load_ratio_se: np.ndarray
+    """Standard error of tyre_load_ratio."""
+    ok: np.ndarray
+    """Every path of that load and case was successful and physical."""
+    n_paths: int
+    """Paths per load and case."""
+    duration: float
+    """Length of each path, s (averages over [burn_in, duration])."""
+    burn_in: float
+    """Start of each path discarded, s."""
+    k_se: float
+    """Standard errors added to each estimate before it is compared with its limit."""
 
 
 class HardwareDesign(NamedTuple):
-    """The result of `design_hardware` (SI units; NaN hardware when infeasible)."""
+    """The result of `design_hardware` (SI units).
+
+    The boolean fields are views of ``status`` (`jaxsusp.Status`): ``converged`` is
+    ``status == OK``; ``feasible`` is False for ``INFEASIBLE`` (and when the
+    simulation showed a limit broken); ``verified`` is True only when the SDE check
+    ran and every limit held at estimate + ``k_se`` standard errors.
+    """
 
     V_20: float
-    """Reservoir volume, m³."""
+    """Reservoir volume, m³ (when infeasible: the least-violation design's)."""
     C: float
-    """ISO 6358 sonic conductance, m³/(s Pa)."""
+    """ISO 6358 sonic conductance, m³/(s Pa) (x `C_CATALOGUE` for dm³/(s bar))."""
     R_F: float
     """Linear orifice resistance of C by eq. 21 (`orifice_resistance`), Pa/(kg/s)."""
     responses: RoadResponse
-    """Road responses at the chosen hardware, each field shaped like ``loads``."""
+    """Model road responses at the hardware; fields shaped like ``loads`` (one road case
+    given as ``road_class, speed``) or (loads, cases) (``roads=``)."""
     objective: float
-    """Worst case over the loads (or weighted mean) of the objective field, in its unit."""
+    """Worst case over loads and cases (or weighted mean) of the objective field, its unit."""
     active: tuple
-    """Constraints active at the optimum, e.g. ``"travel_rms[1]"``, ``"V_20 upper"``."""
+    """Constraints active at the optimum, e.g. ``"travel_rms[1]"`` (``[load, case]`` with
+    ``roads=``), ``"V_20 upper"``."""
     converged: bool
-    """True when the refinement met the KKT conditions (else the best feasible start point)."""
+    """status == OK: the KKT conditions held (and, with verify, the simulation passed)."""
     on_bound: tuple
     """The bounds that are active (subset of ``active``); empty when interior."""
     feasible: bool
-    """False when no design in the bounds meets the limits."""
+    """False when no design in the bounds meets the limits (status INFEASIBLE), or when the
+    nonlinear car broke a limit at the returned design."""
     message: str
     """What happened, in words."""
     least_travel_rms: float
@@ -68,37 +155,110 @@ class HardwareDesign(NamedTuple):
     """volume_ratio <= the stated ``max_volume_ratio``."""
     least_violation: float = float("nan")
     """When infeasible: the least worst-case violation of the limits over the bounds,
-    max over loads and limits of response / limit - 1 (> 0, dimensionless); else NaN."""
-    to_xarray = RoadResponse.to_xarray  # jaxsusp._xarray.to_xarray, by the result type
+    max over loads, cases and limits of response / limit - 1 (> 0); else NaN."""
+    status: int = int(Status.OK)
+    """`jaxsusp.Status` code: OK, MAX_ITERATIONS (not certified: refinement or
+    verification rounds ran out), STALLED (the simulation failed) or INFEASIBLE."""
+    verified: bool = False
+    """The SDE check ran and every limit held at estimate + k_se standard errors."""
+    nonlinear: NonlinearCheck | None = None
+    """The SDE responses with their standard errors (None when verify=False)."""
+    model: str = "tangent"
+    """The model designed on: ``"equivalent"`` or ``"tangent"``."""
+    loads: tuple = ()
+    """The sprung masses of the load cases, kg."""
+    roads: tuple = ()
+    """The road cases, (ISO 8608 class, speed m/s) pairs."""
+    R_model: np.ndarray | None = None
+    """The orifice resistance of the model in each load and case, Pa/(kg/s): R_F
+    (tangent) or the equivalent resistance R_eq; shaped like the responses."""
+    body_frequency: np.ndarray | None = None
+    """Damped natural frequency of the body mode in the model, Hz (0 if overdamped);
+    shaped like the responses."""
+    binding: str = ""
+    """The binding load, road case and limit, in words (infeasible or failed verification)."""
+    rounds: int = 0
+    """Re-solves with limits tightened from the simulated excess."""
+
+    def __repr__(self) -> str:
+        C = "nan" if not np.isfinite(self.C) else _c_text(self.C)
+        return (
+            f"HardwareDesign(V_20={self.V_20 * 1e3:.4g} L, C={C}, model={self.model!r}, "
+            f"status={Status(self.status).name}, feasible={self.feasible}, "
+            f"verified={self.verified}, objective={self.objective:.4g}, "
+            f"message={self.message!r})"
+        )
+
+    def to_xarray(self, coords=None, dims=None, **inputs):
+        """The design as an `xarray.Dataset`: responses (and the SDE check) on dimensions
+        ``load`` (kg) and, with ``roads=``, ``road`` (``"B 20 m/s"``; with ``road_class``
+        and ``speed`` coordinates)."""
+        from .._xarray import to_xarray
+
+        return to_xarray(self, coords=coords, dims=dims, **inputs)
 
 
-_FIELDS = RoadResponse._fields
+# ---------------------------------------------------------------- the model kernel
 
 
-def _raw_kernel(car, loads, speed, log_lo, log_w, u, *, road_class, objective, levelled):
-    """(objective, travel_rms, tyre_load_ratio) per load, concatenated, for unit coordinates u (2,)."""
+def _body_frequency(car, R):
+    """Damped natural frequency (Hz) of the body mode of the linear car at resistance R.
+
+    The body mode is the complex pole pair with the least modulus below the
+    geometric mean of omega_s and the wheel-hop frequency sqrt((k_s + k_t) / m_u);
+    when there is none (an overdamped body) the frequency is 0.
+    """
+    s = natural_frequencies(car.design(R))  # s / omega_s
+    r_wheel = jnp.sqrt((car.k_s + car.k_t) / car.m_u) / car.omega_s
+    body = (s.imag > 1e-9 * jnp.abs(s)) & (jnp.abs(s) < jnp.sqrt(r_wheel))
+    mod = jnp.where(body, jnp.abs(s), jnp.inf)
+    i = jnp.argmin(mod)
+    return jnp.where(jnp.any(body), s.imag[i], 0.0) * car.omega_s / (2.0 * math.pi)
+
+
+def _case(car, C, v_eff, model, with_freq):
+    """(RoadResponse, R) of one car (at its load and reservoir) on one road case.
+
+    The road enters as an equivalent class-A speed v_eff = V Gd(class) / Gd(A): the
+    responses depend on the road only through G_v = (2 pi n0)² Gd V, so one compiled
+    program serves every mix of classes and speeds.
+    """
+    if model == "tangent":
+        R = orifice_resistance(C, rho_ANR=car.rho_ANR)
+        r = road_response(car.design(R), car, "A", v_eff)
+    else:
+        e = _nl.equivalent_road_response(car, _nl.Orifice(C), "A", v_eff)
+        r, R = RoadResponse(*(getattr(e, k) for k in _FIELDS)), e.R_eq
+    f = _body_frequency(car, R) if with_freq else jnp.zeros(())
+    return r, R, f
+
+
+def _per_case(car, loads, v_eff, C, *, levelled, model, with_freq):
+    """(RoadResponse, R, f_body) at every load (K,) and case (N,): fields shaped (K, N)."""
+
+    def one(m_s, v):
+        return _case(car.with_load(m_s, levelled=levelled), C, v, model, with_freq)
+
+    return jax.vmap(lambda m: jax.vmap(lambda v: one(m, v))(v_eff))(loads)
+
+
+def _raw_kernel(car, loads, v_eff, log_lo, log_w, u, *, objective, levelled, model, with_freq):
+    """(objective, travel_rms, tyre_load_ratio[, f_body]) per (load, case), flat, at u (2,)."""
     x = log_lo + log_w * u
     V, C = jnp.exp(x[0]), jnp.exp(x[1])
-    R_F = orifice_resistance(C, rho_ANR=car.rho_ANR)
-    r = _per_load(car.with_reservoir(V), loads, R_F, road_class, speed, levelled)
-    return jnp.concatenate([getattr(r, objective), r.travel_rms, r.tyre_load_ratio])
-
-
-def _per_load(car, loads, R_F, road_class, speed, levelled):
-    """`random_road_response` of the car at each load (K,): fields shaped (K,)."""
-
-    def one(m_s):
-        return random_road_response(car.with_load(m_s, levelled=levelled), R_F, road_class, speed)
-
-    return jax.vmap(one)(loads)
+    opts = dict(levelled=levelled, model=model, with_freq=with_freq)
+    r, _, f = _per_case(car.with_reservoir(V), loads, v_eff, C, **opts)
+    parts = [getattr(r, objective), r.travel_rms, r.tyre_load_ratio] + ([f] if with_freq else [])
+    return jnp.concatenate([p.reshape(-1) for p in parts])
 
 
 @functools.cache
-def _kernels(road_class, objective, levelled):
-    """Jitted (values over a batch of u; Jacobians and values at 5 points) for one static setting."""
+def _kernels(objective, levelled, model, with_freq):
+    """Jitted (values over a batch of u; Jacobians and values at 5 points) for one setting."""
 
     def raw(args, u):
-        return _raw_kernel(*args, u, road_class=road_class, objective=objective, levelled=levelled)
+        return _raw_kernel(*args, u, objective=objective, levelled=levelled, model=model,
+                           with_freq=with_freq)  # fmt: skip
 
     values = LazyJit(jax.vmap(raw, in_axes=(None, 0)))
     # One batch size (u and its 4 neighbours) and one program for values and gradients.
@@ -106,8 +266,21 @@ def _kernels(road_class, objective, levelled):
     return values, LazyJit(jax.vmap(both, in_axes=(None, 0)))
 
 
+@functools.cache
+def _responses_kernel(levelled, model, with_freq):
+    def at(car, loads, v_eff, V, C):
+        r, R, f = _per_case(car.with_reservoir(V), loads, v_eff, C, levelled=levelled,
+                            model=model, with_freq=with_freq)  # fmt: skip
+        return r, R, f
+
+    return LazyJit(at)
+
+
+# ---------------------------------------------------------------- the problem
+
+
 class _Problem(NamedTuple):
-    """Functions f = M r + b of the raw responses r (3K) and u (2): pieces first, then constraints."""
+    """Functions f = M r + b of the raw responses r (n_f P) and u (2): pieces, then constraints."""
 
     M: np.ndarray
     b: np.ndarray
@@ -115,25 +288,30 @@ class _Problem(NamedTuple):
     labels: tuple
 
 
-def _problem(K, weights, scale, travel_limit, tyre_load_limit, pieces_from=0):
-    n_r, rows = 3 * K + 2, []  # rows: (coefficients over r and u, offset, label)
+def _problem(P, weights, scale, travel, tyre, freq, index, n_fields, pieces_from=0):
+    """The epigraph problem over P = K N (load, case) pairs.
+
+    ``travel``, ``tyre``: per-pair limits (P,) or None; ``freq``: (f_lo, f_hi) Hz or
+    None; ``index``: the label suffix of each pair (``"[k]"`` or ``"[k, j]"``).
+    """
+    n_r, rows = n_fields * P + 2, []  # rows: (coefficients over r and u, offset, label)
     e = np.eye(n_r)
     if weights is None:
-        rows += [(e[pieces_from + k] / scale, 0.0, f"objective[{k}]") for k in range(K)]
+        rows += [(e[pieces_from + p] / scale, 0.0, f"objective{index[p]}") for p in range(P)]
     else:
         w = np.zeros(n_r)
-        w[:K] = weights / (np.sum(weights) * scale)
+        w[:P] = weights / (np.sum(weights) * scale)
         rows.append((w, 0.0, "objective"))
-    for off, limit, name in (
-        (K, travel_limit, "travel_rms"),
-        (2 * K, tyre_load_limit, "tyre_load_ratio"),
-    ):
+    for off, limit, name in ((P, travel, "travel_rms"), (2 * P, tyre, "tyre_load_ratio")):
         if limit is not None:
-            rows += [(e[off + k] / limit, -1.0, f"{name}[{k}]") for k in range(K)]
+            rows += [(e[off + p] / limit[p], -1.0, f"{name}{index[p]}") for p in range(P)]
+    if freq is not None:
+        rows += [(-e[3 * P + p] / freq[0], 1.0, f"body_frequency_min{index[p]}") for p in range(P)]
+        rows += [(e[3 * P + p] / freq[1], -1.0, f"body_frequency_max{index[p]}") for p in range(P)]
     for j, name in enumerate(("V_20", "C")):
-        rows += [(-e[3 * K + j], 0.0, f"{name} lower"), (e[3 * K + j], -1.0, f"{name} upper")]
+        rows += [(-e[n_r - 2 + j], 0.0, f"{name} lower"), (e[n_r - 2 + j], -1.0, f"{name} upper")]
     M, b, labels = zip(*rows)
-    return _Problem(np.array(M), np.array(b), K if weights is None else 1, labels)
+    return _Problem(np.array(M), np.array(b), P if weights is None else 1, labels)
 
 
 def _evaluate(prob, jac, args, u, hess=True, step=1e-5):
@@ -152,15 +330,67 @@ def _evaluate(prob, jac, args, u, hess=True, step=1e-5):
     return f, g[0], H
 
 
-def _check_inputs(car, loads, road_class, speed, objective, limits, bounds, weights):
+# ---------------------------------------------------------------- inputs
+
+
+def _road_cases(road_class, speed, roads):
+    """The road cases as a tuple of (class, speed), and whether one was given as a pair."""
+    if roads is not None and (road_class is not None or speed is not None):
+        raise ValueError(
+            "give either road_class and speed (one road case) or roads=[(class, speed), ...], "
+            "not both"
+        )
+    if roads is None:
+        if road_class is None or speed is None:
+            raise ValueError(
+                "give road_class and speed (one road case) or roads=[(class, speed), ...]; "
+                f"got road_class={road_class!r}, speed={speed!r}"
+            )
+        roads, single = [(road_class, speed)], True
+    else:
+        single = False
+        try:
+            roads = [tuple(c) for c in roads]
+        except TypeError:
+            roads = None
+        if not roads or any(len(c) != 2 for c in roads):
+            raise ValueError(
+                "roads must be a non-empty list of (ISO 8608 class 'A'..'H', speed m/s > 0) pairs"
+            )
+    out = []
+    for i, (cls, v) in enumerate(roads):
+        where = "road_class" if single else f"roads[{i}] class"
+        if cls not in ROAD_CLASSES:
+            raise ValueError(f"{where} must be one of {', '.join(ROAD_CLASSES)}; got {cls!r}")
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            v = float("nan")
+        if not (np.isfinite(v) and v > 0):
+            where = "speed" if single else f"roads[{i}] speed"
+            raise ValueError(f"{where} must be finite and > 0 m/s; got {roads[i][1]!r}")
+        out.append((cls, v))
+    return tuple(out), single
+
+
+def _check_weights(name, weights, n, what):
+    if weights is None:
+        return None
+    w = np.asarray(weights, dtype=np.float64)
+    if w.shape != (n,) or np.any(~np.isfinite(w) | (w < 0)) or not np.sum(w) > 0:
+        raise ValueError(
+            f"{name} must be one finite value >= 0 per {what} ({n}; not all 0); got {weights!r}"
+        )
+    return w
+
+
+def _check_inputs(car, loads, objective, limits, bounds, model, freq, k_se, verify_opts):
     if not isinstance(car, QuarterCar):
         raise ValueError(f"car must be a QuarterCar; got {type(car).__name__}")
     if objective not in _FIELDS:
         raise ValueError(f"objective must be one of {', '.join(_FIELDS)}; got {objective!r}")
-    if road_class not in ROAD_CLASSES:
-        raise ValueError(f"road_class must be one of {', '.join(ROAD_CLASSES)}; got {road_class!r}")
-    if not (np.isfinite(speed) and speed > 0):
-        raise ValueError(f"speed must be finite and > 0 m/s; got {speed!r}")
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {', '.join(map(repr, MODELS))}; got {model!r}")
     if loads.ndim != 1 or loads.size == 0 or not np.all(np.isfinite(loads) & (loads > 0)):
         raise ValueError(f"loads must be sprung masses, kg, finite and > 0; got {loads}")
     for name, lim in limits.items():
@@ -169,12 +399,30 @@ def _check_inputs(car, loads, road_class, speed, objective, limits, bounds, weig
     for name, (lo, hi) in bounds.items():
         if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
             raise ValueError(f"{name} must be a pair (lo, hi) with 0 < lo < hi; got {(lo, hi)}")
-    if weights is not None:
-        w = np.asarray(weights, dtype=np.float64)
-        if w.shape != loads.shape or np.any(~np.isfinite(w) | (w < 0)) or not np.sum(w) > 0:
+    if freq is not None:
+        try:
+            f_lo, f_hi = (float(x) for x in freq)
+        except (TypeError, ValueError):
+            f_lo = f_hi = float("nan")
+        if not (np.isfinite(f_lo) and np.isfinite(f_hi) and 0 < f_lo < f_hi):
             raise ValueError(
-                f"weights must be one finite value >= 0 per load (not all 0); got {weights!r}"
+                "body_frequency_bounds must be a pair (f_lo, f_hi) in Hz with "
+                f"0 < f_lo < f_hi < inf; got {freq!r}"
             )
+    if not (isinstance(k_se, (int, float, np.integer, np.floating)) and not isinstance(k_se, bool)
+            and np.isfinite(k_se) and k_se >= 0):  # fmt: skip
+        raise ValueError(f"k_se must be a finite number >= 0 (standard errors); got {k_se!r}")
+    n_paths, duration, burn_in, dt, rounds = verify_opts
+    if isinstance(n_paths, bool) or not isinstance(n_paths, (int, np.integer)) or n_paths < 2:
+        raise ValueError(f"verify_paths must be an integer >= 2; got {n_paths!r}")
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"verify_duration must be finite and > 0 s; got {duration!r}")
+    if not (np.isfinite(burn_in) and 0 < burn_in < duration):
+        raise ValueError(f"verify_burn_in must lie in (0, verify_duration) s; got {burn_in!r}")
+    if not (np.isfinite(dt) and 0 < dt < burn_in):
+        raise ValueError(f"verify_dt must lie in (0, verify_burn_in) s; got {dt!r}")
+    if isinstance(rounds, bool) or not isinstance(rounds, (int, np.integer)) or rounds < 0:
+        raise ValueError(f"max_rounds must be an integer >= 0; got {rounds!r}")
 
 
 def _grid_points(n):
@@ -183,43 +431,59 @@ def _grid_points(n):
     return np.stack([a.ravel(), b.ravel()], axis=1)
 
 
-def _least_travel(values, jac, args, U, R, K, travel_limit):
+def _least_travel(jac, args, U, R, P, travel_limit, n_fields, index):
     """Least worst-case travel RMS over the bounds, m, and its unit coordinates."""
-    scale = travel_limit or float(np.median(R[:, K : 2 * K]))
-    prob = _problem(K, None, scale, None, None, pieces_from=K)
+    scale = travel_limit or float(np.median(R[:, P : 2 * P]))
+    prob = _problem(P, None, scale, None, None, None, index, n_fields, pieces_from=P)
     F = (prob.M @ np.concatenate([R, U], axis=1).T).T + prob.b
-    i = int(np.argmin(np.max(F[:, :K], axis=1)))
+    i = int(np.argmin(np.max(F[:, :P], axis=1)))
     ev = lambda u, hess=True: _evaluate(prob, jac, args, u, hess)  # noqa: E731
     best = refine(prob, ev, U[i], F[i])
-    if best is None or best[1] > np.max(F[i, :K]):
-        return float(np.max(F[i, :K]) * scale), U[i]
+    if best is None or best[1] > np.max(F[i, :P]):
+        return float(np.max(F[i, :P]) * scale), U[i]
     return best[1] * scale, best[0]
+
+
+# ---------------------------------------------------------------- the public function
 
 
 def design_hardware(
     car: QuarterCar,
     loads,
-    road_class: str,
-    speed,
+    road_class: str | None = None,
+    speed=None,
     *,
+    roads=None,
     objective: str = "acc_wk_rms",
     travel_limit=None,
     tyre_load_limit=None,
     V_20_bounds,
     C_bounds,
     weights=None,
+    road_weights=None,
+    body_frequency_bounds=None,
+    model: str = "equivalent",
+    verify: bool = True,
+    k_se: float = 2.0,
+    verify_paths: int = 16,
+    verify_duration: float = 30.0,
+    verify_burn_in: float = 5.0,
+    verify_dt: float = 1e-3,
+    verify_key=0,
+    max_rounds: int = 4,
     levelled: bool = True,
     grid: int = 30,
     max_volume_ratio: float = MAX_VOLUME_RATIO,
 ) -> HardwareDesign:
-    """Reservoir volume V_20 and orifice conductance C for every load case of a car on a road.
+    """Reservoir volume V_20 and orifice conductance C for every load and road case of a car.
 
-    Minimises the worst case over the loads (or the ``weights``-weighted mean)
-    of the `RoadResponse` field ``objective`` of `random_road_response`, with
-    ``travel_rms <= travel_limit`` and ``tyre_load_ratio <= tyre_load_limit`` in
-    every load case, V_20 and C in their bounds (searched in log scale). A
-    ``grid`` x ``grid`` search finds the region; Newton on the KKT conditions,
-    with exact JAX gradients, refines it (see the module doc).
+    Minimises the worst case over loads and road cases (or the mean weighted by
+    ``weights`` x ``road_weights``) of the `RoadResponse` field ``objective``,
+    with ``travel_rms <= travel_limit``, ``tyre_load_ratio <= tyre_load_limit``
+    and ``f_lo <= f_body <= f_hi`` (``body_frequency_bounds``) in every load
+    and case, V_20 and C in their bounds (log scale), on the model ``model``;
+    then (``verify``) simulates every load and case on the nonlinear SDE and
+    tightens the design until the limits hold there (see the module doc).
 
     Parameters
     ----------
@@ -227,10 +491,11 @@ def design_hardware(
         The `QuarterCar` (spring, masses, tyre) trimmed at its own m_s; its V_20 is replaced.
     loads
         Sprung masses of the load cases, kg, shape (K,).
-    road_class
-        ISO 8608 class ``"A"`` to ``"H"``.
-    speed
-        Speed, m/s, > 0.
+    road_class, speed
+        One road case: ISO 8608 class ``"A"`` to ``"H"`` and speed, m/s, > 0.
+        Give these or ``roads``, not both.
+    roads
+        Several road cases: a list of (class, speed) pairs, e.g. ``[("B", 25.0), ("C", 12.0)]``.
     objective
         A `RoadResponse` field: ``"acc_wk_rms"`` (m/s², ISO 2631 Wk), ``"acc_rms"``
         (m/s²), ``"travel_rms"`` (m), ``"tyre_force_rms"`` (N), ``"tyre_load_ratio"``.
@@ -241,9 +506,29 @@ def design_hardware(
     V_20_bounds
         (lo, hi) reservoir volume, m³.
     C_bounds
-        (lo, hi) ISO 6358 sonic conductance, m³/(s Pa).
-    weights
-        None (worst case) or one weight >= 0 per load (weighted mean).
+        (lo, hi) ISO 6358 sonic conductance, m³/(s Pa) (1 m³/(s Pa) = 1e8 dm³/(s bar)).
+    weights, road_weights
+        None (worst case) or one weight >= 0 per load / per road case: the objective is
+        then the mean weighted by their product (a missing one counts as equal weights).
+    body_frequency_bounds
+        None or (f_lo, f_hi), Hz, 0 < f_lo < f_hi: band of the body mode's damped
+        natural frequency, in the model designed on (``"equivalent"``: at each
+        case's equivalent resistance).
+    model
+        ``"equivalent"`` (statistical linearisation of the nonlinear car,
+        `jaxsusp.nonlinear.equivalent_road_response`) or ``"tangent"`` (the
+        linear car with R_F of eq. 21).
+    verify
+        Simulate the design on the nonlinear SDE and tighten it until the limits hold.
+    k_se
+        Standard errors added to each SDE estimate before the comparison, >= 0.
+    verify_paths, verify_duration, verify_burn_in, verify_dt
+        SDE paths per load and case (>= 2), path length (s), discarded start (s, in
+        (0, verify_duration)) and step (s, in (0, verify_burn_in)).
+    verify_key
+        An int seed or a `jax.random` key for the SDE paths.
+    max_rounds
+        Most re-solves with tightened limits, >= 0.
     levelled
         Load cases with a levelling valve (True) or keeping the air mass (False).
     grid
@@ -254,15 +539,17 @@ def design_hardware(
     Returns
     -------
     HardwareDesign
-        V_20, C, R_F, per-load responses, objective, active constraints,
-        converged, on_bound, feasible, message, volume_ratio; NaN hardware and
-        the least travel reachable when no design is feasible.
+        V_20, C, R_F, per-load (and case) responses, objective, active constraints,
+        status and its views (converged, feasible, verified), the SDE check
+        (``nonlinear``), message; the least-violation design when infeasible.
 
     Raises
     ------
     ValueError
-        for an unknown objective or road class, bad loads, limits, bounds or
-        weights, or (unlevelled) a load the spring cannot carry.
+        for an unknown objective, model or road class, both or neither of
+        road_class/speed and roads, bad loads, speeds, limits, bounds, weights,
+        body_frequency_bounds, k_se or verify options, or (unlevelled) a load the
+        spring cannot carry.
 
     Examples
     --------
@@ -271,91 +558,395 @@ def design_hardware(
     >>> car = jaxsusp.QuarterCar.paper_table1()
     >>> d = design_hardware(car, [285.0, 400.0], "C", 20.0, objective="acc_rms",
     ...                     travel_limit=0.014, V_20_bounds=(2e-3, 1.5e-2),
-    ...                     C_bounds=(1e-9, 1e-7), grid=10)
+    ...                     C_bounds=(1e-9, 1e-7), grid=10, model="tangent", verify=False)
     >>> d.feasible, d.active, round(d.V_20 * 1e3, 2), round(d.C * 1e9, 2)
     (True, ('travel_rms[0]', 'V_20 upper'), 15.0, 21.29)
     """
+    cases, single = _road_cases(road_class, speed, roads)
     loads_in = loads
     loads = np.atleast_1d(np.asarray(loads, dtype=np.float64))
     limits = dict(travel_limit=travel_limit, tyre_load_limit=tyre_load_limit)
     bounds = dict(V_20_bounds=tuple(V_20_bounds), C_bounds=tuple(C_bounds))
-    _check_inputs(car, loads, road_class, speed, objective, limits, bounds, weights)
+    verify_opts = (verify_paths, float(verify_duration), float(verify_burn_in), float(verify_dt),
+                   max_rounds)  # fmt: skip
+    freq = body_frequency_bounds
+    _check_inputs(car, loads, objective, limits, bounds, model, freq, k_se, verify_opts)
     if int(grid) < 3:
         raise ValueError(f"grid must be an integer >= 3; got {grid!r}")
+    K, N = loads.size, len(cases)
+    w_load = _check_weights("weights", weights, K, "load")
+    w_road = _check_weights("road_weights", road_weights, N, "road case")
+    w = None
+    if w_load is not None or w_road is not None:
+        wl = np.ones(K) if w_load is None else w_load
+        wr = np.ones(N) if w_road is None else w_road
+        w = np.outer(wl, wr).reshape(-1)
     if not levelled:
         for V in bounds["V_20_bounds"]:
             car.with_reservoir(V).with_load(loads, levelled=False)
-    lo = np.log([bounds["V_20_bounds"][0], bounds["C_bounds"][0]])
-    width = np.log([bounds["V_20_bounds"][1], bounds["C_bounds"][1]]) - lo
-    args = (car, jnp.asarray(loads), jnp.asarray(float(speed)), jnp.asarray(lo), jnp.asarray(width))
-    values, jac = _kernels(road_class, objective, bool(levelled))
-    U = _grid_points(int(grid))
-    R = np.asarray(values(args, jnp.asarray(U)))
-    K = loads.size
-    scale = float(np.nanmedian(np.abs(R[:, :K]))) or 1.0
-    w = None if weights is None else np.asarray(weights, dtype=np.float64)
-    prob = _problem(K, w, scale, travel_limit, tyre_load_limit)
-    F = (prob.M @ np.concatenate([R, U], axis=1).T).T + prob.b
-    ev = lambda u, hess=True: _evaluate(prob, jac, args, u, hess)  # noqa: E731
-    ok = np.all(F[:, prob.n_pieces :] <= 0, axis=1) & np.all(np.isfinite(F), axis=1)
-    h = 1.0 / (int(grid) - 1)
-    if np.any(ok):
-        i = int(np.argmin(np.where(ok, np.max(F[:, : prob.n_pieces], axis=1), np.inf)))
-        u0 = U[i]
-    else:  # no grid point is feasible: minimise the worst scaled violation of the limits
-        violation, u0 = least_violation(prob, ev, F, U, h)
-        if violation > 1e-9:
-            least = _least_travel(values, jac, args, U, R, K, travel_limit)[0]
-            return _infeasible(car, loads_in, least, violation, limits, bounds)
-    t0 = float(np.max(ev(u0, hess=False)[0][: prob.n_pieces]))
-    # Newton from the start; if it finds no KKT point at least as good, restart from its neighbours.
-    best = refine_restarts(prob, ev, around(u0, h), t0)
-    converged = best is not None
-    u, active = (best[0], best[2]) if converged else (u0, ())
-    setup = dict(car=car, loads_in=loads_in, levelled=levelled, road_class=road_class, speed=speed)
-    setup.update(objective=objective, w=w, lo=lo, width=width, max_volume_ratio=max_volume_ratio)
-    return _result(setup, prob, u, active, converged, np.nan)
+    if model == "equivalent" and not hasattr(_nl, "equivalent_road_response"):
+        raise ValueError(
+            "model='equivalent' needs jaxsusp.nonlinear.equivalent_road_response, which this "
+            "installation lacks; use model='tangent'"
+        )
+    a_class = ROAD_CLASSES["A"]
+    v_eff = np.array([v * ROAD_CLASSES[c] / a_class for c, v in cases])
+    freq = None if freq is None else tuple(float(x) for x in freq)
+    setup = _Setup(
+        car=car, loads=loads, loads_in=loads_in, shape=np.shape(loads_in) + (() if single else (N,)),
+        cases=cases, single=single, v_eff=v_eff, objective=objective, model=model,
+        levelled=bool(levelled), freq=freq, w=w, limits=limits, bounds=bounds, grid=int(grid),
+        max_volume_ratio=max_volume_ratio,
+    )  # fmt: skip
+    solver = _Solver(setup)
+    lim = {k: None if v is None else np.full(K * N, float(v)) for k, v in limits.items()}
+    sol = solver.solve(lim)
+    if sol.infeasible or not verify:
+        return _result(setup, sol, None, 0, "")
+    key = jax.random.key(verify_key) if isinstance(verify_key, (int, np.integer)) else verify_key
+    sim = dict(n_paths=int(verify_paths), duration=float(verify_duration),
+               burn_in=float(verify_burn_in), dt=float(verify_dt), key=key)  # fmt: skip
+    history = []
+    for rounds in range(int(max_rounds) + 1):
+        check = _simulate(setup, sol, sim, float(k_se))
+        excess = _excess(setup, check, float(k_se))
+        history.append((sol, check, excess))
+        if check is None or not np.all(check.ok) or not excess:
+            break
+        if rounds == int(max_rounds):
+            break
+        lim = _tighten(setup, sol, check, lim, excess, float(k_se))
+        new = solver.solve(lim)
+        if new.infeasible:
+            return _result(setup, sol, check, rounds, "nothing_passes", excess=excess, tight=new)
+        sol = new
+    sol, check, excess = history[-1]
+    if not np.all(check.ok):
+        return _result(setup, sol, check, len(history) - 1, "sde_failed")
+    if excess:
+        return _result(setup, sol, check, len(history) - 1, "rounds", excess=excess)
+    return _result(setup, sol, check, len(history) - 1, "verified")
 
 
-def _result(setup, prob, u, active, converged, least):
-    """The HardwareDesign at unit coordinates u, with responses recomputed eagerly per load."""
-    car, loads_in, w = setup["car"], setup["loads_in"], setup["w"]
-    lo, width = setup["lo"], setup["width"]
-    V, C = (float(x) for x in np.exp(lo + width * np.clip(u, 0.0, 1.0)))
-    R_F = float(orifice_resistance(C, rho_ANR=car.rho_ANR))
-    loads = np.atleast_1d(np.asarray(loads_in, dtype=np.float64))
-    road = (setup["road_class"], setup["speed"], setup["levelled"])
-    r = _per_load(car.with_reservoir(V), jnp.asarray(loads), R_F, *road)
-    shape = np.shape(loads_in)
-    resp = RoadResponse(*(np.asarray(x).reshape(shape) for x in r))
-    J = np.asarray(getattr(r, setup["objective"]))
-    obj = float(np.max(J) if w is None else np.sum(w * J) / np.sum(w))
-    names = tuple(prob.labels[i] for i in active)
-    ratio, plausible = volume_check(V, car.V_10, setup["max_volume_ratio"])
-    msg = "optimum found" if converged else "refinement did not converge: best feasible start point"
-    if names:
-        msg += "; active: " + ", ".join(names)
+class _Setup(NamedTuple):
+    car: QuarterCar
+    loads: np.ndarray
+    loads_in: object
+    shape: tuple
+    cases: tuple
+    single: bool
+    v_eff: np.ndarray
+    objective: str
+    model: str
+    levelled: bool
+    freq: tuple | None
+    w: np.ndarray | None
+    limits: dict
+    bounds: dict
+    grid: int
+    max_volume_ratio: float
+
+
+class _Solution(NamedTuple):
+    u: np.ndarray
+    active: tuple
+    converged: bool
+    infeasible: bool
+    prob: _Problem
+    limits: dict  # the per-pair limits it was solved with
+    violation: float = float("nan")
+    least_travel: float = float("nan")
+    binding: str = ""
+
+
+class _Solver:
+    """One setting's kernels, grid values and problems: solve for given per-pair limits."""
+
+    def __init__(self, setup):
+        self.s = s = setup
+        bounds = s.bounds
+        self.lo = np.log([bounds["V_20_bounds"][0], bounds["C_bounds"][0]])
+        self.width = np.log([bounds["V_20_bounds"][1], bounds["C_bounds"][1]]) - self.lo
+        self.P = s.loads.size * len(s.cases)
+        self.n_fields = 3 + (s.freq is not None)
+        self.index = _index_labels(s)
+        self.args = (s.car, jnp.asarray(s.loads), jnp.asarray(s.v_eff), jnp.asarray(self.lo),
+                     jnp.asarray(self.width))  # fmt: skip
+        self.values, self.jac = _kernels(s.objective, s.levelled, s.model, s.freq is not None)
+        self.U = _grid_points(s.grid)
+        self.R = np.asarray(self.values(self.args, jnp.asarray(self.U)))
+        self.scale = float(np.nanmedian(np.abs(self.R[:, : self.P]))) or 1.0
+
+    def problem(self, lim):
+        s = self.s
+        return _problem(self.P, s.w, self.scale, lim["travel_limit"], lim["tyre_load_limit"],
+                        s.freq, self.index, self.n_fields)  # fmt: skip
+
+    def solve(self, lim):
+        prob = self.problem(lim)
+        U, R = self.U, self.R
+        F = (prob.M @ np.concatenate([R, U], axis=1).T).T + prob.b
+        ev = lambda u, hess=True: _evaluate(prob, self.jac, self.args, u, hess)  # noqa: E731
+        ok = np.all(F[:, prob.n_pieces :] <= 0, axis=1) & np.all(np.isfinite(F), axis=1)
+        h = 1.0 / (self.s.grid - 1)
+        if np.any(ok):
+            i = int(np.argmin(np.where(ok, np.max(F[:, : prob.n_pieces], axis=1), np.inf)))
+            u0 = U[i]
+        else:  # no grid point is feasible: minimise the worst scaled violation of the limits
+            violation, u0 = least_violation(prob, ev, F, U, h)
+            if violation > 1e-9:
+                travel = self.s.limits["travel_limit"]
+                least = _least_travel(self.jac, self.args, U, R, self.P, travel, self.n_fields,
+                                      self.index)[0]  # fmt: skip
+                f = ev(u0, hess=False)[0]
+                rows = [i for i, n in enumerate(prob.labels)
+                        if i >= prob.n_pieces and not n.endswith(("lower", "upper"))]  # fmt: skip
+                worst = rows[int(np.argmax(f[rows]))]
+                return _Solution(u0, (), False, True, prob, lim, float(violation), float(least),
+                                 prob.labels[worst])  # fmt: skip
+        t0 = float(np.max(ev(u0, hess=False)[0][: prob.n_pieces]))
+        # Newton from the start; if it finds no KKT point at least as good, restart nearby.
+        best = refine_restarts(prob, ev, around(u0, h), t0)
+        converged = best is not None
+        u, active = (best[0], best[2]) if converged else (u0, ())
+        return _Solution(u, active, converged, False, prob, lim)
+
+
+def _index_labels(s):
+    K, N = s.loads.size, len(s.cases)
+    if s.single:
+        return [f"[{k}]" for k in range(K)]
+    return [f"[{k}, {j}]" for k in range(K) for j in range(N)]
+
+
+def _where(s, k, j):
+    """Load k on road case j in words: ``350 kg on class B at 20 m/s``."""
+    cls, v = s.cases[j]
+    return f"{s.loads[k]:g} kg on class {cls} at {v:g} m/s"
+
+
+def _describe(s, label):
+    """A constraint label in words: ``tyre_load_ratio at 350 kg on class B at 20 m/s``."""
+    if "[" not in label:
+        return label
+    name, idx = label.split("[")
+    parts = [int(x) for x in idx.rstrip("]").split(",")]
+    return f"{name} at {_where(s, parts[0], 0 if len(parts) == 1 else parts[1])}"
+
+
+# ---------------------------------------------------------------- verification
+
+
+def _simulate(s, sol, sim, k_se):
+    """The SDE responses (NonlinearCheck) of every load and case at the solution's hardware."""
+    V, C = _hardware_of(s, sol.u)
+    K, N = s.loads.size, len(s.cases)
+    car = s.car.with_reservoir(V)
+    names = [*_FIELDS, *(f + "_se" for f in _FIELDS)]
+    vals = {n: np.full((K, N), np.nan) for n in names}
+    ok = np.zeros((K, N), dtype=bool)
+    for k, m in enumerate(s.loads):
+        car_k = car.with_load(float(m), levelled=s.levelled)
+        for j, (cls, v) in enumerate(s.cases):
+            key = jax.random.fold_in(sim["key"], k * N + j)
+            r = _nl.random_road_response(car_k, _nl.Orifice(C), cls, v, duration=sim["duration"],
+                                         n_paths=sim["n_paths"], key=key, burn_in=sim["burn_in"],
+                                         dt=sim["dt"])  # fmt: skip
+            ok[k, j] = bool(np.all(np.asarray(r.ok)))
+            for n in names:
+                vals[n][k, j] = float(getattr(r, n))
+    shape = s.shape
+    return NonlinearCheck(**{n: a.reshape(shape) for n, a in vals.items()},
+                          ok=ok.reshape(shape), n_paths=sim["n_paths"], duration=sim["duration"],
+                          burn_in=sim["burn_in"], k_se=k_se)  # fmt: skip
+
+
+def _flat(s, x):
+    return np.asarray(x, dtype=float).reshape(s.loads.size * len(s.cases))
+
+
+def _excess(s, check, k_se):
+    """{limit name: flat mask of the pairs where estimate + k_se se exceeds the limit}."""
+    out = {}
+    for name, field in zip(("travel_limit", "tyre_load_limit"), _LIMITS):
+        lim = s.limits[name]
+        if lim is None:
+            continue
+        upper = _flat(s, getattr(check, field)) + k_se * _flat(s, getattr(check, field + "_se"))
+        bad = ~(upper <= lim)
+        if np.any(bad):
+            out[name] = bad
+    return out
+
+
+def _tighten(s, sol, check, lim, excess, k_se):
+    """New per-pair model limits: model * limit / (estimate + k_se se) where the SDE fails."""
+    V, C = _hardware_of(s, sol.u)
+    r, _, _ = _responses(s, V, C)
+    new = dict(lim)
+    for name, bad in excess.items():
+        field = _LIMITS[0] if name == "travel_limit" else _LIMITS[1]
+        on_model = _flat(s, getattr(r, field))
+        upper = _flat(s, getattr(check, field)) + k_se * _flat(s, getattr(check, field + "_se"))
+        target = on_model * s.limits[name] / upper
+        new[name] = np.where(bad, np.minimum(lim[name], target), lim[name])
+    return new
+
+
+# ---------------------------------------------------------------- the result
+
+
+def _hardware_of(s, u):
+    lo = np.log([s.bounds["V_20_bounds"][0], s.bounds["C_bounds"][0]])
+    width = np.log([s.bounds["V_20_bounds"][1], s.bounds["C_bounds"][1]]) - lo
+    return tuple(float(x) for x in np.exp(lo + width * np.clip(u, 0.0, 1.0)))
+
+
+def _responses(s, V, C):
+    """Model responses (RoadResponse of (K, N) arrays), R (K, N) and f_body (K, N) at V, C."""
+    at = _responses_kernel(s.levelled, s.model, True)
+    r, R, f = at(s.car, jnp.asarray(s.loads), jnp.asarray(s.v_eff), jnp.asarray(V), jnp.asarray(C))
+    return (RoadResponse(*(np.asarray(x) for x in r)), np.asarray(R), np.asarray(f))
+
+
+def _bound_text(s, name):
+    which, side = name.split()
+    lo, hi = s.bounds[f"{which}_bounds"]
+    value = lo if side == "lower" else hi
+    shown = f"{value * 1e3:.4g} L" if which == "V_20" else _c_text(value)
+    return f"{which} {side} bound ({shown}); widen {which}_bounds to go further"
+
+
+def _result(s, sol, check, rounds, outcome, excess=None, tight=None):
+    """The HardwareDesign of a solution (model responses recomputed eagerly) and its check."""
+    V, C = _hardware_of(s, sol.u)
+    R_F = float(orifice_resistance(C, rho_ANR=s.car.rho_ANR))
+    r, R_model, f_body = _responses(s, V, C)
+    resp = RoadResponse(*(x.reshape(s.shape) for x in r))
+    J = _flat(s, getattr(r, s.objective))
+    obj = float(np.max(J) if s.w is None else np.sum(s.w * J) / np.sum(s.w))
+    names = tuple(sol.prob.labels[i] for i in sol.active)
+    on_bound = tuple(n for n in names if n.endswith(("lower", "upper")))
+    ratio, plausible = volume_check(V, s.car.V_10, s.max_volume_ratio)
+    binding, feasible = "", True
+    if sol.infeasible:
+        status, feasible = Status.INFEASIBLE, False
+        binding = _describe(s, sol.binding)
+        lim = ", ".join(f"{k} = {v:g}" for k, v in s.limits.items() if v is not None)
+        if s.freq is not None:
+            lim += f", body frequency in [{s.freq[0]:g}, {s.freq[1]:g}] Hz"
+        msg = (
+            f"infeasible on the {s.model} model: no V_20 in {s.bounds['V_20_bounds']} m³ and C "
+            f"in {s.bounds['C_bounds']} m³/(s Pa) meets {lim} in every load and road case; "
+            f"binding: {binding}. Returned: the least-violation design V_20 = {V * 1e3:.4g} L, "
+            f"C = {_c_text(C)}; the least worst-case travel_rms reachable is "
+            f"{sol.least_travel:.6g} m; the least worst-case violation of the limits "
+            f"(response / limit - 1, over loads, cases and limits) is {sol.violation:.4g}"
+        )
+    else:
+        status = Status.OK if sol.converged else Status.MAX_ITERATIONS
+        msg = (
+            "optimum found"
+            if sol.converged
+            else "refinement did not converge: best feasible start point"
+        )
+        msg += f" on the {s.model} model"
+        if names:
+            msg += "; active: " + ", ".join(names)
+        msg += f"; V_20 = {V * 1e3:.4g} L, C = {_c_text(C)}"
+        for b in on_bound:
+            msg += f"; the optimum lies on the {_bound_text(s, b)}"
+    if check is not None:
+        msg += "; " + _verification_text(s, check, rounds, outcome, excess, tight)
+        if outcome == "verified":
+            pass
+        elif outcome == "sde_failed":
+            status = Status.STALLED
+        elif outcome == "rounds":
+            status, feasible = Status.MAX_ITERATIONS, False
+        elif outcome == "nothing_passes":
+            status, feasible = Status.INFEASIBLE, False
+        if outcome in ("rounds", "nothing_passes"):
+            binding = _binding_sde(s, check, excess)
+    verified = check is not None and outcome == "verified"
+    if verified and status == Status.OK and not _se_ok(s, check):
+        msg += "; " + _se_text(s, check)
+    elif check is not None and not _se_ok(s, check):
+        msg += "; " + _se_text(s, check)
     return HardwareDesign(
         V_20=V, C=C, R_F=R_F, responses=resp, objective=obj, active=names,
-        converged=bool(converged), on_bound=tuple(n for n in names if n.endswith(("lower", "upper"))),
-        feasible=True, message=msg, least_travel_rms=least,
-        volume_ratio=float(ratio), plausible=bool(plausible),
+        converged=bool(status == Status.OK), on_bound=on_bound, feasible=bool(feasible),
+        message=msg, least_travel_rms=sol.least_travel, volume_ratio=float(ratio),
+        plausible=bool(plausible), least_violation=sol.violation, status=int(status),
+        verified=bool(verified), nonlinear=check, model=s.model,
+        loads=tuple(float(m) for m in s.loads), roads=s.cases,
+        R_model=R_model.reshape(s.shape), body_frequency=f_body.reshape(s.shape),
+        binding=binding, rounds=int(rounds),
     )  # fmt: skip
 
 
-def _infeasible(car, loads_in, least, violation, limits, bounds):
-    nan = float("nan")
-    shape = np.shape(loads_in)
-    resp = RoadResponse(*(np.full(shape, np.nan) for _ in _FIELDS))
-    lim = ", ".join(f"{k} = {v:g}" for k, v in limits.items() if v is not None)
-    msg = (
-        f"infeasible: no V_20 in {bounds['V_20_bounds']} m³ and C in {bounds['C_bounds']} "
-        f"m³/(s Pa) meets {lim} in every load case; the least worst-case travel_rms "
-        f"reachable is {least:.6g} m; the least worst-case violation of the limits "
-        f"(response / limit - 1, over loads and limits) is {violation:.4g}"
+def _binding_sde(s, check, excess):
+    """The load, case and limit of the largest simulated excess over its limit, in words."""
+    best, text = -np.inf, ""
+    index = _index_labels(s)
+    for name, bad in excess.items():
+        field = _LIMITS[0] if name == "travel_limit" else _LIMITS[1]
+        upper = _flat(s, getattr(check, field)) + check.k_se * _flat(
+            s, getattr(check, field + "_se")
+        )
+        ratio = np.where(bad, upper / s.limits[name], -np.inf)
+        p = int(np.argmax(ratio))
+        if ratio[p] > best:
+            best, text = ratio[p], _describe(s, field + index[p]) + " (nonlinear car)"
+    return text
+
+
+def _verification_text(s, check, rounds, outcome, excess, tight):
+    k = f"{check.k_se:g}"
+    paths = f"{check.n_paths} paths of {check.duration:g} s per load and case"
+    if outcome == "verified":
+        text = (
+            f"verified on the nonlinear car (SDE, {paths}): every limit holds at estimate + {k} SE"
+        )
+        if rounds:
+            text += f" after {rounds} re-solve(s) with limits tightened from the simulated excess"
+        return text
+    if outcome == "sde_failed":
+        N = len(s.cases)
+        bad = [_where(s, p // N, p % N) for p, o in enumerate(_flat(s, check.ok)) if not o]
+        return "not verified: the SDE failed (paths not ok) for " + "; ".join(bad)
+    what = _binding_sde(s, check, excess)
+    if outcome == "rounds":
+        return (
+            f"not verified: after {rounds} re-solve(s) a limit still fails on the nonlinear car "
+            f"at estimate + {k} SE ({paths}): {what}; raise max_rounds"
+        )
+    return (
+        f"not verified: {what} fails at estimate + {k} SE ({paths}), and nothing in the bounds "
+        f"meets the limits tightened by the simulated excess (least violation "
+        f"{tight.violation:.3g}, binding: {_describe(s, tight.binding)}): no design in the "
+        "bounds passes; the last simulated design is returned"
     )
-    return HardwareDesign(
-        V_20=nan, C=nan, R_F=nan, responses=resp, objective=nan, active=(), converged=False,
-        on_bound=(), feasible=False, message=msg, least_travel_rms=float(least),
-        volume_ratio=nan, plausible=False, least_violation=float(violation),
-    )  # fmt: skip
+
+
+def _se_ok(s, check, target=0.01):
+    for name, field in zip(("travel_limit", "tyre_load_limit"), _LIMITS):
+        lim = s.limits[name]
+        if lim is not None and not np.all(_flat(s, getattr(check, field + "_se")) <= target * lim):
+            return False
+    return True
+
+
+def _se_text(s, check, target=0.01):
+    worst = []
+    for name, field in zip(("travel_limit", "tyre_load_limit"), _LIMITS):
+        lim = s.limits[name]
+        if lim is not None:
+            rel = np.max(_flat(s, getattr(check, field + "_se"))) / lim
+            if not rel <= target:
+                worst.append(f"{field} {rel * 100:.2g} %")
+
+    return (
+        f"the SDE standard errors exceed {target * 100:g} % of the limit ({', '.join(worst)}): "
+        "raise verify_paths or verify_duration for a tighter check"
+    )
