@@ -43,6 +43,7 @@ message says which.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from typing import NamedTuple
@@ -113,6 +114,14 @@ class NonlinearCheck(NamedTuple):
     """Start of each path discarded, s."""
     k_se: float
     """Standard errors added to each estimate before it is compared with its limit."""
+    variance_reduction: np.ndarray
+    """Plain Monte-Carlo variance over the control-variate one (least over the fields)."""
+    peak_stop_force: np.ndarray
+    """Largest end-stop force over the paths, N (0: no stop reached)."""
+    contact_fraction: np.ndarray
+    """Least fraction of the window with the tyre on the road, over the paths."""
+    dt: float
+    """The SDE step used, s."""
 
 
 class HardwareDesign(NamedTuple):
@@ -216,8 +225,10 @@ def _body_frequency(car, R):
     return jnp.where(jnp.any(body), s.imag[i], 0.0) * car.omega_s / (2.0 * math.pi)
 
 
-def _case(car, C, v_eff, model, with_freq):
-    """(RoadResponse, R) of one car (at its load and reservoir) on one road case.
+def _case(car, C, v_eff, model, with_freq, contacts=None):
+    """(RoadResponse, R, f_body, status, stops) of one car (at its load and reservoir) on one
+    road case: R the model's orifice resistance, status its `Status` code, stops whether the
+    model's Gaussian statistics put the stops (or lift-off) within reach.
 
     The road enters as an equivalent class-A speed v_eff = V Gd(class) / Gd(A): the
     responses depend on the road only through G_v = (2 pi n0)² Gd V, so one compiled
@@ -226,54 +237,64 @@ def _case(car, C, v_eff, model, with_freq):
     if model == "tangent":
         R = orifice_resistance(C, rho_ANR=car.rho_ANR)
         r = road_response(car.design(R), car, "A", v_eff)
+        status, stops = jnp.zeros((), jnp.int32), jnp.zeros((), bool)
     else:
-        e = _nl.equivalent_road_response(car, _nl.Orifice(C), "A", v_eff)
-        r, R = RoadResponse(*(getattr(e, k) for k in _FIELDS)), e.R_eq
+        e = _nl.equivalent_road_response(car, _nl.Orifice(C), "A", v_eff, contacts=contacts)
+        r, R, status = RoadResponse(*(getattr(e, k) for k in _FIELDS)), e.R_eq, e.status
+        stops = e.stops_within_reach | e.lift_off_within_reach
     f = _body_frequency(car, R) if with_freq else jnp.zeros(())
-    return r, R, f
+    return r, R, f, status, stops
 
 
-def _per_case(car, loads, v_eff, C, *, levelled, model, with_freq):
-    """(RoadResponse, R, f_body) at every load (K,) and case (N,): fields shaped (K, N)."""
+def _per_case(car, loads, v_eff, C, *, levelled, model, with_freq, contacts=None):
+    """`_case` at every load (K,) and road case (N,): every output shaped (K, N)."""
 
     def one(m_s, v):
-        return _case(car.with_load(m_s, levelled=levelled), C, v, model, with_freq)
+        return _case(car.with_load(m_s, levelled=levelled), C, v, model, with_freq, contacts)
 
     return jax.vmap(lambda m: jax.vmap(lambda v: one(m, v))(v_eff))(loads)
 
 
-def _raw_kernel(car, loads, v_eff, log_lo, log_w, u, *, objective, levelled, model, with_freq):
-    """(objective, travel_rms, tyre_load_ratio[, f_body]) per (load, case), flat, at u (2,)."""
+def _raw_kernel(car, loads, v_eff, log_lo, log_w, contacts, u, *, levelled, model):
+    """Every `RoadResponse` field and f_body per (load, case), flat (6 K N,), at u (2,); and
+    (R, status, stops) shaped (K, N) as aux."""
     x = log_lo + log_w * u
     V, C = jnp.exp(x[0]), jnp.exp(x[1])
-    opts = dict(levelled=levelled, model=model, with_freq=with_freq)
-    r, _, f = _per_case(car.with_reservoir(V), loads, v_eff, C, **opts)
-    parts = [getattr(r, objective), r.travel_rms, r.tyre_load_ratio] + ([f] if with_freq else [])
-    return jnp.concatenate([p.reshape(-1) for p in parts])
+    opts = dict(levelled=levelled, model=model, with_freq=True, contacts=contacts)
+    r, R, f, status, stops = _per_case(car.with_reservoir(V), loads, v_eff, C, **opts)
+    raw = jnp.concatenate([p.reshape(-1) for p in (*r, f)])
+    return raw, (raw, (R, status, stops))
 
 
 @functools.cache
-def _kernels(objective, levelled, model, with_freq):
-    """Jitted (values over a batch of u; Jacobians and values at 5 points) for one setting."""
+def _kernel(levelled, model):
+    """Jitted Jacobians (5, 6P, 2), values (5, 6P) and aux at 5 points u (5, 2).
+
+    One program per setting: one batch size (u and its 4 neighbours), values and
+    gradients together, every field out (the objective and limits are rows of the
+    problem's matrix, not part of the program); the grid is evaluated 5 points a call.
+    """
 
     def raw(args, u):
-        return _raw_kernel(*args, u, objective=objective, levelled=levelled, model=model,
-                           with_freq=with_freq)  # fmt: skip
+        return _raw_kernel(*args, u, levelled=levelled, model=model)
 
-    values = LazyJit(jax.vmap(raw, in_axes=(None, 0)))
-    # One batch size (u and its 4 neighbours) and one program for values and gradients.
-    both = jax.jacfwd(lambda args, u: (raw(args, u),) * 2, argnums=1, has_aux=True)
-    return values, LazyJit(jax.vmap(both, in_axes=(None, 0)))
+    both = jax.jacfwd(raw, argnums=1, has_aux=True)
+    return LazyJit(jax.vmap(both, in_axes=(None, 0)))
 
 
-@functools.cache
-def _responses_kernel(levelled, model, with_freq):
-    def at(car, loads, v_eff, V, C):
-        r, R, f = _per_case(car.with_reservoir(V), loads, v_eff, C, levelled=levelled,
-                            model=model, with_freq=with_freq)  # fmt: skip
-        return r, R, f
+_BATCH = 5
 
-    return LazyJit(at)
+
+def _grid_values(kernel, args, U):
+    """Raw values (n, 6P) at the points U (n, 2), ``_BATCH`` points a call."""
+    out = []
+    for i in range(0, len(U), _BATCH):
+        chunk = U[i : i + _BATCH]
+        n = len(chunk)
+        if n < _BATCH:
+            chunk = np.concatenate([chunk, np.repeat(chunk[-1:], _BATCH - n, axis=0)])
+        out.append(np.asarray(kernel(args, jnp.asarray(chunk))[1][0])[:n])
+    return np.concatenate(out)
 
 
 # ---------------------------------------------------------------- the problem
@@ -288,26 +309,30 @@ class _Problem(NamedTuple):
     labels: tuple
 
 
-def _problem(P, weights, scale, travel, tyre, freq, index, n_fields, pieces_from=0):
-    """The epigraph problem over P = K N (load, case) pairs.
+def _problem(P, weights, scale, travel, tyre, freq, index, objective, pieces_from=None):
+    """The epigraph problem over P = K N (load, case) pairs, on raw values r (6P) and u (2).
 
-    ``travel``, ``tyre``: per-pair limits (P,) or None; ``freq``: (f_lo, f_hi) Hz or
-    None; ``index``: the label suffix of each pair (``"[k]"`` or ``"[k, j]"``).
+    ``objective``: index of the objective field in `RoadResponse`; ``travel``, ``tyre``:
+    per-pair limits (P,) or None; ``freq``: (f_lo, f_hi) Hz or None; ``index``: the
+    label suffix of each pair (``"[k]"`` or ``"[k, j]"``); ``pieces_from``: the offset
+    of the pieces in r (default the objective's).
     """
-    n_r, rows = n_fields * P + 2, []  # rows: (coefficients over r and u, offset, label)
+    n_r, rows = 6 * P + 2, []  # rows: (coefficients over r and u, offset, label)
     e = np.eye(n_r)
+    off = objective * P if pieces_from is None else pieces_from
     if weights is None:
-        rows += [(e[pieces_from + p] / scale, 0.0, f"objective{index[p]}") for p in range(P)]
+        rows += [(e[off + p] / scale, 0.0, f"objective{index[p]}") for p in range(P)]
     else:
         w = np.zeros(n_r)
-        w[:P] = weights / (np.sum(weights) * scale)
+        w[off : off + P] = weights / (np.sum(weights) * scale)
         rows.append((w, 0.0, "objective"))
-    for off, limit, name in ((P, travel, "travel_rms"), (2 * P, tyre, "tyre_load_ratio")):
+    for name, limit in ((_LIMITS[0], travel), (_LIMITS[1], tyre)):
         if limit is not None:
-            rows += [(e[off + p] / limit[p], -1.0, f"{name}{index[p]}") for p in range(P)]
+            o = _FIELDS.index(name) * P
+            rows += [(e[o + p] / limit[p], -1.0, f"{name}{index[p]}") for p in range(P)]
     if freq is not None:
-        rows += [(-e[3 * P + p] / freq[0], 1.0, f"body_frequency_min{index[p]}") for p in range(P)]
-        rows += [(e[3 * P + p] / freq[1], -1.0, f"body_frequency_max{index[p]}") for p in range(P)]
+        rows += [(-e[5 * P + p] / freq[0], 1.0, f"body_frequency_min{index[p]}") for p in range(P)]
+        rows += [(e[5 * P + p] / freq[1], -1.0, f"body_frequency_max{index[p]}") for p in range(P)]
     for j, name in enumerate(("V_20", "C")):
         rows += [(-e[n_r - 2 + j], 0.0, f"{name} lower"), (e[n_r - 2 + j], -1.0, f"{name} upper")]
     M, b, labels = zip(*rows)
@@ -317,8 +342,8 @@ def _problem(P, weights, scale, travel, tyre, freq, index, n_fields, pieces_from
 def _evaluate(prob, jac, args, u, hess=True, step=1e-5):
     """Values (n_f,), gradients (n_f, 2) and finite-difference Hessians (n_f, 2, 2) at u."""
     pts = np.array([u, u + [step, 0], u - [step, 0], u + [0, step], u - [0, step]])
-    J, r = (np.asarray(x) for x in jac(args, jnp.asarray(pts)))
-    r = r[0]
+    J, (r, _) = jac(args, jnp.asarray(pts))
+    J, r = np.asarray(J), np.asarray(r)[0]
     full_r = np.concatenate([r, u])
     full_J = np.concatenate([J, np.broadcast_to(np.eye(2), (len(pts), 2, 2))], axis=1)
     f = prob.M @ full_r + prob.b
@@ -413,13 +438,13 @@ def _check_inputs(car, loads, objective, limits, bounds, model, freq, k_se, veri
             and np.isfinite(k_se) and k_se >= 0):  # fmt: skip
         raise ValueError(f"k_se must be a finite number >= 0 (standard errors); got {k_se!r}")
     n_paths, duration, burn_in, dt, rounds = verify_opts
-    if isinstance(n_paths, bool) or not isinstance(n_paths, (int, np.integer)) or n_paths < 2:
-        raise ValueError(f"verify_paths must be an integer >= 2; got {n_paths!r}")
+    if isinstance(n_paths, bool) or not isinstance(n_paths, (int, np.integer)) or n_paths < 3:
+        raise ValueError(f"verify_paths must be an integer >= 3; got {n_paths!r}")
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"verify_duration must be finite and > 0 s; got {duration!r}")
     if not (np.isfinite(burn_in) and 0 < burn_in < duration):
         raise ValueError(f"verify_burn_in must lie in (0, verify_duration) s; got {burn_in!r}")
-    if not (np.isfinite(dt) and 0 < dt < burn_in):
+    if dt is not None and not (np.isfinite(dt) and 0 < dt < burn_in):
         raise ValueError(f"verify_dt must lie in (0, verify_burn_in) s; got {dt!r}")
     if isinstance(rounds, bool) or not isinstance(rounds, (int, np.integer)) or rounds < 0:
         raise ValueError(f"max_rounds must be an integer >= 0; got {rounds!r}")
@@ -431,10 +456,11 @@ def _grid_points(n):
     return np.stack([a.ravel(), b.ravel()], axis=1)
 
 
-def _least_travel(jac, args, U, R, P, travel_limit, n_fields, index):
+def _least_travel(jac, args, U, R, P, travel_limit, index):
     """Least worst-case travel RMS over the bounds, m, and its unit coordinates."""
-    scale = travel_limit or float(np.median(R[:, P : 2 * P]))
-    prob = _problem(P, None, scale, None, None, None, index, n_fields, pieces_from=P)
+    o = _FIELDS.index("travel_rms") * P
+    scale = travel_limit or float(np.median(R[:, o : o + P]))
+    prob = _problem(P, None, scale, None, None, None, index, 0, pieces_from=o)
     F = (prob.M @ np.concatenate([R, U], axis=1).T).T + prob.b
     i = int(np.argmin(np.max(F[:, :P], axis=1)))
     ev = lambda u, hess=True: _evaluate(prob, jac, args, u, hess)  # noqa: E731
@@ -468,9 +494,10 @@ def design_hardware(
     verify_paths: int = 16,
     verify_duration: float = 30.0,
     verify_burn_in: float = 5.0,
-    verify_dt: float = 1e-3,
+    verify_dt: float | None = None,
     verify_key=0,
     max_rounds: int = 4,
+    contacts=None,
     levelled: bool = True,
     grid: int = 30,
     max_volume_ratio: float = MAX_VOLUME_RATIO,
@@ -523,12 +550,16 @@ def design_hardware(
     k_se
         Standard errors added to each SDE estimate before the comparison, >= 0.
     verify_paths, verify_duration, verify_burn_in, verify_dt
-        SDE paths per load and case (>= 2), path length (s), discarded start (s, in
-        (0, verify_duration)) and step (s, in (0, verify_burn_in)).
+        SDE paths per load and case (>= 3), path length (s), discarded start (s, in
+        (0, verify_duration)) and step (s, in (0, verify_burn_in); None: the
+        default of `simulate_road`).
     verify_key
         An int seed or a `jax.random` key for the SDE paths.
     max_rounds
         Most re-solves with tightened limits, >= 0.
+    contacts
+        A `jaxsusp.nonlinear.Contacts` (end stops, tyre lift-off) for the SDE check and
+        the equivalent model's within-reach flags; None: no stops, bilateral tyre.
     levelled
         Load cases with a levelling valve (True) or keeping the air mass (False).
     grid
@@ -563,12 +594,14 @@ def design_hardware(
     (True, ('travel_rms[0]', 'V_20 upper'), 15.0, 21.29)
     """
     cases, single = _road_cases(road_class, speed, roads)
+    if contacts is not None and not isinstance(contacts, _nl.Contacts):
+        raise ValueError(f"contacts must be a jaxsusp.nonlinear.Contacts or None; got {contacts!r}")
     loads_in = loads
     loads = np.atleast_1d(np.asarray(loads, dtype=np.float64))
     limits = dict(travel_limit=travel_limit, tyre_load_limit=tyre_load_limit)
     bounds = dict(V_20_bounds=tuple(V_20_bounds), C_bounds=tuple(C_bounds))
-    verify_opts = (verify_paths, float(verify_duration), float(verify_burn_in), float(verify_dt),
-                   max_rounds)  # fmt: skip
+    verify_opts = (verify_paths, float(verify_duration), float(verify_burn_in),
+                   None if verify_dt is None else float(verify_dt), max_rounds)  # fmt: skip
     freq = body_frequency_bounds
     _check_inputs(car, loads, objective, limits, bounds, model, freq, k_se, verify_opts)
     if int(grid) < 3:
@@ -596,16 +629,17 @@ def design_hardware(
         car=car, loads=loads, loads_in=loads_in, shape=np.shape(loads_in) + (() if single else (N,)),
         cases=cases, single=single, v_eff=v_eff, objective=objective, model=model,
         levelled=bool(levelled), freq=freq, w=w, limits=limits, bounds=bounds, grid=int(grid),
-        max_volume_ratio=max_volume_ratio,
+        max_volume_ratio=max_volume_ratio, contacts=contacts,
     )  # fmt: skip
     solver = _Solver(setup)
+    setup.solver = solver
     lim = {k: None if v is None else np.full(K * N, float(v)) for k, v in limits.items()}
     sol = solver.solve(lim)
     if sol.infeasible or not verify:
         return _result(setup, sol, None, 0, "")
     key = jax.random.key(verify_key) if isinstance(verify_key, (int, np.integer)) else verify_key
     sim = dict(n_paths=int(verify_paths), duration=float(verify_duration),
-               burn_in=float(verify_burn_in), dt=float(verify_dt), key=key)  # fmt: skip
+               burn_in=float(verify_burn_in), dt=verify_opts[3], key=key)  # fmt: skip
     history = []
     for rounds in range(int(max_rounds) + 1):
         check = _simulate(setup, sol, sim, float(k_se))
@@ -628,7 +662,8 @@ def design_hardware(
     return _result(setup, sol, check, len(history) - 1, "verified")
 
 
-class _Setup(NamedTuple):
+@dataclasses.dataclass
+class _Setup:
     car: QuarterCar
     loads: np.ndarray
     loads_in: object
@@ -645,6 +680,8 @@ class _Setup(NamedTuple):
     bounds: dict
     grid: int
     max_volume_ratio: float
+    contacts: object = None
+    solver: object = None
 
 
 class _Solution(NamedTuple):
@@ -668,19 +705,21 @@ class _Solver:
         self.lo = np.log([bounds["V_20_bounds"][0], bounds["C_bounds"][0]])
         self.width = np.log([bounds["V_20_bounds"][1], bounds["C_bounds"][1]]) - self.lo
         self.P = s.loads.size * len(s.cases)
-        self.n_fields = 3 + (s.freq is not None)
+        self.objective = _FIELDS.index(s.objective)
         self.index = _index_labels(s)
+        contacts = _nl.Contacts() if s.contacts is None else s.contacts
         self.args = (s.car, jnp.asarray(s.loads), jnp.asarray(s.v_eff), jnp.asarray(self.lo),
-                     jnp.asarray(self.width))  # fmt: skip
-        self.values, self.jac = _kernels(s.objective, s.levelled, s.model, s.freq is not None)
+                     jnp.asarray(self.width), contacts)  # fmt: skip
+        self.jac = _kernel(s.levelled, s.model)
         self.U = _grid_points(s.grid)
-        self.R = np.asarray(self.values(self.args, jnp.asarray(self.U)))
-        self.scale = float(np.nanmedian(np.abs(self.R[:, : self.P]))) or 1.0
+        self.R = _grid_values(self.jac, self.args, self.U)
+        o = self.objective * self.P
+        self.scale = float(np.nanmedian(np.abs(self.R[:, o : o + self.P]))) or 1.0
 
     def problem(self, lim):
         s = self.s
         return _problem(self.P, s.w, self.scale, lim["travel_limit"], lim["tyre_load_limit"],
-                        s.freq, self.index, self.n_fields)  # fmt: skip
+                        s.freq, self.index, self.objective)  # fmt: skip
 
     def solve(self, lim):
         prob = self.problem(lim)
@@ -696,8 +735,7 @@ class _Solver:
             violation, u0 = least_violation(prob, ev, F, U, h)
             if violation > 1e-9:
                 travel = self.s.limits["travel_limit"]
-                least = _least_travel(self.jac, self.args, U, R, self.P, travel, self.n_fields,
-                                      self.index)[0]  # fmt: skip
+                least = _least_travel(self.jac, self.args, U, R, self.P, travel, self.index)[0]
                 f = ev(u0, hess=False)[0]
                 rows = [i for i, n in enumerate(prob.labels)
                         if i >= prob.n_pieces and not n.endswith(("lower", "upper"))]  # fmt: skip
@@ -710,6 +748,15 @@ class _Solver:
         converged = best is not None
         u, active = (best[0], best[2]) if converged else (u0, ())
         return _Solution(u, active, converged, False, prob, lim)
+
+    def responses(self, V, C):
+        """Model responses (RoadResponse of (K, N) arrays), R, f_body, status, stops (K, N)."""
+        u = (np.log([V, C]) - self.lo) / self.width
+        _, (raw, (R, status, stops)) = self.jac(self.args, jnp.asarray(np.tile(u, (_BATCH, 1))))
+        K, N = self.s.loads.size, len(self.s.cases)
+        parts = np.asarray(raw)[0].reshape(6, K, N)
+        R, status, stops = (np.asarray(x)[0] for x in (R, status, stops))
+        return RoadResponse(*parts[:5]), R, parts[5], status, stops
 
 
 def _index_labels(s):
@@ -738,27 +785,39 @@ def _describe(s, label):
 
 
 def _simulate(s, sol, sim, k_se):
-    """The SDE responses (NonlinearCheck) of every load and case at the solution's hardware."""
+    """The SDE responses (NonlinearCheck) of every load and case at the solution's hardware.
+
+    One `simulate_road` call for the whole (load, case) batch, with the model's own
+    linear car (resistance R_model of each load and case) as the control variate.
+    """
     V, C = _hardware_of(s, sol.u)
     K, N = s.loads.size, len(s.cases)
-    car = s.car.with_reservoir(V)
+    R_model = _responses(s, V, C)[1]
+    car = s.car.with_reservoir(V).with_load(jnp.asarray(s.loads)[:, None], levelled=s.levelled)
+    classes = np.array([c for c, _ in s.cases])
+    speeds = np.array([v for _, v in s.cases])
+    opts = dict(duration=sim["duration"], n_paths=sim["n_paths"], key=sim["key"],
+                burn_in=sim["burn_in"], contacts=s.contacts)  # fmt: skip
+    if sim["dt"] is not None:
+        opts["dt"] = sim["dt"]
+    control = np.where(
+        np.isfinite(R_model) & (R_model > 0),
+        R_model,
+        float(orifice_resistance(C, rho_ANR=s.car.rho_ANR)),
+    )
+    r = _nl.simulate_road(car, _nl.Orifice(C), classes, speeds, control=control, **opts)
     names = [*_FIELDS, *(f + "_se" for f in _FIELDS)]
-    vals = {n: np.full((K, N), np.nan) for n in names}
-    ok = np.zeros((K, N), dtype=bool)
-    for k, m in enumerate(s.loads):
-        car_k = car.with_load(float(m), levelled=s.levelled)
-        for j, (cls, v) in enumerate(s.cases):
-            key = jax.random.fold_in(sim["key"], k * N + j)
-            r = _nl.random_road_response(car_k, _nl.Orifice(C), cls, v, duration=sim["duration"],
-                                         n_paths=sim["n_paths"], key=key, burn_in=sim["burn_in"],
-                                         dt=sim["dt"])  # fmt: skip
-            ok[k, j] = bool(np.all(np.asarray(r.ok)))
-            for n in names:
-                vals[n][k, j] = float(getattr(r, n))
     shape = s.shape
-    return NonlinearCheck(**{n: a.reshape(shape) for n, a in vals.items()},
-                          ok=ok.reshape(shape), n_paths=sim["n_paths"], duration=sim["duration"],
-                          burn_in=sim["burn_in"], k_se=k_se)  # fmt: skip
+    vals = {n: np.broadcast_to(np.asarray(getattr(r, n), float), (K, N)).reshape(shape)
+            for n in names}  # fmt: skip
+    ok = np.broadcast_to(np.asarray(r.status) == int(Status.OK), (K, N)).reshape(shape)
+    vr = np.broadcast_to(np.asarray(r.variance_reduction, float), (K, N)).reshape(shape)
+    peak = np.broadcast_to(np.max(np.asarray(r.peak_stop_force), axis=-1), (K, N)).reshape(shape)
+    contact = np.broadcast_to(np.min(np.asarray(r.contact_fraction), axis=-1), (K, N))
+    return NonlinearCheck(**vals, ok=ok, n_paths=sim["n_paths"], duration=sim["duration"],
+                          burn_in=float(r.burn_in), k_se=k_se, variance_reduction=vr,
+                          peak_stop_force=peak, contact_fraction=contact.reshape(shape),
+                          dt=float(r.dt))  # fmt: skip
 
 
 def _flat(s, x):
@@ -782,13 +841,16 @@ def _excess(s, check, k_se):
 def _tighten(s, sol, check, lim, excess, k_se):
     """New per-pair model limits: model * limit / (estimate + k_se se) where the SDE fails."""
     V, C = _hardware_of(s, sol.u)
-    r, _, _ = _responses(s, V, C)
+    r = _responses(s, V, C)[0]
     new = dict(lim)
     for name, bad in excess.items():
         field = _LIMITS[0] if name == "travel_limit" else _LIMITS[1]
         on_model = _flat(s, getattr(r, field))
         upper = _flat(s, getattr(check, field)) + k_se * _flat(s, getattr(check, field + "_se"))
-        target = on_model * s.limits[name] / upper
+        # Half a standard error more than the excess: the next round lands inside the limit
+        # rather than on it (the simulated ratio moves a little with the design).
+        se = _flat(s, getattr(check, field + "_se"))
+        target = on_model * s.limits[name] / (upper + 0.5 * se)
         new[name] = np.where(bad, np.minimum(lim[name], target), lim[name])
     return new
 
@@ -803,10 +865,8 @@ def _hardware_of(s, u):
 
 
 def _responses(s, V, C):
-    """Model responses (RoadResponse of (K, N) arrays), R (K, N) and f_body (K, N) at V, C."""
-    at = _responses_kernel(s.levelled, s.model, True)
-    r, R, f = at(s.car, jnp.asarray(s.loads), jnp.asarray(s.v_eff), jnp.asarray(V), jnp.asarray(C))
-    return (RoadResponse(*(np.asarray(x) for x in r)), np.asarray(R), np.asarray(f))
+    """`_Solver.responses` of the setting's solver."""
+    return s.solver.responses(V, C)
 
 
 def _bound_text(s, name):
@@ -821,7 +881,7 @@ def _result(s, sol, check, rounds, outcome, excess=None, tight=None):
     """The HardwareDesign of a solution (model responses recomputed eagerly) and its check."""
     V, C = _hardware_of(s, sol.u)
     R_F = float(orifice_resistance(C, rho_ANR=s.car.rho_ANR))
-    r, R_model, f_body = _responses(s, V, C)
+    r, R_model, f_body, model_status, stops = _responses(s, V, C)
     resp = RoadResponse(*(x.reshape(s.shape) for x in r))
     J = _flat(s, getattr(r, s.objective))
     obj = float(np.max(J) if s.w is None else np.sum(s.w * J) / np.sum(s.w))
@@ -845,6 +905,8 @@ def _result(s, sol, check, rounds, outcome, excess=None, tight=None):
         )
     else:
         status = Status.OK if sol.converged else Status.MAX_ITERATIONS
+        if np.any(model_status != int(Status.OK)):
+            status = Status.MAX_ITERATIONS
         msg = (
             "optimum found"
             if sol.converged
@@ -856,6 +918,14 @@ def _result(s, sol, check, rounds, outcome, excess=None, tight=None):
         msg += f"; V_20 = {V * 1e3:.4g} L, C = {_c_text(C)}"
         for b in on_bound:
             msg += f"; the optimum lies on the {_bound_text(s, b)}"
+    N = len(s.cases)
+    bad = [_where(s, p // N, p % N) for p, c in enumerate(_flat(s, model_status)) if c]
+    if bad:
+        msg += "; the equivalent-linear fixed point is not certified for " + "; ".join(bad)
+    near = [_where(s, p // N, p % N) for p, c in enumerate(_flat(s, stops)) if c]
+    if near:
+        msg += "; the model's Gaussian statistics put the stops or lift-off within reach for "
+        msg += "; ".join(near)
     if check is not None:
         msg += "; " + _verification_text(s, check, rounds, outcome, excess, tight)
         if outcome == "verified":
