@@ -64,6 +64,7 @@ plugins:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Design your suspension: design.md
   - The model: model.md
   - Studies:
       - Sweeps: sweeps.md

@@ -1,0 +1,130 @@
+"""Benchmark: `design_hardware` with verification on the nonlinear car, 2 loads x 2 road cases.
+
+The issue-26 car (a datasheet rolling-lobe spring, 350 and 650 kg levelled, 45 kg
+unsprung, k_t = 2.5e5 N/m), the road cases class B at 25 m/s and class C at 5 m/s,
+travel limit 25 mm RMS and tyre-load limit 0.35 RMS, minimising the worst Wk-weighted
+acceleration. In one run:
+
+- **new**: ``model="equivalent", verify=True`` (the defaults; 16 SDE paths of 20 s per
+  load and case, the equivalent-linear car as control variate);
+- **old**: ``model="tangent", verify=False`` (the linear design of before).
+
+Each is timed from a fresh process (a subprocess: imports, compilation and the call;
+wall seconds, with an empty compilation cache and then with the cache it filled), and
+warm (the least of ``--repeat`` calls in one process after a first). The SDE standard
+errors of the new result are reported against 1 % of each limit, with its verdict.
+Targets (issue 26): fresh <= 60 s, warm <= 15 s, SE <= 1 % of each limit.
+
+Run: python benchmarks/design_hardware.py [--repeat 2] [--paths 16] [--duration 20]
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+CASE = r"""
+import json, sys, time
+t0 = time.perf_counter()
+import numpy as np
+import jaxsusp
+from jaxsusp.model.spring import AirSpring
+from jaxsusp.studies.hardware_design import design_hardware
+
+cfg = json.loads(sys.argv[1])
+if cfg["cache"]:
+    jaxsusp.enable_compilation_cache(cfg["cache"])
+height = np.linspace(0.10, 0.22, 13)
+gauge = np.array([3e5, 5e5, 7e5])
+d = height - 0.16
+forces = np.round(gauge[:, None] * (0.0170 - 0.090 * d + 0.6 * d**2 - 4.0 * d**3), -1)
+spring = AirSpring.from_datasheet(height, gauge, forces, 0.0030 + 0.0172 * d + 0.02 * d**2)
+car = jaxsusp.QuarterCar(spring=spring, h_0=0.16, m_s=350.0, m_u=45.0, k_t=2.5e5)
+LIMITS = dict(travel_limit=0.025, tyre_load_limit=0.35)
+kw = dict(roads=[("B", 25.0), ("C", 5.0)], objective="acc_wk_rms", V_20_bounds=(2e-3, 3e-2),
+          C_bounds=(1e-9, 3e-7), **LIMITS, **cfg["kw"])
+times = []
+for i in range(cfg["calls"]):
+    t = time.perf_counter()
+    r = design_hardware(car, [350.0, 650.0], **kw)
+    times.append(time.perf_counter() - t)
+    if i == 0:
+        first = time.perf_counter() - t0
+out = dict(process_to_result=first, calls=times, V_20=r.V_20, C=r.C, status=int(r.status),
+           verified=bool(r.verified), message=r.message, rounds=r.rounds)
+if r.nonlinear is not None:
+    nl = r.nonlinear
+    out["se_over_limit"] = {
+        "travel_rms": float(np.max(nl.travel_rms_se) / LIMITS["travel_limit"]),
+        "tyre_load_ratio": float(np.max(nl.tyre_load_ratio_se) / LIMITS["tyre_load_limit"]),
+    }
+    out["variance_reduction"] = float(np.min(nl.variance_reduction))
+    out["nonlinear_tyre"] = np.asarray(nl.tyre_load_ratio).tolist()
+    out["model_tyre"] = np.asarray(r.responses.tyre_load_ratio).tolist()
+print("RESULT " + json.dumps(out))
+"""
+
+
+def run(kw, calls, cache, paths, duration):
+    cfg = dict(kw=kw, calls=calls, cache=cache)
+    if kw.get("verify", True):
+        cfg["kw"] = dict(kw, verify_paths=paths, verify_duration=duration)
+    env = dict(os.environ, PYTHONPATH=ROOT, TF_CPP_MIN_LOG_LEVEL="3")
+    t = time.perf_counter()
+    p = subprocess.run([sys.executable, "-c", CASE, json.dumps(cfg)], capture_output=True,
+                       text=True, env=env)  # fmt: skip
+    wall = time.perf_counter() - t
+    line = [x for x in p.stdout.splitlines() if x.startswith("RESULT ")]
+    if not line:
+        raise RuntimeError(p.stderr[-3000:])
+    out = json.loads(line[0][7:])
+    out["wall"] = wall
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--paths", type=int, default=16)
+    ap.add_argument("--duration", type=float, default=20.0)
+    a = ap.parse_args()
+    print("uptime:", os.popen("uptime").read().strip())
+    cases = {"old (tangent, verify=False)": dict(model="tangent", verify=False),
+             "new (equivalent, verify=True)": dict(model="equivalent", verify=True)}  # fmt: skip
+    for name, kw in cases.items():
+        with tempfile.TemporaryDirectory() as cache:
+            cold = run(kw, 1, cache, a.paths, a.duration)
+            cached = run(kw, 1 + a.repeat, cache, a.paths, a.duration)
+        warm = min(cached["calls"][1:])
+        print(f"\n{name}")
+        print(f"  fresh process, empty cache: {cold['wall']:.1f} s wall "
+              f"(call {cold['calls'][0]:.1f} s)")  # fmt: skip
+        print(f"  fresh process, filled cache: {cached['process_to_result']:.1f} s to the "
+              f"result (call {cached['calls'][0]:.1f} s)")  # fmt: skip
+        print(f"  warm: {warm:.2f} s (least of {a.repeat})")
+        print(
+            f"  V_20 = {cold['V_20'] * 1e3:.3g} L, C = {cold['C']:.3g} m³/(s Pa), "
+            f"status {cold['status']}, verified {cold['verified']}, rounds {cold['rounds']}"
+        )
+        if "se_over_limit" in cold:
+            se = cold["se_over_limit"]
+            ok = all(v <= 0.01 for v in se.values())
+            print(
+                "  SDE SE / limit: "
+                + ", ".join(f"{k} {v * 100:.2f} %" for k, v in se.items())
+                + (" (<= 1 %: met)" if ok else " (> 1 %: not met; see the message)")
+            )
+            print(
+                f"  variance reduction (least): {cold['variance_reduction']:.1f}x; "
+                f"tyre load model {cold['model_tyre']}, SDE {cold['nonlinear_tyre']}"
+            )
+        print(f"  message: {cold['message']}")
+
+
+if __name__ == "__main__":
+    main()
