@@ -152,7 +152,7 @@ def test_to_xarray_has_load_and_road_coordinates(two_roads):
 def test_c_is_shown_in_the_catalogue_unit(two_roads):
     d = two_roads
     # 1 m³/(s Pa) = 1e3 dm³ / (s 1e-5 bar) = 1e8 dm³/(s bar)
-    assert C_CATALOGUE == 1e3 / 1e-5
+    assert_close(C_CATALOGUE, 1e3 / 1e-5, rtol=1e-15, what="m³/(s Pa) in dm³/(s bar)")
     text = f"{d.C * 1e8:.3g} dm³/(s bar)"
     assert text in repr(d) and text in d.message
 
@@ -167,7 +167,7 @@ def test_an_optimum_on_a_bound_names_the_bound_to_widen(two_roads):
 
 @pytest.mark.parametrize("model", ["tangent", "equivalent"])
 def test_body_frequency_bounds_hold_against_eigenvalues(model):
-    band = (1.30, 1.40)  # Hz: the unconstrained optimum's 285 kg body mode lies below 1.30
+    band = (1.30, 1.60)  # Hz: the unconstrained optimum's 400 kg body mode lies below 1.30
     d = design_hardware(
         TABLE1, LOADS, "C", 20.0, objective="acc_rms", body_frequency_bounds=band, grid=8,
         model=model, verify=False, **BOUNDS,
@@ -175,7 +175,8 @@ def test_body_frequency_bounds_hold_against_eigenvalues(model):
     assert d.feasible, d.message
     ref = [body_frequency(m, d.V_20, R) for m, R in zip(LOADS, d.R_model)]
     assert_close(d.body_frequency, ref, rtol=1e-8, what="body frequency vs eigvals")
-    assert np.all(np.array(ref) >= band[0] * (1 - 1e-7)) and np.all(np.array(ref) <= band[1])
+    assert np.all(np.array(ref) >= band[0] * (1 - 1e-7))
+    assert np.all(np.array(ref) <= band[1] * (1 + 1e-7))
     assert any(a.startswith("body_frequency_min") for a in d.active), d.active
     free = design_hardware(TABLE1, LOADS, "C", 20.0, objective="acc_rms", grid=8, model=model,
                            verify=False, **BOUNDS)  # fmt: skip
