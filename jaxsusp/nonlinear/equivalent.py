@@ -29,27 +29,26 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import _xarray_base
-from .._jit import lazy_jit
+from .._jit import lazy_jit, pad_batch
 from .._status import Status, nan_where_failed, status_code
-from .._validate import check_interval, check_positive
+from .._validate import check_interval, check_positive, is_traced
 from ..criteria.road import road_response, road_state_covariance, road_velocity_psd
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
 from .contacts import Contacts
 from .orifice import Orifice, _flow, _orifice_valid, tangent_resistance
 
-# Gaussian expectations over dp = sigma u: Gauss-Legendre in t = sqrt(|u|) on each
-# half-line (u = +-t², du = 2 t dt) smooths the |u|^(3/2) cusp of the turbulent flow
-# at dp = 0; the Gaussian tail beyond |u| = 8.5 weighs < 1e-16.
-_N_DP = 32
+# Gaussian expectations over dp = sigma u (u >= 0 on each sign): Gauss-Legendre in
+# t = sqrt(u) (u = t², du = 2 t dt), which removes the square-root branch point of the
+# subsonic flow at dp = 0, on two panels split where the laminar branch ends (a kink),
+# for each node of the mean pressure given dp (Gauss-Hermite, probabilists'). The
+# Gaussian tail beyond |u| = 8.5 weighs < 1e-16.
+_N_DP = 16
 _T_MAX = math.sqrt(8.5)
-_t, _w = np.polynomial.legendre.leggauss(_N_DP)
-_T = 0.5 * _T_MAX * (_t + 1.0)
-_U = np.concatenate([_T**2, -(_T**2)])
-_W_U = np.tile(0.5 * _T_MAX * _w * 2.0 * _T * np.exp(-0.5 * _T**4) / math.sqrt(2 * math.pi), 2)
-# The mean pressure given dp: Gauss-Hermite (probabilists') over its conditional spread.
-_xi, _wxi = np.polynomial.hermite_e.hermegauss(5)
-_XI, _W_XI = _xi, _wxi / math.sqrt(2 * math.pi)
+_X, _W_X = np.polynomial.legendre.leggauss(_N_DP)
+_XI, _W_XI = np.polynomial.hermite_e.hermegauss(5)
+_W_XI = _W_XI / math.sqrt(2 * math.pi)
+_SIGNS = np.array([1.0, -1.0])
 
 
 class EquivalentRoadResponse(NamedTuple):
@@ -76,6 +75,9 @@ class EquivalentRoadResponse(NamedTuple):
     """Equivalent linear resistance of the orifice, Pa/(kg/s)."""
     dp_rms: jax.Array
     """RMS pressure difference P_1 - P_2 across the orifice at R_eq, Pa."""
+    mean_travel: jax.Array
+    """Mean travel z_s - z_u from static equilibrium (rectification by the nonlinear spring
+    and orifice), m; included in travel_rms."""
     residual: jax.Array
     """|R_eq(R) - R| / R at the returned R = R_eq: the fixed-point test's value."""
     iterations: jax.Array
@@ -83,8 +85,9 @@ class EquivalentRoadResponse(NamedTuple):
     status: jax.Array
     """`jaxsusp.Status` code: OK (converged), MAX_ITERATIONS, STALLED or FAILED (all NaN)."""
     stops_within_reach: jax.Array
-    """``k_sigma`` times travel_rms reaches the nearer stop of ``contacts`` (the Gaussian
-    statistics put the stops within reach: the result does not hold there)."""
+    """The mean travel plus or minus ``k_sigma`` standard deviations reaches a stop of
+    ``contacts`` or an end of a tabulated spring's table (the Gaussian statistics put
+    the stops within reach: the result does not hold there)."""
     lift_off_within_reach: jax.Array
     """``k_sigma`` times tyre_load_ratio reaches 1 (the wheel would leave the road)."""
 
@@ -106,36 +109,50 @@ _SPEC = {
     "tyre_load_ratio": ("1", "RMS tyre force over the static wheel load (m_s + m_u) g"),
     "R_eq": ("Pa/(kg/s)", "equivalent linear resistance of the orifice"),
     "dp_rms": ("Pa", "RMS pressure difference across the orifice"),
+    "mean_travel": ("m", "mean travel from static equilibrium (included in travel_rms)"),
     "residual": ("1", "|R_eq(R) - R| / R at the returned R"),
     "iterations": ("1", "Newton steps of the fixed point"),
     "status": ("1", "jaxsusp.Status code (0 OK: converged)"),
-    "stops_within_reach": ("1", "k_sigma travel_rms reaches a stop"),
+    "stops_within_reach": ("1", "mean +- k_sigma std of the travel reaches a stop"),
     "lift_off_within_reach": ("1", "k_sigma tyre_load_ratio reaches 1"),
 }
 _to_xarray = _xarray_base._plain("EquivalentRoadResponse", _SPEC)
 
 
 def _pressure_rows(car):
-    """Rows (on the states e, d) of p_1 = P_1 - P_0 and p_2 = P_2 - P_0 in the linear car, Pa/m."""
+    """Rows (on the states e, d) of dp = P_1 - P_2 and of the mean pressure change
+    (p_1 + p_2) / 2 in the linear car, Pa/m (docs/nonlinear.md)."""
     k_d = car.k_v1 - car.k_v12  # = k_s - k_sv, the Zener branch
     C_1 = car.V_10 / (car.n * car.R * car.T_0)
-    row_1 = jnp.stack([-car.k_v1, k_d]) / car.A_0
-    row_2 = jnp.stack([jnp.zeros_like(k_d), -C_1 * k_d / car.C_2]) / car.A_0
-    return row_1, row_2
+    row_1 = jnp.stack([-car.k_v1, k_d]) / car.A_0  # p_1
+    row_2 = jnp.stack([jnp.zeros_like(k_d), -C_1 * k_d / car.C_2]) / car.A_0  # p_2
+    # p_1 - p_2 = -(k_v1 / A_0)(e - d) exactly: k_d (1 + C_1 / C_2) = k_v1.
+    row_dp = jnp.stack([-car.k_v1, car.k_v1]) / car.A_0
+    return row_dp, 0.5 * (row_1 + row_2)
 
 
-def _gaussian_resistance(car, orifice, cov):
-    """E[dp²] / E[G dp] for (p_1, p_2) Gaussian with covariance ``cov`` (2 x 2, Pa²)."""
-    var_dp = cov[0, 0] + cov[1, 1] - 2.0 * cov[0, 1]
+def _orifice_moments(car, orifice, var_dp, cov_m, var_m):
+    """(E[dp²] / E[G dp], sigma) of the ISO 6358 flow for dp = P_1 - P_2 and the mean
+    pressure change pm = (P_1 + P_2) / 2 - P_0 jointly Gaussian about the rest state:
+    var(dp) = var_dp = sigma², cov(pm, dp) = cov_m, var(pm) = var_m, in Pa²."""
     var_dp = jnp.maximum(var_dp, (1e-9 * car.P_0) ** 2)
     sigma = jnp.sqrt(var_dp)
-    # Mean pressure pm = (p_1 + p_2) / 2 given dp: mean beta dp, spread s_c.
-    cov_m = 0.5 * (cov[0, 0] - cov[1, 1])
-    var_m = 0.25 * (cov[0, 0] + cov[1, 1] + 2.0 * cov[0, 1])
-    beta = cov_m / var_dp
+    beta = cov_m / var_dp  # pm given dp: mean beta dp, spread s_c
     s_c = jnp.sqrt(jnp.maximum(var_m - cov_m * beta, 0.0))
-    dp = sigma * jnp.asarray(_U)[:, None]
-    pm = beta * dp + s_c * jnp.asarray(_XI)[None, :]
+    sgn = jnp.asarray(_SIGNS)[:, None, None]
+    xi = jnp.asarray(_XI)[None, :, None]
+    # Where the laminar branch ends, |dp| = (1 - a) P_U with P_U = P_0 + pm + |dp| / 2.
+    one_a = 1.0 - orifice.a
+    dp_lam = one_a * (car.P_0 + s_c * xi) / (1.0 - one_a * (0.5 + beta * sgn))
+    t_l = jnp.sqrt(jnp.clip(dp_lam / sigma, 0.0, _T_MAX**2))
+    x, w_x = jnp.asarray(_X), jnp.asarray(_W_X)
+    t = jnp.concatenate([0.5 * t_l * (x + 1.0), t_l + 0.5 * (_T_MAX - t_l) * (x + 1.0)], axis=-1)
+    dt = jnp.concatenate([0.5 * t_l * w_x + 0.0 * x, 0.5 * (_T_MAX - t_l) * w_x + 0.0 * x], axis=-1)
+    u = t**2
+    w = dt * 2.0 * t * jnp.exp(-0.5 * u**2) / math.sqrt(2 * math.pi)
+    w = w * jnp.asarray(_W_XI)[None, :, None]
+    dp = sgn * sigma * u
+    pm = beta * dp + s_c * xi
     G = _flow(
         car.P_0 + pm + 0.5 * dp,
         car.P_0 + pm - 0.5 * dp,
@@ -146,18 +163,110 @@ def _gaussian_resistance(car, orifice, cov):
         car.rho_ANR,
         car.T_ANR,
     )
-    w = jnp.asarray(_W_U)[:, None] * jnp.asarray(_W_XI)[None, :]
     return jnp.sum(w * dp**2) / jnp.sum(w * G * dp), sigma
+
+
+def _covariances(car, speed_a, R):
+    """Covariance of (e, d) (m²) of the linear car with resistance R, and the moments
+    (var dp, cov(pm, dp), var pm) of its orifice pressures (Pa²)."""
+    P = road_state_covariance(car.design(R), car, "A", speed_a)[:2, :2]
+    row_dp, row_m = _pressure_rows(car)
+    return P, (row_dp @ P @ row_dp, row_m @ P @ row_dp, row_m @ P @ row_m)
 
 
 def _map(car, orifice, speed_a, log_R):
     """log R_eq(R) at R = exp(log_R), and the RMS dp there (the fixed-point map)."""
-    R = jnp.exp(log_R)
-    P = road_state_covariance(car.design(R), car, "A", speed_a)[:2, :2]
-    row_1, row_2 = _pressure_rows(car)
-    rows = jnp.stack([row_1, row_2])
-    R_new, sigma = _gaussian_resistance(car, orifice, rows @ P @ rows.T)
+    _, moments = _covariances(car, speed_a, jnp.exp(log_R))
+    R_new, sigma = _orifice_moments(car, orifice, *moments)
     return jnp.log(R_new), sigma
+
+
+def _newton_solve(tol, max_iterations):
+    """``solve(f, x0)`` for `jax.lax.custom_root`: Newton steps on f (R^k -> R^k) until
+    max |f| < tol at the returned point; aux (f there, steps, stalled)."""
+
+    def solve(f, x0):
+        def cond(s):
+            x, r, i, stalled = s
+            return ~(jnp.max(jnp.abs(r)) < tol) & (i < max_iterations) & ~stalled
+
+        def body(s):
+            x, r, i, _ = s
+            x_new = x - jnp.linalg.solve(jax.jacfwd(f)(x), r)
+            ok = jnp.all(jnp.isfinite(x_new))
+            x_new = jnp.where(ok, x_new, x)
+            return x_new, f(x_new), i + 1, ~ok | jnp.all(x_new == x)
+
+        x, r, i, stalled = jax.lax.while_loop(
+            cond, body, (x0, f(x0), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
+        )
+        return x, (r, i, stalled)
+
+    return solve
+
+
+def _tangent_solve(g, y):
+    return jnp.linalg.solve(jax.jacfwd(g)(y), y)
+
+
+# The mean shift: expectations over the Gaussian (e, d) in the coordinates z_1 along
+# e - d (so along the orifice's dp) and z_2 across it (Gauss-Hermite, smooth). Along z_1
+# the flow has a square-root cusp where the nonlinear dp vanishes (at z_1*, found by
+# Newton steps): Gauss-Legendre in t on z_1 = z_1* +- t² on each side.
+_N_MEAN = 24
+_X_M, _W_M = np.polynomial.legendre.leggauss(_N_MEAN)
+_Z2, _W_Z2 = np.polynomial.hermite_e.hermegauss(7)
+_W_Z2 = _W_Z2 / math.sqrt(2 * math.pi)
+
+
+def _mean_equations(car, orifice, P, R_eq):
+    """f(mu) for the means mu = (mean travel, m; mean air-mass change of the spring, kg):
+    E[F_as] = m_s g and E[G] = 0 over the Gaussian fluctuations of (e, d), with the
+    nonlinear spring (its area and volume laws, polytropic air) and orifice; scaled."""
+    C_1 = car.V_10 / (car.n * car.R * car.T_0)
+    c_m = C_1 * (car.k_v1 - car.k_v12) / car.A_0  # spring air mass per unit d, kg/m
+    q = jnp.array([1.0, -1.0])
+    s = jnp.sqrt(q @ P @ q)
+    m_1 = P @ q / s  # (e, d) = m_1 z_1 + m_2 z_2 with z_1 = (e - d) / s
+    res = P - jnp.outer(m_1, m_1)  # rank one, orthogonal to q
+    a, b, c = jnp.maximum(res[0, 0], 0.0), res[0, 1], jnp.maximum(res[1, 1], 0.0)
+    big = a >= c
+    m_2 = jnp.where(big, jnp.stack([a, b]), jnp.stack([b, c])) / jnp.sqrt(
+        jnp.maximum(jnp.where(big, a, c), 1e-300)
+    )
+    rho0 = car.P_0 / (car.R * car.T_0)
+    m10, m20 = rho0 * car.V_10, rho0 * car.V_20
+    lo, hi = car.spring.height_range()
+    scale_F = car.k_sv * jnp.sqrt(P[0, 0])
+    scale_G = car.k_v1 * s / car.A_0 / R_eq
+    z2 = jnp.asarray(_Z2)[:, None]
+
+    def state(mu, z1):
+        e = mu[0] + m_1[0] * z1 + m_2[0] * z2
+        d = m_1[1] * z1 + m_2[1] * z2
+        h = jnp.clip(car.h_0 + e, lo, hi)
+        dm = mu[1] + c_m * d
+        P_1 = car.P_0 * ((m10 + dm) / (rho0 * car.volume(h))) ** car.n
+        P_2 = car.P_0 * ((m20 - dm) / (rho0 * car.V_20)) ** car.n
+        return P_1, P_2, car.area(h)
+
+    def f(mu):
+        z1 = jnp.zeros_like(z2)
+        for _ in range(4):  # the cusp, dp(z_1*) = 0; dp falls with z_1 at about k_v1 s / A_0
+            P_1, P_2, _ = state(mu, z1)
+            z1 = z1 + (P_1 - P_2) / (car.k_v1 * s / car.A_0)
+        t_max = jnp.sqrt(8.5 + jnp.abs(z1))
+        t = 0.5 * t_max * (jnp.asarray(_X_M) + 1.0)
+        sides = jnp.asarray(_SIGNS)[:, None, None]
+        zz = z1[None] + sides * t**2  # (2, 7, N)
+        w = 0.5 * t_max * jnp.asarray(_W_M) * 2.0 * t
+        w = w * jnp.exp(-0.5 * zz**2) / math.sqrt(2 * math.pi) * jnp.asarray(_W_Z2)[:, None]
+        P_1, P_2, A = state(mu, zz)
+        F = (P_1 - car.P_A) * A - car.m_s * car.g
+        G = _flow(P_1, P_2, orifice, car.T_0, car.P_0, car.n, car.rho_ANR, car.T_ANR)
+        return jnp.stack([jnp.sum(w * F) / scale_F, jnp.sum(w * G) / scale_G])
+
+    return f
 
 
 def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
@@ -204,22 +313,40 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
         residual_fn, u0, solve, lambda g, y: y / g(1.0), has_aux=True
     )
     R_eq = jnp.exp(u)
-    sigma = _map(car, orifice, speed_a, u)[1]
+    P, moments = _covariances(car, speed_a, R_eq)
+    sigma = jnp.sqrt(moments[0])
+    # The mean shift (rectification) of the nonlinear spring and orifice, at the
+    # fluctuations of the fixed point: E[F_as] = m_s g and E[G] = 0.
+    mu, (r_mu, _, stalled_mu) = jax.lax.custom_root(
+        _mean_equations(car, orifice, P, R_eq),
+        jnp.zeros(2),
+        _newton_solve(tol, max_iterations),
+        _tangent_solve,
+        has_aux=True,
+    )
     resp = road_response(car.design(R_eq), car, "A", speed_a)
-    residual = jnp.abs(jnp.expm1(r))
+    resp = resp._replace(travel_rms=jnp.sqrt(resp.travel_rms**2 + mu[0] ** 2))
+    residual = jnp.maximum(jnp.abs(jnp.expm1(r)), jnp.max(jnp.abs(r_mu)))
     finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(x) for x in resp]))
     status = status_code(
-        residual < tol, failed=~(good & finite), stalled=stalled, max_iterations=None
+        residual < tol, failed=~(good & finite), stalled=stalled | stalled_mu, max_iterations=None
     )
-    clearance = jnp.minimum(contacts.bump_travel, contacts.rebound_travel)
+    # The stops of ``contacts``, and the ends of a tabulated spring's table (the model
+    # has no spring beyond them), against the Gaussian travel: mean +- k_sigma std.
+    lo, hi = car.spring.height_range()
+    bump = jnp.minimum(contacts.bump_travel, car.h_0 - lo)
+    rebound = jnp.minimum(contacts.rebound_travel, hi - car.h_0)
+    std = jnp.sqrt(jnp.maximum(resp.travel_rms**2 - mu[0] ** 2, 0.0))
+    reach = (k_sigma * std - mu[0] >= bump) | (mu[0] + k_sigma * std >= rebound)
     out = EquivalentRoadResponse(
         *resp,
         R_eq=R_eq,
         dp_rms=sigma,
+        mean_travel=mu[0],
         residual=residual,
         iterations=iterations,
         status=status,
-        stops_within_reach=k_sigma * resp.travel_rms >= clearance,
+        stops_within_reach=reach,
         lift_off_within_reach=k_sigma * resp.tyre_load_ratio >= 1.0,
     )
     return nan_where_failed(status, out)
@@ -325,12 +452,16 @@ def equivalent_road_response(
     # same road on class A is met at speed V Gd(n0) / Gd_A(n0), a traced number, so one
     # compiled program serves every class.
     speed_a = g_v / road_velocity_psd("A", 1.0)
-    return _equivalent(
-        car,
-        orifice,
-        speed_a,
-        contacts,
+    args = (car, orifice, speed_a, contacts)
+    settings = (
         jnp.asarray(k_sigma, float),
         jnp.asarray(tol, float),
         jnp.asarray(max_iterations, jnp.int32),
     )
+    leaves, treedef = jax.tree_util.tree_flatten(args)
+    if is_traced(leaves) or all(np.size(x) == 1 for x in leaves):
+        return _equivalent(*args, *settings)
+    # A concrete batch: flat columns padded to a compiled width, so batches of other
+    # shapes reuse one program.
+    flat, restore = pad_batch(leaves)
+    return restore(_equivalent(*jax.tree_util.tree_unflatten(treedef, flat), *settings))
