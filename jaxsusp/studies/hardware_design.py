@@ -984,7 +984,10 @@ def _verification_text(s, check, rounds, outcome, excess, tight):
     if outcome == "sde_failed":
         N = len(s.cases)
         bad = [_where(s, p // N, p % N) for p, o in enumerate(_flat(s, check.ok)) if not o]
-        return "not verified: the SDE failed (paths not ok) for " + "; ".join(bad)
+        return (
+            "not verified: the SDE failed (paths not ok: a path left the physical range or "
+            "the spring's table; give contacts= with end stops inside it) for " + "; ".join(bad)
+        )
     what = _binding_sde(s, check, excess)
     if outcome == "rounds":
         return (
