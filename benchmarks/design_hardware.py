@@ -48,6 +48,8 @@ car = jaxsusp.QuarterCar(spring=spring, h_0=0.16, m_s=350.0, m_u=45.0, k_t=2.5e5
 LIMITS = dict(travel_limit=0.025, tyre_load_limit=0.35)
 kw = dict(roads=[("B", 25.0), ("C", 5.0)], objective="acc_wk_rms", V_20_bounds=(2e-3, 3e-2),
           C_bounds=(1e-9, 3e-7), **LIMITS, **cfg["kw"])
+if kw.get("verify", True):  # end stops 45 mm either side, inside the spring's table
+    kw["contacts"] = jaxsusp.nonlinear.Contacts(bump_travel=0.045, rebound_travel=0.045)
 times = []
 for i in range(cfg["calls"]):
     t = time.perf_counter()

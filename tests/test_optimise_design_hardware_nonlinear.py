@@ -271,6 +271,7 @@ def _holds(d, k_se):
 def _planted(paths, duration, burn_in, grid):
     car = datasheet_car()
     sim = dict(verify_paths=paths, verify_duration=duration, verify_burn_in=burn_in, grid=grid)
+    sim["contacts"] = jaxsusp.nonlinear.Contacts(bump_travel=0.045, rebound_travel=0.045)
     linear = design_hardware(car, [350.0, 650.0], "B", 20.0, model="tangent", **sim, **PLANTED)
     designed = design_hardware(car, [350.0, 650.0], "B", 20.0, **sim, **PLANTED)
     return linear, designed
