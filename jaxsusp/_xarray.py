@@ -126,7 +126,9 @@ def hardware_design_to_xarray(design, coords=None, dims=None, **inputs):
             for suffix in ("", "_se") if k != "ok" else ("",):
                 fields[f"nonlinear_{k}{suffix}"] = getattr(check, k + suffix)
                 units, long = _ROAD.get(k, ("1", "every SDE path was successful and physical"))
-                what = "standard error of the SDE estimate of " if suffix else "nonlinear car (SDE): "
+                what = (
+                    "standard error of the SDE estimate of " if suffix else "nonlinear car (SDE): "
+                )
                 spec_more[f"nonlinear_{k}{suffix}"] = (units, what + long)
     unit = _ROAD.get(inputs.get("objective"), ("unknown (pass objective=)",))[0]
     spec = {
