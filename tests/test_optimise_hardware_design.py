@@ -2,14 +2,13 @@
 
 import time
 
-import constants as c
 import numpy as np
 import pytest
 from hardware_reference import log_neighbours
 from scipy.integrate import quad
 from tolerance import assert_close
 
-from jaxsusp import QuarterCar
+from jaxsusp import QuarterCar, Status
 from jaxsusp.optimise.hardware_design import design_hardware
 
 CAR = QuarterCar.paper_table1()
@@ -20,14 +19,14 @@ ROAD = ("C", 20.0)
 
 def phasors(m_s, V_20, C, f):
     """Sprung and unsprung displacement per unit road displacement, written from docs/model.md §2-§4."""
-    P_A, g, n, R, T_0 = c.P_A, c.G, c.N, c.R_GAS, c.T_0
-    A_0, alpha, v, V_10, m_u, k_t = c.A_0, c.ALPHA, c.V_SLOPE, c.V_10, c.M_U, c.K_T
+    P_A, g, n, R, T_0 = 1e5, 9.81, 1.4, 287.05, 293.15
+    A_0, alpha, v, V_10, m_u, k_t = 0.01667, -0.1138, 0.01686, 0.00292, 50.0, 80000.0
     P_0 = P_A + m_s * g / A_0
     k_v1 = n * P_0 * v * A_0 / V_10
     k_v12 = n * P_0 * v * A_0 / (V_10 + V_20)
     k_a = -alpha * (P_0 - P_A)
     C_2 = V_20 / (n * R * T_0)
-    R_F = (1 - c.B_STAR) / (c.RHO_ANR * C)
+    R_F = (1 - 0.9526) / (1.185 * C)
     T = R_F * C_2 * k_v12 / k_v1
     s = 2j * np.pi * f
     K = k_a + k_v12 * (1 + s * R_F * C_2) / (1 + s * T)
@@ -68,8 +67,9 @@ def worst(V_20, C):
 
 def design(travel_limit, **kwargs):
     return design_hardware(
-        CAR, LOADS, *ROAD, objective="acc_rms", travel_limit=travel_limit, **BOUNDS, **kwargs
-    )
+        CAR, LOADS, *ROAD, objective="acc_rms", travel_limit=travel_limit, **BOUNDS,
+        model="tangent", verify=False, **kwargs,
+    )  # fmt: skip
 
 
 # 16 mm: only the V_20 bound is active (C interior); 14 mm: the travel limit is active too.
@@ -98,8 +98,8 @@ def test_optimum_is_feasible_and_no_feasible_neighbour_is_better(optimum):
 def test_result_reports_hardware_and_constraints(optimum):
     TRAVEL, d = optimum
     assert d.responses.travel_rms.shape == (2,)
-    assert_close(d.R_F, (1 - c.B_STAR) / (c.RHO_ANR * d.C), rtol=1e-14, what="R_F of C")
-    assert_close(d.volume_ratio, d.V_20 / c.V_10, rtol=1e-14)
+    assert_close(d.R_F, (1 - 0.9526) / (1.185 * d.C), rtol=1e-14, what="R_F of C")
+    assert_close(d.volume_ratio, d.V_20 / 0.00292, rtol=1e-14)
     assert d.on_bound == ("V_20 upper",) and set(d.on_bound) <= set(d.active)
     assert any(a.startswith("travel_rms") for a in d.active) == (TRAVEL < 0.015), d.active
     for name in d.active:
@@ -128,9 +128,14 @@ def test_weighted_mean_is_not_above_worst_case(optimum):
 
 def test_infeasible_says_so_with_the_least_travel():
     d = design(0.012)
-    assert not d.feasible and not d.converged
-    assert np.isnan(d.V_20) and np.isnan(d.C) and np.isnan(d.objective)
+    assert not d.feasible and not d.converged and d.status == Status.INFEASIBLE
     assert "infeasible" in d.message and "least worst-case travel_rms" in d.message
+    # issue 26: the least-violation design is returned with its hardware and responses
+    assert 2e-3 <= d.V_20 <= 1.5e-2 and 1e-9 <= d.C <= 1e-7, (d.V_20, d.C)
+    acc, travel = worst(d.V_20, d.C)
+    assert_close(d.objective, acc, rtol=1e-7, what="objective at the least-violation design")
+    assert_close(travel, 0.012 * (1 + d.least_violation), rtol=1e-7, what="its violation")
+    assert d.binding.startswith("travel_rms at ") and " kg on class C at 20 m/s" in d.binding
     # nothing on a fine grid (by quad) reaches less travel than reported
     grid = [
         worst(V, C)[1] for V in np.geomspace(2e-3, 1.5e-2, 6) for C in np.geomspace(1e-9, 1e-7, 6)
@@ -148,7 +153,7 @@ def test_infeasible_says_so_with_the_least_travel():
     ],
 )
 def test_bad_inputs(kwargs, message):
-    args = dict(objective="acc_rms", **BOUNDS)
+    args = dict(objective="acc_rms", model="tangent", verify=False, **BOUNDS)
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
         design_hardware(CAR, LOADS, *ROAD, **args)
