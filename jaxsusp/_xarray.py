@@ -159,7 +159,6 @@ def hardware_design_to_xarray(design, coords=None, dims=None, **inputs):
         **spec_more,
         "objective": (unit, "worst case over loads and cases (or weighted mean) of the objective"),
         "converged": ("1", "status == OK: the KKT conditions held (and the check passed)"),
-        "status": _STATUS,
         "feasible": ("1", "some design in the bounds meets the limits"),
         "least_travel_rms": ("m", "when infeasible: the least worst-case RMS travel; else NaN"),
         "least_violation": ("1", "when infeasible: the least worst-case response / limit - 1"),
