@@ -117,6 +117,9 @@ def test_not_converged_is_reported():
     """A cap of 2 iterations from rest cannot reach tol: converged and ok are False."""
     fr = nl.frequency_response(CAR, nl.Orifice(30e-9), 4e-3, 5.5, start="rest", max_periods=2)
     assert not bool(fr.converged) and not bool(fr.ok) and int(fr.periods) == 2
+    # not certified, not failed: the last iterate is returned with the reason
+    assert int(fr.status) == jaxsusp.Status.MAX_ITERATIONS
+    assert bool(jnp.isfinite(fr.z_s)) and bool(jnp.isfinite(fr.travel))
 
 
 def test_one_failing_case_does_not_stop_the_batch():

@@ -585,7 +585,7 @@ def design_hardware(
     Examples
     --------
     >>> import jaxsusp
-    >>> from jaxsusp.studies.hardware_design import design_hardware
+    >>> from jaxsusp.optimise import design_hardware
     >>> car = jaxsusp.QuarterCar.paper_table1()
     >>> d = design_hardware(car, [285.0, 400.0], "C", 20.0, objective="acc_rms",
     ...                     travel_limit=0.014, V_20_bounds=(2e-3, 1.5e-2),
