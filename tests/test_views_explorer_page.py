@@ -271,6 +271,7 @@ def test_mode_switch_keeps_the_design(server, page):
         assert math.isclose(back[k], v, rel_tol=1e-9), (k, back)
 
 
+@pytest.mark.slow  # 5 minutes here under load: a tabulated car compiles its own programs
 def test_an_uploaded_spring_table_is_used_and_named(server, page, tmp_path):
     import numpy as np
 

@@ -16,8 +16,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.text import Text
 
 import jaxsusp
-from jaxsusp import plots
 from jaxsusp.cli import main
+from jaxsusp.views import plots
 from jaxsusp.views.figures import make_figures
 from jaxsusp.views.figures.linear import FIG02_CONDUCTANCES, fig02_frequencies
 

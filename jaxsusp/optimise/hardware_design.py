@@ -52,7 +52,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import nonlinear as _nl
 from .._jit import LazyJit
 from .._status import Status
 from ..criteria.road import ROAD_CLASSES, RoadResponse, road_response
@@ -60,6 +59,14 @@ from ..model.car import QuarterCar
 from ..model.hardware import MAX_VOLUME_RATIO, orifice_resistance, volume_check
 from ..model.poles import natural_frequencies
 from ._hardware_refine import around, least_violation, refine, refine_restarts
+
+
+def _nonlinear():
+    """`jaxsusp.nonlinear`, loaded on first use (it imports diffrax; `import jaxsusp` does not)."""
+    from .. import nonlinear
+
+    return nonlinear
+
 
 MODELS = ("equivalent", "tangent")
 """The models `design_hardware` designs on (``model=``)."""
@@ -239,7 +246,9 @@ def _case(car, C, v_eff, model, with_freq, contacts=None):
         r = road_response(car.design(R), car, "A", v_eff)
         status, stops = jnp.zeros((), jnp.int32), jnp.zeros((), bool)
     else:
-        e = _nl.equivalent_road_response(car, _nl.Orifice(C), "A", v_eff, contacts=contacts)
+        e = _nonlinear().equivalent_road_response(
+            car, _nonlinear().Orifice(C), "A", v_eff, contacts=contacts
+        )
         r, R, status = RoadResponse(*(getattr(e, k) for k in _FIELDS)), e.R_eq, e.status
         stops = e.stops_within_reach | e.lift_off_within_reach
     f = _body_frequency(car, R) if with_freq else jnp.zeros(())
@@ -594,7 +603,7 @@ def design_hardware(
     (True, ('travel_rms[0]', 'V_20 upper'), 15.0, 21.29)
     """
     cases, single = _road_cases(road_class, speed, roads)
-    if contacts is not None and not isinstance(contacts, _nl.Contacts):
+    if contacts is not None and not isinstance(contacts, _nonlinear().Contacts):
         raise ValueError(f"contacts must be a jaxsusp.nonlinear.Contacts or None; got {contacts!r}")
     loads_in = loads
     loads = np.atleast_1d(np.asarray(loads, dtype=np.float64))
@@ -617,7 +626,7 @@ def design_hardware(
     if not levelled:
         for V in bounds["V_20_bounds"]:
             car.with_reservoir(V).with_load(loads, levelled=False)
-    if model == "equivalent" and not hasattr(_nl, "equivalent_road_response"):
+    if model == "equivalent" and not hasattr(_nonlinear(), "equivalent_road_response"):
         raise ValueError(
             "model='equivalent' needs jaxsusp.nonlinear.equivalent_road_response, which this "
             "installation lacks; use model='tangent'"
@@ -707,7 +716,7 @@ class _Solver:
         self.P = s.loads.size * len(s.cases)
         self.objective = _FIELDS.index(s.objective)
         self.index = _index_labels(s)
-        contacts = _nl.Contacts() if s.contacts is None else s.contacts
+        contacts = _nonlinear().Contacts() if s.contacts is None else s.contacts
         self.args = (s.car, jnp.asarray(s.loads), jnp.asarray(s.v_eff), jnp.asarray(self.lo),
                      jnp.asarray(self.width), contacts)  # fmt: skip
         self.jac = _kernel(s.levelled, s.model)
@@ -805,7 +814,9 @@ def _simulate(s, sol, sim, k_se):
         R_model,
         float(orifice_resistance(C, rho_ANR=s.car.rho_ANR)),
     )
-    r = _nl.simulate_road(car, _nl.Orifice(C), classes, speeds, control=control, **opts)
+    r = _nonlinear().simulate_road(
+        car, _nonlinear().Orifice(C), classes, speeds, control=control, **opts
+    )
     names = [*_FIELDS, *(f + "_se" for f in _FIELDS)]
     shape = s.shape
     vals = {n: np.broadcast_to(np.asarray(getattr(r, n), float), (K, N)).reshape(shape)
