@@ -346,3 +346,24 @@ def test_hardware_kkt_is_a_kkt_point_of_the_whole_problem():
     assert best is not None
     assert_close(best[0], [0.5, 0.5], rtol=0.0, atol=1e-9, what="u*")
     assert_close(best[1], 0.09, rtol=1e-9, what="t*")
+
+
+def test_design_hardware_starved_is_not_certified(monkeypatch):
+    """With the Newton-KKT refinement capped at 0 steps no KKT point is certified:
+    converged is False, the status says why, and the best grid point is still returned."""
+    from jaxsusp.optimise import _hardware_refine
+
+    kw = dict(
+        objective="acc_rms", travel_limit=0.014, V_20_bounds=(2e-3, 1.5e-2),
+        C_bounds=(1e-9, 1e-7), grid=10, model="tangent", verify=False,
+    )  # fmt: skip
+    full = jaxsusp.design_hardware(CAR, [285.0, 400.0], "C", 20.0, **kw)
+    assert bool(full.converged) and int(full.status) == Status.OK
+    defaults = list(_hardware_refine.newton_kkt.__defaults__)
+    defaults[0] = 0  # iters
+    monkeypatch.setattr(_hardware_refine.newton_kkt, "__defaults__", tuple(defaults))
+    starved = jaxsusp.design_hardware(CAR, [285.0, 400.0], "C", 20.0, **kw)
+    assert not bool(starved.converged)
+    assert int(starved.status) in (Status.MAX_ITERATIONS, Status.STALLED)
+    assert np.isfinite(starved.V_20) and np.isfinite(starved.C)
+    assert float(starved.objective) >= float(full.objective) * (1 - 1e-9)
