@@ -367,3 +367,16 @@ def test_design_hardware_starved_is_not_certified(monkeypatch):
     assert int(starved.status) in (Status.MAX_ITERATIONS, Status.STALLED)
     assert np.isfinite(starved.V_20) and np.isfinite(starved.C)
     assert float(starved.objective) >= float(full.objective) * (1 - 1e-9)
+
+
+def test_newton_kkt_gives_up_on_a_failed_evaluation():
+    """A NaN in the pieces or their derivatives (a failed model evaluation) is no KKT
+    point: the active set is dropped instead of raising LinAlgError from lstsq."""
+    from jaxsusp.optimise._hardware_refine import newton_kkt
+
+    def ev(u, hess=True):
+        f = np.array([np.nan, -0.5])
+        g = np.full((2, 2), np.nan)
+        return f, g, np.full((2, 2, 2), np.nan)
+
+    assert newton_kkt(SimpleNamespace(n_pieces=1), ev, (0,), np.array([0.5, 0.5])) is None

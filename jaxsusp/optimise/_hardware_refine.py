@@ -39,7 +39,12 @@ def newton_kkt(prob, ev, A, u0, iters=40, tol=1e-11):
         Jm[2, 3:] = -is_piece
         Jm[3:, :2] = g[A]
         Jm[3:, 2] = -is_piece
-        dz = -np.linalg.lstsq(Jm, res, rcond=None)[0]
+        if not (np.all(np.isfinite(Jm)) and np.all(np.isfinite(res))):
+            return None  # a failed evaluation (NaN) is no KKT point of this active set
+        try:
+            dz = -np.linalg.lstsq(Jm, res, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            return None
         du = dz[:2]
         shrink = min(1.0, 0.2 / max(np.max(np.abs(du)), 1e-300))
         u, t, lam = u + shrink * du, t + shrink * dz[2], lam + shrink * dz[3:]
