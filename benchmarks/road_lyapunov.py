@@ -45,14 +45,15 @@ def main(n=400, repeat=5):
     def ours():
         return jax.block_until_ready(criteria.road_response(design, car, "C", 20.0).acc_wk_rms)
 
-    # The same 13-state systems, assembled once (jitted) outside the timed SciPy loop.
+    # The same 13-state systems (`criteria.road_state_space`), assembled once (jitted)
+    # outside the timed SciPy loop: a P + P a^T + (G_v / 2) b b^T = 0, Wk row of c.
+    wk_row = criteria.ROAD_OUTPUTS.index("acc_wk")
+
     @jax.jit
     def assemble(e4):
         d = jaxsusp.Design(car.eps1, car.eps2, car.eps3, e4)
-        a11, a21, a22, q11, out, _ = criteria._system(d, car, g_v)
-        a = jnp.block([[a11, jnp.zeros((5, 8))], [a21, a22]])
-        q = jnp.zeros((13, 13)).at[:5, :5].set(q11)
-        return a, q, out["wk"]
+        a, b, c = criteria.road_state_space(d, car)
+        return a, 0.5 * g_v * jnp.outer(b, b), c[wk_row]
 
     a_all, q_all, c_all = (np.asarray(x) for x in jax.vmap(assemble)(jnp.asarray(eps4)))
     systems = list(zip(a_all, q_all, c_all))

@@ -50,8 +50,8 @@ _SCRIPT = textwrap.dedent(
     car = jaxsusp.QuarterCar.paper_table1()
 
     def explorer():
-        from jaxsusp.views.explorer import _program
-        return _program.program()(0.15, 5.18, 0.2, 1.8)[6]  # U
+        from jaxsusp.views.explorer import snapshot
+        return snapshot(jaxsusp.Design(0.15, 5.18, 0.2, 1.8)).U
 
     calls = {
         "simulate": lambda: nl.simulate(car, nl.Orifice(5e-9), nl.step(0.01), 0.3, n_save=11).z_s,

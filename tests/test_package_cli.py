@@ -5,7 +5,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -74,12 +73,13 @@ def test_bad_spec_fails_before_any_work_naming_the_key(tmp_path, capsys):
 
 
 def test_checkpoint_of_another_spec_is_refused(tmp_path, capsys):
+    from checkpoints import interrupted_checkpoint
+
     from jaxsusp import load_spec
-    from jaxsusp.sweeps._checkpoint import open_checkpoint
 
     out = tmp_path / "out.npz"
     spec = load_spec(_spec(tmp_path, "a.toml"))
-    open_checkpoint(Path(str(out) + ".ckpt"), spec, 4, False, 1 << 15)
+    interrupted_checkpoint(spec, out, 4)
     b = _spec(tmp_path, "b.toml", eps3=0.3)
     assert cli.main(["sweep", str(b), "-o", str(out), "--no-progress"]) == 2
     assert "--resume" in capsys.readouterr().err

@@ -214,7 +214,17 @@ PUBLIC = {
         "make_figures",
         "paper_claims",
     ],
-    "jaxsusp.views.explorer": ["Explorer", "add_parser", "app", "main", "serve"],
+    "jaxsusp.views.explorer": [
+        "Explorer",
+        "PhysicalDesign",
+        "Snapshot",
+        "add_parser",
+        "app",
+        "main",
+        "physical_design",
+        "serve",
+        "snapshot",
+    ],
 }
 
 REMOVED_ALIASES = [

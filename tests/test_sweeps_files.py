@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from checkpoints import interrupted_checkpoint
 
 from jaxsusp import cli
 from jaxsusp.sweeps import load_sweep, parse_spec, run_spec, sweep
-from jaxsusp.sweeps._checkpoint import open_checkpoint
 
 SPEC = {
     "axes": {"eps2": {"geomspace": [1.05, 20.0, 7]}, "eps4": {"linspace": [0.02, 20.0, 5]}},
@@ -32,8 +32,7 @@ def _spec(**change):
 
 
 def _checkpoint(tmp_path, spec, chunk_size=9):
-    ckpt = tmp_path / "out.npz.ckpt"
-    open_checkpoint(ckpt, spec, chunk_size, False, 1 << 15)
+    ckpt = interrupted_checkpoint(spec, tmp_path / "out.npz", chunk_size)
     np.save(ckpt / "chunk_00000000.npy", np.zeros((3, chunk_size)))
     return ckpt
 

@@ -10,12 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from checkpoints import interrupted_checkpoint
 from tolerance import assert_close
 
 import jaxsusp
 from jaxsusp import load_spec, load_sweep, parse_spec, run_spec, sweep, sweeps
 from jaxsusp.sweeps import spec_names, spec_path
-from jaxsusp.sweeps._checkpoint import open_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,10 +35,6 @@ SMALL = {
     "fixed": {"eps3": 0.2},
     "options": {"r_range": [0.0, 20.0]},
 }
-
-
-def _open_checkpoint(ckpt, spec, chunk_size, resume=False):
-    return open_checkpoint(Path(ckpt), spec, chunk_size, resume, sweeps.DEFAULT_CHUNK_SIZE)
 
 
 def _no_temp_files(directory):
@@ -252,7 +248,7 @@ def test_run_spec_resume_loads_chunks_and_recomputes_only_the_rest(tmp_path):
     assert not (tmp_path / "ref.npz.ckpt").exists()
     out = tmp_path / "out.npz"
     ckpt = tmp_path / "out.npz.ckpt"
-    _open_checkpoint(ckpt, spec, 9, resume=False)
+    assert interrupted_checkpoint(spec, out, 9) == ckpt
     flat = np.stack([ref.result.U.ravel(), ref.result.Phi.ravel(), ref.result.gamma.ravel()])
     np.save(ckpt / "chunk_00000000.npy", flat[:, 0:9])
     np.save(ckpt / "chunk_00000005.npy", np.full((3, 9), 42.0))  # a marker: must be loaded
@@ -277,7 +273,7 @@ def test_checkpoint_of_another_spec_or_chunk_size_is_refused(tmp_path):
     other = json.loads(json.dumps(SMALL))
     other["fixed"]["eps3"] = 0.25
     ckpt = tmp_path / "out.npz.ckpt"
-    _open_checkpoint(ckpt, parse_spec(other), 9, resume=False)
+    assert interrupted_checkpoint(parse_spec(other), tmp_path / "out.npz", 9) == ckpt
     np.save(ckpt / "chunk_00000000.npy", np.zeros((3, 9)))
     with pytest.raises(ValueError, match="different spec"):
         run_spec(spec, tmp_path / "out.npz", resume=True, progress=False)

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from checkpoints import interrupted_checkpoint
 from scipy.optimize import brentq
 
 import jaxsusp
@@ -27,7 +28,6 @@ from jaxsusp.sweeps import (
     run_spec,
     sweep,
 )
-from jaxsusp.sweeps._checkpoint import open_checkpoint
 
 # Table 1 of the paper (docs/model.md §1), written out.
 P_A, G, N, R_GAS, T_0, RHO_ANR = 1.0e5, 9.81, 1.4, 287.05, 293.15, 1.185
@@ -200,7 +200,7 @@ def test_resume_refuses_a_changed_spring_table(tmp_path):
     with pytest.raises(ValueError, match="different spec"):
         run_spec(spec_file, tmp_path / "s.zarr", resume=True, progress=False)
     # An .npz checkpoint of the first table is refused too.
-    open_checkpoint(tmp_path / "t.npz.ckpt", first, 1, False, 1 << 15)
+    interrupted_checkpoint(first, tmp_path / "t.npz", 1)
     with pytest.raises(ValueError, match="different spec"):
         run_spec(changed, tmp_path / "t.npz", resume=True, progress=False)
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import jaxsusp
-from jaxsusp.sweeps import _io, load_sweep, sweep
+from jaxsusp.sweeps import load_sweep, run_spec, sweep
 from jaxsusp.sweeps import store as S
 
 AXES = {"eps2": {"values": [1.5, 3.0, 6.0]}, "eps4": {"values": [0.5, 2.0]}}
@@ -43,50 +43,55 @@ def test_round_trip_read_with_numpy_alone_and_rms(result, tmp_path):
     assert np.array_equal(back.Phi, result.Phi) and back.data.keys() == result.data.keys()
 
 
-def test_atomic_write_mode_follows_the_umask_and_failure_keeps_the_old_file(tmp_path):
+def test_atomic_write_mode_follows_the_umask_and_failure_keeps_the_old_file(
+    result, tmp_path, monkeypatch
+):
     old = os.umask(0o027)
     try:
-        path = tmp_path / "f.bin"
-        _io.atomic_write(path, lambda f: f.write(b"first"))
+        path = result.save(tmp_path / "f.npz")
         assert stat.S_IMODE(path.stat().st_mode) == 0o640
     finally:
         os.umask(old)
+    first = path.read_bytes()
 
-    def fail(f):
+    def fail(f, **arrays):
         f.write(b"half")
         raise RuntimeError("disk full")
 
+    monkeypatch.setattr(np, "savez", fail)
     with pytest.raises(RuntimeError, match="disk full"):
-        _io.atomic_write(path, fail)
-    assert path.read_bytes() == b"first"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.bin"]
+        result.save(path, overwrite=True)
+    assert path.read_bytes() == first
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.npz"]
+
+
+SPEC = {"axes": AXES, "fixed": FIXED}
 
 
 def test_check_output_accepts_a_new_file_and_leaves_no_probe(tmp_path):
-    _io.check_output(tmp_path / "new.npz", store=False)
-    _io.check_output(tmp_path / "new.zarr", store=True)
+    run_spec(SPEC, tmp_path / "new.npz", progress=False)
+    run_spec(SPEC, tmp_path / "new.zarr", progress=False)
     (tmp_path / "old.npz").write_bytes(b"x")
-    _io.check_output(tmp_path / "old.npz", store=False)  # an existing file is replaced
-    (tmp_path / "old.zarr").mkdir()
-    _io.check_output(tmp_path / "old.zarr", store=True)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["old.npz", "old.zarr"]
+    run_spec(SPEC, tmp_path / "old.npz", progress=False, overwrite=True)  # replaced
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["new.npz", "new.zarr", "old.npz"]
 
 
 def test_check_output_refusals_name_the_path(tmp_path):
+    # run_spec checks its output path before any work.
     with pytest.raises(ValueError, match="does not exist"):
-        _io.check_output(tmp_path / "missing" / "x.npz", store=False)
+        run_spec(SPEC, tmp_path / "missing" / "x.npz", progress=False)
     (tmp_path / "d.npz").mkdir()
     with pytest.raises(ValueError, match=r"d\.npz is an existing directory"):
-        _io.check_output(tmp_path / "d.npz", store=False)
+        run_spec(SPEC, tmp_path / "d.npz", progress=False, overwrite=True)
     (tmp_path / "f.zarr").write_text("x")
     with pytest.raises(ValueError, match=r"f\.zarr is an existing file"):
-        _io.check_output(tmp_path / "f.zarr", store=True)
+        run_spec(SPEC, tmp_path / "f.zarr", progress=False, overwrite=True)
     if os.geteuid() != 0:  # root may write anywhere
         ro = tmp_path / "ro.npz"
         ro.write_text("x")
         ro.chmod(0o444)
         with pytest.raises(ValueError, match="not writable"):
-            _io.check_output(ro, store=False)
+            run_spec(SPEC, ro, progress=False, overwrite=True)
 
 
 def test_refusals_of_foreign_files_say_why(result, tmp_path):
@@ -126,7 +131,9 @@ def test_provenance_attributes_and_commit(result):
     head = subprocess.run(
         ["git", "rev-parse", "HEAD"], cwd=Path(S.__file__).parent, capture_output=True, text=True
     )
-    assert S._git_commit() == (head.stdout.strip() if head.returncode == 0 else None)
+    assert result.metadata.get("git_commit") == (
+        head.stdout.strip() if head.returncode == 0 else None
+    )
     assert S.xarray_attrs({})["spec"] == "{}" and "jaxsusp_version" not in S.xarray_attrs({})
 
 

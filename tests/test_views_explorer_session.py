@@ -5,17 +5,19 @@ import pytest
 pytest.importorskip("panel", reason="needs the app extra")
 
 import jaxsusp  # noqa: E402
-from jaxsusp.views.explorer import _app  # noqa: E402
+from jaxsusp.views.explorer import Explorer, snapshot  # noqa: E402
 
 
 def test_a_failing_callback_shows_the_error_and_keeps_the_design(monkeypatch):
-    ex = _app.Explorer()
+    from jaxsusp.views.explorer import _model  # fault injection: the page's snapshot fails
+
+    ex = Explorer()
     before = ex.design
 
     def boom(design):
         raise FloatingPointError("overflow in the snapshot")
 
-    monkeypatch.setattr(_app._model, "snapshot", boom)
+    monkeypatch.setattr(_model, "snapshot", boom)
     ex.controls.eps3.value = 0.3  # a user move: the callback must not raise into Bokeh
     assert ex.error.visible
     assert "FloatingPointError" in ex.error.object and "stale" in ex.error.object
@@ -23,7 +25,7 @@ def test_a_failing_callback_shows_the_error_and_keeps_the_design(monkeypatch):
 
 
 def test_a_valid_move_after_an_error_clears_it():
-    ex = _app.Explorer({"eps2": "0.5"})
+    ex = Explorer({"eps2": "0.5"})
     assert ex.error.visible
     ex.controls.eps3.value = 0.3
     assert not ex.error.visible
@@ -33,15 +35,13 @@ def test_a_valid_move_after_an_error_clears_it():
 def test_the_program_gives_the_numbers_of_the_public_functions():
     import numpy as np
 
-    from jaxsusp.views.explorer import _program
-
     eps = (0.2, 3.7, 0.15, 0.9)
-    got = dict(zip(_program.OUTPUTS, _program.program()(*eps), strict=True))
+    got = snapshot(jaxsusp.Design(*eps))  # the explorer's one compiled program
     exact = jaxsusp.rms(jaxsusp.Design(*eps))
     for q in ("U", "Phi", "gamma"):
-        assert float(got[q]) == pytest.approx(float(getattr(exact, q)), rel=1e-12)
-    mu = jaxsusp.transmissibility(jaxsusp.Design(*eps), _program.R).mu
-    np.testing.assert_allclose(np.asarray(got["mu"]), np.asarray(mu), rtol=1e-12)
+        assert float(getattr(got, q)) == pytest.approx(float(getattr(exact, q)), rel=1e-12)
+    mu = jaxsusp.transmissibility(jaxsusp.Design(*eps), got.r).mu
+    np.testing.assert_allclose(np.asarray(got.curves["mu"]), np.asarray(mu), rtol=1e-12)
 
 
 def test_the_program_key_follows_the_source(tmp_path, monkeypatch):

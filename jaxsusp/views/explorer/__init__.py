@@ -2,7 +2,10 @@
 
 `add_parser` and `main` (the ``jaxsusp explore`` command) import neither Panel nor
 Bokeh, so that building the ``jaxsusp`` command line stays fast; `Explorer`, `app`
-and `serve` load them on first use. ``jaxsusp explore`` starts the explorer's
+and `serve` load them on first use. What a page shows is also available without
+Panel: `snapshot` (a `Snapshot` of one design's curves, criteria and poles) and
+`physical_design` (the `PhysicalDesign` of a car, reservoir and orifice), loaded on
+first use too. ``jaxsusp explore`` starts the explorer's
 compiled program before it loads Panel (see `main`), whatever was imported before.
 """
 
@@ -13,14 +16,36 @@ from typing import TYPE_CHECKING
 from ._cli import add_parser as add_parser
 from ._cli import main as main
 
-if TYPE_CHECKING:  # loaded on first use (Panel and Bokeh): see __getattr__
+if TYPE_CHECKING:  # loaded on first use (Panel and Bokeh; or JAX): see __getattr__
     from ._app import Explorer as Explorer
     from ._app import app as app
+    from ._model import PhysicalDesign as PhysicalDesign
+    from ._model import Snapshot as Snapshot
+    from ._model import physical_design as physical_design
+    from ._model import snapshot as snapshot
     from ._serve import serve as serve
 
-__all__ = ["Explorer", "add_parser", "app", "main", "serve"]
+__all__ = [
+    "Explorer",
+    "PhysicalDesign",
+    "Snapshot",
+    "add_parser",
+    "app",
+    "main",
+    "physical_design",
+    "serve",
+    "snapshot",
+]
 
-_PANEL = {"Explorer": "._app", "app": "._app", "serve": "._serve"}
+_PANEL = {
+    "Explorer": "._app",
+    "app": "._app",
+    "serve": "._serve",
+    "PhysicalDesign": "._model",
+    "Snapshot": "._model",
+    "physical_design": "._model",
+    "snapshot": "._model",
+}
 
 
 def __getattr__(name):

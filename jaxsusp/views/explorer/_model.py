@@ -250,7 +250,7 @@ def parse_query(args: Mapping[str, object], current: Design) -> tuple[Design, st
         return current, f"{', '.join(bad) or 'the design'} in the URL is not a valid design: {err}"
 
 
-class Physical(NamedTuple):
+class PhysicalDesign(NamedTuple):
     """A car, a reservoir and an orifice, and the design they make (SI units, docs/model.md §1-§3)."""
 
     car: QuarterCar
@@ -263,7 +263,7 @@ class Physical(NamedTuple):
     design: Design
 
 
-def physical(car_fields: Mapping[str, float], V_20: float, C: float) -> Physical:
+def physical_design(car_fields: Mapping[str, float], V_20: float, C: float) -> PhysicalDesign:
     """The design of a car with reservoir V_20 (m³) and conductance C.
 
     ``car_fields`` is a car description, as every entry point takes it
@@ -276,14 +276,14 @@ def physical(car_fields: Mapping[str, float], V_20: float, C: float) -> Physical
 
     Examples
     --------
-    >>> p = physical({}, 0.012, 5e-9)
+    >>> p = physical_design({}, 0.012, 5e-9)
     >>> round(p.R_F)
     8000000
     """
     car = car_from_mapping({**dict(car_fields), "V_20": float(V_20)})
     R_F = float(orifice_resistance(float(C)))
     d = car.design(R_F)
-    return Physical(car, float(V_20), float(C), R_F, as_design(**fields_of(d)))
+    return PhysicalDesign(car, float(V_20), float(C), R_F, as_design(**fields_of(d)))
 
 
 def hardware_for(car: QuarterCar, design: Design) -> tuple[float, float] | None:
@@ -413,7 +413,7 @@ def parse_state(args: Mapping[str, object], current: PageState = DEFAULT_STATE):
     C = numbers.get("C", current.C)
     if mode == "physical":
         try:
-            design = physical(_car_kwargs(car, None), V_20, C).design
+            design = physical_design(_car_kwargs(car, None), V_20, C).design
         except ValueError as err:
             return current, f"the car or hardware in the URL is not valid: {err}"
     else:
@@ -484,7 +484,7 @@ def car_for_design(car: Mapping[str, float], design: Design, spring_obj=None):
     Examples
     --------
     >>> car, V_20, C, note = car_for_design(CAR_DEFAULTS, Design(0.2, 5.18, 0.3, 1.0))
-    >>> p = physical(car, V_20, C)
+    >>> p = physical_design(car, V_20, C)
     >>> [round(float(getattr(p.design, k)), 9) for k in FIELDS], note[:25]
     ([0.2, 5.18, 0.3, 1.0], 'the area slope alpha is -')
     """
@@ -511,12 +511,12 @@ def car_for_design(car: Mapping[str, float], design: Design, spring_obj=None):
     return fields, float(hw.V_20), float(hw.C), note
 
 
-def physical_state(state: PageState, spring_obj=None) -> Physical:
-    """The `Physical` car of a state (its car fields, V_20 and C, on ``spring_obj`` if given)."""
+def physical_state(state: PageState, spring_obj=None) -> PhysicalDesign:
+    """The `PhysicalDesign` car of a state (its car fields, V_20 and C, on ``spring_obj`` if given)."""
     kw = _car_kwargs(state.car, spring_obj)
     if spring_obj is not None:
         kw["spring"] = spring_obj
-    return physical(kw, state.V_20, state.C)
+    return physical_design(kw, state.V_20, state.C)
 
 
 def read_spring_csv(data: bytes, name: str = "upload.csv"):
