@@ -298,4 +298,4 @@ def test_one_field_of_the_optimiser_is_that_field_of_the_response():
     assert np.isnan(float(criteria.traced_road_field(d, CAR, -1.0, 0)))  # a bad PSD: NaN
 
 
-_NAME_OF = {field: name for name, field in criteria.CRITERIA.items()}
+_NAME_OF = {field: name for name, field in criteria.ROAD_CRITERIA.items()}

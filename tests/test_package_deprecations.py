@@ -59,3 +59,26 @@ def test_the_new_names_do_not_warn():
         jaxsusp.size_hardware(car, 2.0, 1.0)
         criteria.road_response(car.design(2e6), car, "C", 20.0)
         assert jaxsusp.HardwareSizing is model.HardwareSizing
+
+
+def test_criteria_criteria_warns_and_is_road_criteria():
+    with pytest.deprecated_call(match="ROAD_CRITERIA"):
+        assert criteria.CRITERIA is criteria.ROAD_CRITERIA
+    assert criteria.ROAD_CRITERIA["comfort_iso2631"] == "acc_wk_rms"
+    with pytest.raises(AttributeError, match="no attribute 'CRITERIO'"):
+        criteria.CRITERIO  # noqa: B018
+
+
+def test_the_optimum_locus_plot_warns_and_is_optimum_locus_panels():
+    pytest.importorskip("matplotlib")
+    from types import SimpleNamespace
+
+    from jaxsusp.views import plots
+
+    locus = SimpleNamespace(eps2=[2.0, 3.0], eps4=[1.0, 1.5])
+    new = plots.optimum_locus_panels([0.1, 0.2], locus)
+    with pytest.deprecated_call(match="optimum_locus_panels"):
+        old = plots.optimum_locus([0.1, 0.2], locus)
+    for a, b in zip(old.axes, new.axes, strict=True):
+        np.testing.assert_array_equal(a.lines[0].get_ydata(), b.lines[0].get_ydata())
+    assert plots.optimum_locus.__name__ == "optimum_locus"

@@ -99,10 +99,10 @@ PUBLIC = {
         "volume_check",
     ],
     "jaxsusp.criteria": [
-        "CRITERIA",
         "N0",
         "RMS",
         "ROAD_CLASSES",
+        "ROAD_CRITERIA",
         "RoadResponse",
         "SquaredIntegrals",
         "WK_PARAMETERS",
@@ -192,7 +192,7 @@ PUBLIC = {
         "eps2_eps4_line",
         "frequency_responses",
         "linear_vs_nonlinear",
-        "optimum_locus",
+        "optimum_locus_panels",
         "parameter_effect",
         "ride_handling_crossing",
         "step_panels",
@@ -290,3 +290,23 @@ def test_the_version_has_one_source():
     pyproject = pathlib.Path(__file__).resolve().parents[1] / "pyproject.toml"
     declared = tomllib.loads(pyproject.read_text())["project"]["version"]
     assert jaxsusp.__version__ == metadata.version("jaxsusp") == declared
+
+
+def test_distinct_things_have_distinct_names_across_subpackages():
+    # One name, one thing, even without its module; a deprecated old name may stay a release.
+    seen = {}
+    for module in sorted(PUBLIC):
+        mod = importlib.import_module(module)
+        for name in PUBLIC[module]:
+            obj = getattr(mod, name)
+            seen.setdefault(name, {})[id(obj)] = (module, obj)
+    clashes = {
+        name: sorted(m for m, _ in objs.values())
+        for name, objs in seen.items()
+        if len(objs) > 1
+        and sum(
+            not (getattr(o, "__doc__", "") or "").startswith("Deprecated") for _, o in objs.values()
+        )
+        > 1
+    }
+    assert not clashes, f"one name for different things: {clashes}"

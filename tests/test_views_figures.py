@@ -65,7 +65,7 @@ def test_optimisation_plots(small, tmp_path):
     class Locus:
         eps2, eps4 = jnp.array([2.0, 3.0]), jnp.array([1.0, 1.5])
 
-    _labelled(plots.optimum_locus([0.1, 0.2], Locus()))
+    _labelled(plots.optimum_locus_panels([0.1, 0.2], Locus()))
 
 
 def test_criterion_vs_phi_needs_eps2_eps4_axes(tmp_path):

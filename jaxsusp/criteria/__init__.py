@@ -1,6 +1,7 @@
 """Criteria of a design: exact RMS integrals over a frequency band, and the stationary
 response to ISO 8608 random roads with the ISO 2631-1 Wk weighting (docs/model.md §6, §9)."""
 
+from .._deprecate import deprecated_attributes as _deprecated_attributes
 from .lyapunov import lyapunov_block as lyapunov_block
 from .rms import RMS as RMS
 from .rms import SquaredIntegrals as SquaredIntegrals
@@ -8,9 +9,9 @@ from .rms import rms as rms
 from .rms import squared_integrals as squared_integrals
 from .rms import traced_rms as traced_rms
 from .rms import traced_squared_integrals as traced_squared_integrals
-from .road import CRITERIA as CRITERIA
 from .road import N0 as N0
 from .road import ROAD_CLASSES as ROAD_CLASSES
+from .road import ROAD_CRITERIA as ROAD_CRITERIA
 from .road import STATES as STATES
 from .road import RoadResponse as RoadResponse
 from .road import criterion_field as criterion_field
@@ -29,3 +30,7 @@ from .state_space import wk_state_space as wk_state_space
 from .wk import WK as WK
 from .wk import WK_PARAMETERS as WK_PARAMETERS
 from .wk import wk_weighting as wk_weighting
+
+__getattr__ = _deprecated_attributes(
+    __name__, {"CRITERIA": (lambda: ROAD_CRITERIA, "jaxsusp.criteria.ROAD_CRITERIA")}
+)

@@ -58,7 +58,7 @@ N0 = 0.1
 ROAD_CLASSES = {c: 16e-6 * 4.0**k for k, c in enumerate("ABCDEFGH")}
 """ISO 8608 classes -> Gd(n0) in m³ (geometric mean of the class, at n0 = 0.1 cycles/m, w = 2)."""
 
-CRITERIA = {
+ROAD_CRITERIA = {
     "comfort_iso2631": "acc_wk_rms",
     "acceleration": "acc_rms",
     "travel": "travel_rms",
@@ -442,22 +442,22 @@ random_road_response = deprecated_function(
 
 
 def criterion_field(name: str) -> str:
-    """The `RoadResponse` field of the road criterion ``name`` (`CRITERIA`).
+    """The `RoadResponse` field of the road criterion ``name`` (`ROAD_CRITERIA`).
 
     Raises
     ------
     ValueError
-        for a name not in `CRITERIA` (the message lists them).
+        for a name not in `ROAD_CRITERIA` (the message lists them).
 
     Examples
     --------
     >>> criterion_field("comfort_iso2631")
     'acc_wk_rms'
     """
-    if name not in CRITERIA:
-        allowed = ", ".join(repr(c) for c in CRITERIA)
+    if name not in ROAD_CRITERIA:
+        allowed = ", ".join(repr(c) for c in ROAD_CRITERIA)
         raise ValueError(f"name must be one of {allowed}; got {name!r}")
-    return CRITERIA[name]
+    return ROAD_CRITERIA[name]
 
 
 def road_criterion(name: str, car: QuarterCar, road_class: str, speed):

@@ -47,7 +47,7 @@ def fig12b(s: Studies):
     """The locus of the ride-and-handling optimum against eps3."""
     e3 = np.array([0.1, 0.2, 0.3, 0.4])
     loc = s.get("locus", lambda: optimise.optimum_locus(RIDE["eps1"], e3, warn=False))
-    return plots.optimum_locus(
+    return plots.optimum_locus_panels(
         e3,
         loc,
         title="Fig. 12b: locus of the ride-and-handling optimum against $\\varepsilon_3$, $\\varepsilon_1$ = 0.15",

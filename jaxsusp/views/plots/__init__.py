@@ -20,6 +20,7 @@ from .curves import time_responses as time_responses
 from .curves import transmissibility_panels as transmissibility_panels
 from .planes import criterion_vs_phi as criterion_vs_phi
 from .planes import eps2_eps4_line as eps2_eps4_line
-from .planes import optimum_locus as optimum_locus
+from .planes import optimum_locus as optimum_locus  # deprecated: optimum_locus_panels
+from .planes import optimum_locus_panels as optimum_locus_panels
 from .planes import parameter_effect as parameter_effect
 from .planes import ride_handling_crossing as ride_handling_crossing

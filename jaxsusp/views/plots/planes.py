@@ -13,6 +13,7 @@ from collections.abc import Mapping, Sequence
 import matplotlib as mpl
 import numpy as np
 
+from ..._deprecate import deprecated_function
 from ._base import (
     CRITERION_FIELD,
     CRITERION_LABEL,
@@ -313,7 +314,7 @@ def ride_handling_crossing(ride_line, handling_line, optimum=None, *, points=Non
     )
 
 
-def optimum_locus(eps3_values: Sequence[float], locus, *, title=None):
+def optimum_locus_panels(eps3_values: Sequence[float], locus, *, title=None):
     """The ride-and-handling optimum as eps3 varies (Fig. 12b): eps2 and eps4 against eps3.
 
     Parameters
@@ -321,7 +322,8 @@ def optimum_locus(eps3_values: Sequence[float], locus, *, title=None):
     eps3_values : array_like, shape (K,)
         The values of eps3 = k_s / k_t (–).
     locus : RideHandlingOptimum
-        Fields ``eps2``, ``eps4`` of shape (K,), NaN where the lines do not cross.
+        Fields ``eps2``, ``eps4`` of shape (K,), NaN where the lines do not cross (as
+        `jaxsusp.optimise.optimum_locus` gives it).
     title : str, optional
         Figure title.
 
@@ -334,7 +336,7 @@ def optimum_locus(eps3_values: Sequence[float], locus, *, title=None):
     --------
     >>> from types import SimpleNamespace
     >>> locus = SimpleNamespace(eps2=[2.0, 3.0], eps4=[1.0, 1.5])
-    >>> len(optimum_locus([0.1, 0.2], locus).axes)
+    >>> len(optimum_locus_panels([0.1, 0.2], locus).axes)
     2
     """
     fig, axes = new_figure(ncols=2, title=title)
@@ -345,3 +347,11 @@ def optimum_locus(eps3_values: Sequence[float], locus, *, title=None):
         ax.set_ylabel(f"optimal ${sym}$ (–)")
         ax.grid(True, alpha=0.3)
     return fig
+
+
+optimum_locus = deprecated_function(
+    optimum_locus_panels,
+    "jaxsusp.views.plots.optimum_locus",
+    "jaxsusp.views.plots.optimum_locus_panels",
+    " (jaxsusp.optimise.optimum_locus computes the locus that it plots)",
+)
