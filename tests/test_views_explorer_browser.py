@@ -1,103 +1,39 @@
 """The explorer, served and driven in a real Chromium through Playwright.
 
 Needs the system Chromium (``apt-get install -y chromium``); the tests skip, saying
-so, only when no Chromium exists. The server runs in a subprocess, as
-``python -m jaxsusp.views.explorer --no-browser`` (what ``jaxsusp explore`` runs).
+so, only when no Chromium exists. The server and the browser are tests/browser.py's.
 """
 
 import math
 import os
 import re
-import socket
 import statistics
-import subprocess
-import sys
 import time
-import urllib.request
 from pathlib import Path
 from urllib.parse import parse_qs, urlparse
 
-import pytest
+from browser import (
+    WAIT_MS,
+    browser,
+    import_playwright,
+    needs_chromium,
+    open_page,
+    page,
+    server,
+    text,
+)
 
 import jaxsusp
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 GALLERY = Path(__file__).resolve().parents[1] / "docs" / "gallery"
-SERVER_LOG: list = []  # the running server's log, for failure messages
-WAIT_MS = 300_000  # a cold compile on a loaded 2-core machine takes minutes
 
-pytestmark = pytest.mark.skipif(
-    not os.path.exists(CHROMIUM),
-    reason=f"no Chromium at {CHROMIUM}: install it with `apt-get install -y chromium`",
-)
-sync_api = pytest.importorskip("playwright.sync_api", reason="needs the playwright package")
-
-
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    port = _free_port()
-    log = tmp_path_factory.mktemp("explorer") / "server.log"
-    SERVER_LOG[:] = [log]
-    env = {**os.environ, "TF_CPP_MIN_LOG_LEVEL": "3"}
-    cmd = [sys.executable, "-m", "jaxsusp.views.explorer", "--port", str(port), "--no-browser"]
-    t0 = time.perf_counter()
-    with open(log, "w") as out:
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
-    url = f"http://localhost:{port}/"
-    try:
-        while True:
-            try:
-                urllib.request.urlopen(url, timeout=5).read()
-                break
-            except OSError:
-                assert proc.poll() is None, log.read_text()[-3000:]
-                assert time.perf_counter() - t0 < WAIT_MS / 1e3, "server did not start"
-                time.sleep(0.2)
-        yield url, time.perf_counter() - t0
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield b
-        b.close()
-
-
-@pytest.fixture
-def page(browser):
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
-    yield page
-    page.close()
-
-
-def _text(page, q):
-    return page.locator(f"[data-q={q}]").first.inner_text()
+pytestmark = needs_chromium
+sync_api = import_playwright()
+__all__ = ["browser", "page", "server"]  # the fixtures these tests use
 
 
 def _numbers(page):
-    return {q: float(_text(page, q)) for q in ("U", "Phi", "gamma")}
+    return {q: float(text(page, q)) for q in ("U", "Phi", "gamma")}
 
 
 def _assert_matches_rms(numbers, design):
@@ -114,35 +50,24 @@ def _design_in_url(page):
     return jaxsusp.Design(*(float(q[f"eps{i}"][0]) for i in range(1, 5)))
 
 
-def _open(page, url):
-    t0 = time.perf_counter()
-    page.goto(url)
-    page.wait_for_selector("[data-q=U]", timeout=WAIT_MS)
-    return time.perf_counter() - t0
-
-
 def test_design_from_the_url_shows_exact_criteria(server, page):
-    url, startup = server
-    load = _open(page, url + "?eps1=0.2&eps2=3.7&eps3=0.15&eps4=0.9")
+    url, startup = server.url, server.startup_s
+    load = open_page(page, url + "?eps1=0.2&eps2=3.7&eps3=0.15&eps4=0.9")
     print(
         f"\nexplorer: server up {startup:.1f} s after start; first page with numbers in {load:.1f} s"
     )
-    assert _text(page, "eps2") == "3.7"
+    assert text(page, "eps2") == "3.7"
     _assert_matches_rms(_numbers(page), jaxsusp.Design(0.2, 3.7, 0.15, 0.9))
 
 
-def _server_log_tail(n=3000):
-    return SERVER_LOG[0].read_text()[-n:] if SERVER_LOG else "(no server log)"
-
-
-def _wait_for_change(page, q, before, timeout_s=WAIT_MS / 1e3):
+def _wait_for_change(page, server, q, before, timeout_s=WAIT_MS / 1e3):
     # Python-side polling: the page's elements live in shadow roots, which Playwright
     # locators pierce and document.querySelector does not.
     t0 = time.perf_counter()
-    while _text(page, q) == before:
+    while text(page, q) == before:
         assert time.perf_counter() - t0 < timeout_s, (
             f"{q} stayed {before} for {timeout_s:.0f} s at {page.url}; sliders "
-            f"{[_handle(page, i) for i in range(4)]}; server log:\n{_server_log_tail()}"
+            f"{[_handle(page, i) for i in range(4)]}; server log:\n{server.log_tail()}"
         )
         time.sleep(0.005)
 
@@ -152,14 +77,14 @@ def _handle(page, index):
     return page.locator(".noUi-handle").nth(index).get_attribute("aria-valuenow")
 
 
-def _move_slider(page, index, fraction):
+def _move_slider(page, server, index, fraction):
     """Click the track of the index-th slider at ``fraction`` of its width; the redraw time (s).
 
     The click is the test's own input, not the app's behaviour: if the browser's slider
     did not move (the click landed while the page was laying out), click again, up to
     three times. The numbers must then follow the slider, with no second chance.
     """
-    before, where = _text(page, "U"), _handle(page, index)
+    before, where = text(page, "U"), _handle(page, index)
     track = page.locator(".noUi-base").nth(index)
     for _ in range(3):
         box = track.bounding_box()
@@ -171,7 +96,7 @@ def _move_slider(page, index, fraction):
             break
     else:
         raise AssertionError(f"slider {index} stayed at {where} after 3 clicks at {fraction}")
-    _wait_for_change(page, "U", before)
+    _wait_for_change(page, server, "U", before)
     return time.perf_counter() - t0
 
 
@@ -197,11 +122,11 @@ def _wait_for_url(page, name, value):
 
 
 def test_slider_moves_the_numbers_and_the_url(server, page):
-    url, _ = server
-    _open(page, url)
+    url = server.url
+    open_page(page, url)
     shown = _numbers(page)
-    _move_slider(page, 2, 0.35)  # log10(eps2 - 1)
-    _wait_for_url(page, "eps2", _text(page, "eps2"))
+    _move_slider(page, server, 2, 0.35)  # log10(eps2 - 1)
+    _wait_for_url(page, "eps2", text(page, "eps2"))
     design = _design_in_url(page)
     assert float(design.eps2) != 5.18
     now = _numbers(page)
@@ -209,16 +134,16 @@ def test_slider_moves_the_numbers_and_the_url(server, page):
     _assert_matches_rms(now, design)
     page.evaluate(PROBE, page.locator("[data-q=U]").first.element_handle())
     moves = ((2, 0.6), (3, 0.4), (2, 0.45), (3, 0.6), (2, 0.5), (3, 0.45), (2, 0.55))
-    outside = [_move_slider(page, i, f) for i, f in moves]
+    outside = [_move_slider(page, server, i, f) for i, f in moves]
     inside = page.evaluate("window.__latency")
     print(
         f"\nexplorer: slider press to new numbers (warm, {len(inside)} moves): in the page median "
         f"{statistics.median(inside):.0f} ms (min {min(inside):.0f}); seen from Playwright "
         f"median {1e3 * statistics.median(outside):.0f} ms; last server-side redraw "
-        f"{_text(page, 'redraw_ms')} ms; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs"
+        f"{text(page, 'redraw_ms')} ms; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs"
     )
-    _wait_for_url(page, "eps2", _text(page, "eps2"))
-    _wait_for_url(page, "eps4", _text(page, "eps4"))
+    _wait_for_url(page, "eps2", text(page, "eps2"))
+    _wait_for_url(page, "eps4", text(page, "eps4"))
     _assert_matches_rms(_numbers(page), _design_in_url(page))
     sync_api.expect(page.get_by_text("computing the line")).to_have_count(0, timeout=2 * WAIT_MS)
     GALLERY.mkdir(parents=True, exist_ok=True)
@@ -229,8 +154,8 @@ def test_slider_moves_the_numbers_and_the_url(server, page):
 
 
 def test_bad_url_shows_the_error_and_keeps_the_last_valid_design(server, page):
-    url, _ = server
-    _open(page, url + "?eps1=0.15&eps2=0.5&eps3=0.2&eps4=1.8")
+    url = server.url
+    open_page(page, url + "?eps1=0.15&eps2=0.5&eps3=0.2&eps4=1.8")
     error = page.get_by_text("not a valid design").first
     error.wait_for(timeout=WAIT_MS)
     assert re.search(r"eps2 = 0.5 .*eps2 must be .*> 1", error.inner_text()), error.inner_text()
@@ -238,10 +163,10 @@ def test_bad_url_shows_the_error_and_keeps_the_last_valid_design(server, page):
 
 
 def test_line_of_minima_button(server, page):
-    url, _ = server
-    _open(page, url + "?eps1=0.15&eps2=3.0&eps3=0.2&eps4=0.3")
+    url = server.url
+    open_page(page, url + "?eps1=0.15&eps2=3.0&eps3=0.2&eps4=0.3")
     page.get_by_role("button", name="to the line of minima").click()
-    _wait_for_change(page, "eps4", "0.3")
+    _wait_for_change(page, server, "eps4", "0.3")
     t0 = time.perf_counter()
     while float(_design_in_url(page).eps4) == 0.3:
         assert time.perf_counter() - t0 < 30, page.url

@@ -1,86 +1,23 @@
 """How the explorer's page reads, and that it keeps its state (issues 27 and 28).
 
-Served in a subprocess and driven in the system Chromium through Playwright, as in
-tests/test_explorer.py: a loading indicator from the first paint, slider values in
-their own units, the numbers as a table with units, a layout that fits 1024 × 768,
-a physical-mode URL that round-trips, and a mode switch that keeps the design.
+Served in a subprocess and driven in the system Chromium through Playwright (the
+fixtures of tests/browser.py, shared with tests/test_views_explorer_browser.py): a
+loading indicator from the first paint, slider values in their own units, the numbers
+as a table with units, a layout that fits 1024 × 768, a physical-mode URL that
+round-trips, and a mode switch that keeps the design.
 """
 
 import math
-import os
-import socket
-import subprocess
-import sys
 import time
-import urllib.request
 from urllib.parse import parse_qs
 
 import pytest
+from browser import VIEWPORT, WAIT_MS, browser, needs_chromium, open_page, page, server, text
 
 import jaxsusp
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
-WAIT_MS = 300_000  # a cold compile on a loaded 2-core machine takes minutes
-
-pytestmark = pytest.mark.skipif(
-    not os.path.exists(CHROMIUM),
-    reason=f"no Chromium at {CHROMIUM}: install it with `apt-get install -y chromium`",
-)
-sync_api = pytest.importorskip("playwright.sync_api", reason="needs the playwright package")
-
-
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    log = tmp_path_factory.mktemp("explorer") / "server.log"
-    env = {**os.environ, "TF_CPP_MIN_LOG_LEVEL": "3"}
-    cmd = [sys.executable, "-m", "jaxsusp.views.explorer", "--port", str(port), "--no-browser"]
-    with open(log, "w") as out:
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
-    url, t0 = f"http://localhost:{port}/", time.perf_counter()
-    try:
-        while True:
-            try:
-                urllib.request.urlopen(url, timeout=5).read()
-                break
-            except OSError:
-                assert proc.poll() is None, log.read_text()[-3000:]
-                assert time.perf_counter() - t0 < WAIT_MS / 1e3, "server did not start"
-                time.sleep(0.2)
-        yield url
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield b
-        b.close()
-
-
-@pytest.fixture
-def page(browser):
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
-    yield page
-    page.close()
-
-
-def _open(page, url):
-    page.goto(url)
-    page.wait_for_selector("[data-q=U]", timeout=WAIT_MS)
-
-
-def _text(page, q):
-    return page.locator(f"[data-q={q}]").first.inner_text()
+pytestmark = needs_chromium
+__all__ = ["browser", "page", "server"]  # the fixtures these tests use
 
 
 def _query(page):
@@ -105,14 +42,14 @@ def _shown(values, prefix):
 
 
 def test_loading_indicator_shows_before_the_numbers(server, browser):
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page = browser.new_page(viewport=VIEWPORT)
     try:
         page.add_init_script(
             """document.addEventListener('DOMContentLoaded', () => {
                 window.__first = {cls: document.body.className, t: performance.now()};
             });"""
         )
-        page.goto(server + "?eps2=4.2", wait_until="domcontentloaded")
+        page.goto(server.url + "?eps2=4.2", wait_until="domcontentloaded")
         first = page.evaluate("window.__first")
         # From the first paint: Panel's spinner on the body (the HTML the server sends).
         assert "pn-loading" in first["cls"], first
@@ -128,7 +65,7 @@ def test_loading_indicator_shows_before_the_numbers(server, browser):
 
 def test_each_slider_shows_the_url_design_in_its_own_unit(server, page):
     design = dict(eps1=0.183, eps2=3.71234, eps3=0.1567, eps4=0.912345)
-    _open(page, server + "?" + "&".join(f"{k}={v}" for k, v in design.items()))
+    open_page(page, server.url + "?" + "&".join(f"{k}={v}" for k, v in design.items()))
     values = _slider_values(page)
     for k, prefix in (("eps1", "ε₁"), ("eps2", "ε₂"), ("eps3", "ε₃"), ("eps4", "ε₄")):
         shown = _shown(values, prefix)
@@ -139,7 +76,7 @@ def test_each_slider_shows_the_url_design_in_its_own_unit(server, page):
 
 
 def test_the_numbers_are_a_table_with_units(server, page):
-    _open(page, server + "?mode=physical&m_s=350&V_20=0.009&C=2e-8")
+    open_page(page, server.url + "?mode=physical&m_s=350&V_20=0.009&C=2e-8")
     rows = page.locator("table.numbers tr").all_inner_texts()
     cells = [[c.strip() for c in r.split("\t")] for r in rows]
     by_name = {c[0]: c[1:] for c in cells if len(c) == 3}
@@ -199,7 +136,7 @@ def _visible_boxes(page, selector):
 def test_everything_fits_1024_by_768(server, browser):
     page = browser.new_page(viewport={"width": 1024, "height": 768})
     try:
-        _open(page, server + "?mode=physical")
+        open_page(page, server.url + "?mode=physical")
         page.wait_for_timeout(1500)
         sizes = page.evaluate(
             "[document.documentElement.scrollWidth, document.documentElement.clientWidth]"
@@ -222,14 +159,14 @@ def test_everything_fits_1024_by_768(server, browser):
 
 def test_a_physical_url_round_trips(server, page):
     q = "mode=physical&m_s=400.0&k_t=150000.0&V_20=0.0105&C=1.5e-08&road=C&speed=25.0"
-    _open(page, server + "?" + q)
+    open_page(page, server.url + "?" + q)
     page.wait_for_timeout(1000)
     got = _query(page)
     want = dict(p.split("=") for p in q.split("&"))
     assert got == want, (got, want)
     car = jaxsusp.QuarterCar(m_s=400.0, k_t=150000.0, V_20=0.0105)
     design = car.design(float(jaxsusp.orifice_resistance(1.5e-8)))
-    assert math.isclose(float(_text(page, "U")), float(jaxsusp.rms(design).U), rel_tol=1e-6)
+    assert math.isclose(float(text(page, "U")), float(jaxsusp.rms(design).U), rel_tol=1e-6)
     values = _slider_values(page)
     assert _shown(values, "V₂₀").startswith("10.50 L")
     assert "1.50×10⁻⁸ m³/(s·Pa)" in _shown(values, "C")
@@ -242,8 +179,8 @@ def test_a_physical_url_round_trips(server, page):
 
 def test_mode_switch_keeps_the_design(server, page):
     start = dict(eps1=0.16, eps2=2.5, eps3=0.25, eps4=0.7)
-    _open(page, server + "?" + "&".join(f"{k}={v}" for k, v in start.items()))
-    before = {q: _text(page, q) for q in ("U", "Phi", "gamma")}
+    open_page(page, server.url + "?" + "&".join(f"{k}={v}" for k, v in start.items()))
+    before = {q: text(page, q) for q in ("U", "Phi", "gamma")}
     page.get_by_role("button", name="physical").click()
     t0 = time.perf_counter()
     while _query(page).get("mode") != "physical":
@@ -259,7 +196,7 @@ def test_mode_switch_keeps_the_design(server, page):
     for k, v in start.items():
         assert math.isclose(float(getattr(design, k)), v, rel_tol=1e-9), (k, design)
     for name, value in before.items():
-        assert math.isclose(float(_text(page, name)), float(value), rel_tol=1e-6), name
+        assert math.isclose(float(text(page, name)), float(value), rel_tol=1e-6), name
     # and back: the same design on the eps sliders
     page.get_by_role("button", name="dimensionless").click()
     t0 = time.perf_counter()
@@ -279,8 +216,8 @@ def test_an_uploaded_spring_table_is_used_and_named(server, page, tmp_path):
     rows = [f"{x:.4f},{0.02 - 0.08 * (x - 0.165):.6f},{0.0035 + 0.02 * (x - 0.165):.6f}" for x in h]
     csv = tmp_path / "my_spring.csv"
     csv.write_text("height [m],area [m^2],volume [m^3]\n" + "\n".join(rows) + "\n")
-    _open(page, server + "?mode=physical")
-    before = _text(page, "U")
+    open_page(page, server.url + "?mode=physical")
+    before = text(page, "U")
     page.locator("input[type=file]").first.set_input_files(str(csv))
     t0 = time.perf_counter()
     while _query(page).get("spring") != "custom":
@@ -288,14 +225,14 @@ def test_an_uploaded_spring_table_is_used_and_named(server, page, tmp_path):
         time.sleep(0.05)
     assert _query(page)["spring_name"] == "my_spring.csv"
     page.get_by_text("uploaded, my_spring.csv").first.wait_for(timeout=10_000)
-    assert _text(page, "U") != before
+    assert text(page, "U") != before
     from jaxsusp.model import AirSpring
 
     table = np.loadtxt(csv, delimiter=",", skiprows=1)
     spring = AirSpring.from_table(table[:, 0], table[:, 1], table[:, 2])
     car = jaxsusp.QuarterCar(spring=spring, V_20=0.012)
     want = jaxsusp.rms(car.design(float(jaxsusp.orifice_resistance(5e-9)))).U
-    assert math.isclose(float(_text(page, "U")), float(want), rel_tol=1e-6)
+    assert math.isclose(float(text(page, "U")), float(want), rel_tol=1e-6)
     # a link with spring=custom names the missing upload
-    _open(page, server + "?mode=physical&spring=custom&spring_name=my_spring.csv")
+    open_page(page, server.url + "?mode=physical&spring=custom&spring_name=my_spring.csv")
     page.get_by_text("uploaded spring (my_spring.csv)").first.wait_for(timeout=10_000)

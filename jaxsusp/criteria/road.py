@@ -288,6 +288,20 @@ def _response_one(design, car, g_v):
     return RoadResponse(*(jnp.where(ok, v, jnp.nan) for v in vals))
 
 
+class _CarScales(NamedTuple):
+    """What the road programs read of a car (m_s kg, k_s N/m, g m/s²), and nothing else: one
+    compiled program then serves every car, a tabulated spring's too (whose table is part
+    of a `QuarterCar`'s PyTree structure)."""
+
+    m_s: jax.Array
+    k_s: jax.Array
+    g: jax.Array
+
+
+def _scales(car) -> _CarScales:
+    return _CarScales(*(jnp.asarray(x, dtype=float) for x in (car.m_s, car.k_s, car.g)))
+
+
 @lazy_jit()
 def _road_response(design, car, g_v):
     leaves = [jnp.asarray(x, dtype=float) for x in (*_fields(design), g_v)]
@@ -349,7 +363,7 @@ def road_response(design: Design, car: QuarterCar, road_class: str, speed) -> Ro
     if not isinstance(design, Design):
         raise TypeError(f"design must be a Design, got {type(design).__name__}")
     design, g_v, restore = padded_design(design, road_velocity_psd(road_class, speed))
-    return restore(_road_response(design, car, g_v))
+    return restore(_road_response(design, _scales(car), g_v))
 
 
 STATES = ("e", "d", "q", "v_s", "v_u")
@@ -425,7 +439,7 @@ def road_state_covariance(design: Design, car: QuarterCar, road_class: str, spee
     if not isinstance(design, Design):
         raise TypeError(f"design must be a Design, got {type(design).__name__}")
     design, g_v, restore = padded_design(design, road_velocity_psd(road_class, speed))
-    return restore(_state_covariance(design, car, g_v))
+    return restore(_state_covariance(design, _scales(car), g_v))
 
 
 def _random_road_response(car: QuarterCar, R_F, road_class: str, speed) -> RoadResponse:

@@ -25,6 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._jit import lazy_jit
 from .._validate import check_interval, is_traced
 from ._tables import VOLUME_SLOPE_RANGE as VOLUME_SLOPE_RANGE
 from ._tables import ImplausibleSpringWarning as ImplausibleSpringWarning
@@ -345,8 +346,7 @@ class TabulatedAirSpring(AirSpring):
                     f"height h = {float(a[bad].ravel()[0])!r} m is outside the spring's table "
                     f"[{lo:g}, {hi:g}] m"
                 )
-        pp = _interpax().PPoly.construct_fast(jnp.asarray(c), jnp.asarray(self.height), False)
-        return pp(jnp.asarray(h, dtype=float), nu)
+        return _spline(jnp.asarray(c), jnp.asarray(self.height), jnp.asarray(h, dtype=float), nu)
 
     def area(self, h):
         """Effective area A_e(h), m², by the cubic spline; NaN outside the table under jit."""
@@ -367,6 +367,14 @@ class TabulatedAirSpring(AirSpring):
     def __repr__(self) -> str:
         lo, hi = self.height_range()
         return f"TabulatedAirSpring({len(self.height)} points, h in [{lo:g}, {hi:g}] m)"
+
+
+@lazy_jit(static_argnames=("nu",))
+def _spline(c, x, h, nu):
+    """The piecewise cubic of coefficients ``c`` on breakpoints ``x`` (or its ``nu``-th
+    derivative) at ``h``: one program per table size, where op-by-op evaluation of a
+    concrete height compiled each of the spline's operations on its own."""
+    return _interpax().PPoly.construct_fast(c, x, False)(h, nu)
 
 
 def _interpax():

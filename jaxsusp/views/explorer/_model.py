@@ -17,7 +17,14 @@ from typing import NamedTuple
 import numpy as np
 
 from ... import optimise
-from ...model import Design, QuarterCar, car_from_mapping, orifice_resistance, size_hardware
+from ...model import (
+    Design,
+    QuarterCar,
+    car_from_mapping,
+    orifice_resistance,
+    parse_car,
+    size_hardware,
+)
 from ...model.design import check_design
 from . import _program
 from ._program import R as R
@@ -263,11 +270,15 @@ class PhysicalDesign(NamedTuple):
     design: Design
 
 
-def physical_design(car_fields: Mapping[str, float], V_20: float, C: float) -> PhysicalDesign:
+def physical_design(
+    car_fields: Mapping[str, float], V_20: float, C: float, *, spring=None
+) -> PhysicalDesign:
     """The design of a car with reservoir V_20 (m³) and conductance C.
 
     ``car_fields`` is a car description, as every entry point takes it
     (`jaxsusp.model.parse_car`: QuarterCar fields, a spring table or a datasheet).
+    ``spring``, an `AirSpring` already built (an uploaded table, `read_spring_csv`),
+    replaces the description's spring; the other fields are checked as always.
 
     Raises
     ------
@@ -280,7 +291,12 @@ def physical_design(car_fields: Mapping[str, float], V_20: float, C: float) -> P
     >>> round(p.R_F)
     8000000
     """
-    car = car_from_mapping({**dict(car_fields), "V_20": float(V_20)})
+    fields = {**dict(car_fields), "V_20": float(V_20)}
+    if spring is None:
+        car = car_from_mapping(fields)
+    else:
+        checked = parse_car({k: v for k, v in fields.items() if k not in SPRING_LAW}).fields
+        car = QuarterCar(**checked, spring=spring)
     R_F = float(orifice_resistance(float(C)))
     d = car.design(R_F)
     return PhysicalDesign(car, float(V_20), float(C), R_F, as_design(**fields_of(d)))
@@ -513,10 +529,9 @@ def car_for_design(car: Mapping[str, float], design: Design, spring_obj=None):
 
 def physical_state(state: PageState, spring_obj=None) -> PhysicalDesign:
     """The `PhysicalDesign` car of a state (its car fields, V_20 and C, on ``spring_obj`` if given)."""
-    kw = _car_kwargs(state.car, spring_obj)
-    if spring_obj is not None:
-        kw["spring"] = spring_obj
-    return physical_design(kw, state.V_20, state.C)
+    return physical_design(
+        _car_kwargs(state.car, spring_obj), state.V_20, state.C, spring=spring_obj
+    )
 
 
 def read_spring_csv(data: bytes, name: str = "upload.csv"):
