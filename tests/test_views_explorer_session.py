@@ -75,3 +75,25 @@ def test_references_are_kept_on_disk_and_read_back(tmp_path):
     (kept,) = tmp_path.glob("refs-*.npz")
     kept.write_bytes(b"damaged")
     assert _model.References(store=tmp_path).stored(0.15, 0.2) is None
+
+
+def test_an_uploaded_spring_table_is_used():
+    # The browser test (test_views_explorer_page.py) drives this through the page; here the
+    # upload widget is set in process, and the design must be that of the car on the table.
+    import numpy as np
+
+    from jaxsusp.model import AirSpring
+
+    h = np.linspace(0.12, 0.21, 8)
+    area, volume = 0.02 - 0.08 * (h - 0.165), 0.0035 + 0.02 * (h - 0.165)
+    rows = "\n".join(f"{x!r},{a!r},{v!r}" for x, a, v in zip(h, area, volume, strict=True))
+    ex = Explorer({"mode": "physical"})
+    ex.controls.upload.filename = "my_spring.csv"
+    ex.controls.upload.value = ("height [m],area [m^2],volume [m^3]\n" + rows + "\n").encode()
+    assert not ex.error.visible, ex.error.object
+    assert type(ex.spring).__name__ == "TabulatedAirSpring" and ex.phys.car.spring is ex.spring
+    car = jaxsusp.QuarterCar(spring=AirSpring.from_table(h, area, volume), V_20=0.012)
+    want = car.design(float(jaxsusp.orifice_resistance(5e-9)))
+    for k in ("eps1", "eps2", "eps3", "eps4"):
+        assert float(getattr(ex.design, k)) == pytest.approx(float(getattr(want, k)), rel=1e-12)
+    assert "uploaded, my_spring.csv" in ex.controls.spring_label.object

@@ -323,10 +323,10 @@ class TabulatedAirSpring(AirSpring):
 
     @classmethod
     def _build(cls, h, a, v, fit):
-        interpax = _interpax()
-
         def coef(y):
-            c = np.asarray(interpax.CubicSpline(h, y, bc_type="not-a-knot").c)
+            c = np.asarray(
+                _spline_coefficients(jnp.asarray(h, dtype=float), jnp.asarray(y, dtype=float))
+            )
             return tuple(tuple(float(x) for x in row) for row in c)
 
         as_tuple = lambda x: tuple(float(e) for e in x)  # noqa: E731
@@ -346,7 +346,7 @@ class TabulatedAirSpring(AirSpring):
                     f"height h = {float(a[bad].ravel()[0])!r} m is outside the spring's table "
                     f"[{lo:g}, {hi:g}] m"
                 )
-        return _spline(jnp.asarray(c), jnp.asarray(self.height), jnp.asarray(h, dtype=float), nu)
+        return _spline(np.asarray(c), np.asarray(self.height), jnp.asarray(h, dtype=float), nu)
 
     def area(self, h):
         """Effective area A_e(h), m², by the cubic spline; NaN outside the table under jit."""
@@ -367,6 +367,13 @@ class TabulatedAirSpring(AirSpring):
     def __repr__(self) -> str:
         lo, hi = self.height_range()
         return f"TabulatedAirSpring({len(self.height)} points, h in [{lo:g}, {hi:g}] m)"
+
+
+@lazy_jit()
+def _spline_coefficients(h, y):
+    """The not-a-knot cubic spline's coefficients through (h, y), shape (4, n - 1): one program
+    per table size (the inputs are checked before, by `AirSpring.from_table`)."""
+    return _interpax().CubicSpline(h, y, bc_type="not-a-knot", check=False).c
 
 
 @lazy_jit(static_argnames=("nu",))
