@@ -86,7 +86,10 @@ def test_an_uploaded_spring_table_is_used():
 
     h = np.linspace(0.12, 0.21, 8)
     area, volume = 0.02 - 0.08 * (h - 0.165), 0.0035 + 0.02 * (h - 0.165)
-    rows = "\n".join(f"{x!r},{a!r},{v!r}" for x, a, v in zip(h, area, volume, strict=True))
+    rows = "\n".join(
+        f"{x!r},{a!r},{v!r}"
+        for x, a, v in zip(*(map(float, c) for c in (h, area, volume)), strict=True)
+    )
     ex = Explorer({"mode": "physical"})
     ex.controls.upload.filename = "my_spring.csv"
     ex.controls.upload.value = ("height [m],area [m^2],volume [m^3]\n" + rows + "\n").encode()
