@@ -156,6 +156,6 @@ def text(page, q: str) -> str:
 def open_page(page, url: str) -> float:
     """Open ``url`` and wait for the numbers; the seconds it took."""
     t0 = time.perf_counter()
-    page.goto(url)
+    page.goto(url, timeout=WAIT_MS)  # the first load may wait for a compile, under load
     page.wait_for_selector("[data-q=U]", timeout=WAIT_MS)
     return time.perf_counter() - t0

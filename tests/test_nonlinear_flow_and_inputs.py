@@ -6,8 +6,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from nonlinear_reference import ref_constants, ref_flow, ref_rhs
 from scipy.integrate import solve_ivp
-from test_nonlinear_simulate import ref_constants, ref_flow, ref_rhs
 from tolerance import assert_close
 
 import jaxsusp

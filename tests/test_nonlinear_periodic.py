@@ -9,8 +9,8 @@ x(kT) = x0, over many periods (so that a slowly decaying mode cannot hide).
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from nonlinear_reference import ref_constants, ref_rhs
 from scipy.integrate import solve_ivp
-from test_nonlinear_simulate import ref_constants, ref_rhs
 from tolerance import assert_close
 
 import jaxsusp

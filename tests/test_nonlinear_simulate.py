@@ -4,8 +4,13 @@ import diffrax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from constants import TABLE1
-from scipy.integrate import solve_ivp
+from nonlinear_reference import (
+    assert_trajectory_matches,
+    radau_trajectory,
+    ref_constants,
+    ref_flow,
+    ref_rhs,
+)
 from tolerance import assert_close
 
 import jaxsusp
@@ -18,51 +23,6 @@ CAR = jaxsusp.QuarterCar()
 # Save times of the time-history checks: one number for all (up to 64 they are padded
 # to 64), so the checks of one road kind share one compiled simulation program.
 _N_SAVE = 61
-
-
-# ----------------------------------------------------------------- independent reference (numpy)
-
-
-def ref_constants():
-    """Table 1 (tests/constants.py) under the reference's names, and the rest pressure P_0."""
-    c = dict(TABLE1)
-    c["rho"] = c.pop("rho_ANR")
-    return dict(c, P_0=c["P_A"] + c["m_s"] * c["g"] / c["A_0"])
-
-
-def ref_flow(P_1, P_2, C, b, a, k):
-    """ISO 6358 mass flow, written out from docs/model.md §7 in plain Python."""
-    P_U, P_D = max(P_1, P_2), min(P_1, P_2)
-    x = P_D / P_U
-    T_U = k["T_0"] * (P_U / k["P_0"]) ** ((k["n"] - 1) / k["n"])
-    if x <= b:
-        phi = 1.0
-    elif x <= a:
-        phi = np.sqrt(1 - ((x - b) / (1 - b)) ** 2)
-    else:
-        phi = np.sqrt(1 - ((a - b) / (1 - b)) ** 2) * (1 - x) / (1 - a)
-    return np.sign(P_1 - P_2) * C * P_U * k["rho"] * np.sqrt(k["T_ANR"] / T_U) * phi
-
-
-def ref_rhs(t, y, C, road, k, b=0.3, a=0.999):
-    z_s, v_s, z_u, v_u, P_1, P_2 = y
-    x = z_s - z_u
-    V_1 = k["V_10"] + k["v"] * x
-    A = k["A_0"] + k["alpha"] * x
-    F = (P_1 - k["P_A"]) * A
-    G = ref_flow(P_1, P_2, C, b, a, k)
-    e = (k["n"] - 1) / k["n"]
-    nRT = k["n"] * k["R"] * k["T_0"]
-    dV_1 = k["v"] * (v_s - v_u)
-    return [
-        v_s,
-        F / k["m_s"] - k["g"],
-        v_u,
-        (-F - k["m_u"] * k["g"] + k["k_t"] * (road(t) - z_u) + (k["m_s"] + k["m_u"]) * k["g"])
-        / k["m_u"],
-        -nRT / V_1 * (P_1 / k["P_0"]) ** e * G - k["n"] * P_1 / V_1 * dV_1,
-        nRT / k["V_20"] * (P_2 / k["P_0"]) ** e * G,
-    ]
 
 
 # ----------------------------------------------------------------- orifice and inputs
@@ -188,24 +148,8 @@ def test_trajectory_matches_solve_ivp(case):
     ts = np.linspace(0.0, t1, _N_SAVE)
     sim = nl.simulate(CAR, nl.Orifice(C), road, t1, ts, rtol=1e-11, atol=1e-11)
     assert bool(sim.ok)
-    ref = solve_ivp(
-        ref_rhs,
-        (0.0, t1),
-        [0, 0, 0, 0, k["P_0"], k["P_0"]],
-        method="Radau",
-        t_eval=ts,
-        rtol=1e-10,
-        atol=[1e-13, 1e-12, 1e-13, 1e-12, 1e-7, 1e-7],
-        args=(C, z, k),
-    )
-    assert ref.success
-    for i, name in enumerate(["z_s", "v_s", "z_u", "v_u"]):
-        r = ref.y[i]
-        assert_close(getattr(sim, name), r, rtol=1e-6, atol=1e-6 * np.abs(r).max(), what=name)
-    for i, name in [(4, "P_1"), (5, "P_2")]:
-        r = ref.y[i] - k["P_0"]
-        got = np.asarray(getattr(sim, name)) - k["P_0"]
-        assert_close(got, r, rtol=1e-6, atol=1e-6 * np.abs(r).max(), what=name + " - P_0")
+    ref = radau_trajectory(ref_rhs, t1, ts, k["P_0"], (C, z, k))
+    assert_trajectory_matches(sim, ref, k["P_0"], rtol=1e-6)
 
 
 def test_frequency_response_small_amplitude_is_linear():

@@ -2,7 +2,7 @@
 
 import jax.numpy as jnp
 import numpy as np
-from scipy.integrate import solve_ivp
+from nonlinear_reference import assert_trajectory_matches, radau_trajectory, ref_rhs_table
 from scipy.interpolate import CubicSpline
 from tolerance import assert_close
 
@@ -19,39 +19,6 @@ K = dict(P_A=1e5, g=9.81, n=1.4, R=287.05, T_0=293.15, rho=1.185, T_ANR=293.15)
 K.update(m_s=285.0, m_u=50.0, k_t=80000.0, V_20=0.012, h_0=0.16)
 
 
-def ref_flow(P_1, P_2, C, k, b=0.3, a=0.999):
-    """ISO 6358 mass flow in plain Python (docs/model.md §7)."""
-    P_U, P_D = max(P_1, P_2), min(P_1, P_2)
-    x = P_D / P_U
-    T_U = k["T_0"] * (P_U / k["P_0"]) ** ((k["n"] - 1) / k["n"])
-    if x <= b:
-        phi = 1.0
-    elif x <= a:
-        phi = np.sqrt(1 - ((x - b) / (1 - b)) ** 2)
-    else:
-        phi = np.sqrt(1 - ((a - b) / (1 - b)) ** 2) * (1 - x) / (1 - a)
-    return np.sign(P_1 - P_2) * C * P_U * k["rho"] * np.sqrt(k["T_ANR"] / T_U) * phi
-
-
-def ref_rhs(t, y, C, z, k, area, volume):
-    z_s, v_s, z_u, v_u, P_1, P_2 = y
-    h = k["h_0"] + z_s - z_u
-    V_1, A = volume(h), area(h)
-    F = (P_1 - k["P_A"]) * A
-    G = ref_flow(P_1, P_2, C, k)
-    e = (k["n"] - 1) / k["n"]
-    nRT = k["n"] * k["R"] * k["T_0"]
-    dV_1 = volume(h, 1) * (v_s - v_u)
-    return [
-        v_s,
-        F / k["m_s"] - k["g"],
-        v_u,
-        (-F + k["m_s"] * k["g"] + k["k_t"] * (z(t) - z_u)) / k["m_u"],
-        -nRT / V_1 * (P_1 / k["P_0"]) ** e * G - k["n"] * P_1 / V_1 * dV_1,
-        nRT / k["V_20"] * (P_2 / k["P_0"]) ** e * G,
-    ]
-
-
 def test_trajectory_on_tabulated_spring_matches_solve_ivp():
     area, volume = CubicSpline(H, A_TAB), CubicSpline(H, V_TAB)
     k = dict(K, P_0=K["P_A"] + K["m_s"] * K["g"] / float(area(K["h_0"])))
@@ -59,24 +26,9 @@ def test_trajectory_on_tabulated_spring_matches_solve_ivp():
     ts = np.linspace(0.0, t1, 41)
     sim = nl.simulate(CAR, nl.Orifice(C), nl.harmonic(Z, f), t1, ts, rtol=1e-11, atol=1e-11)
     assert bool(sim.ok)
-    ref = solve_ivp(
-        ref_rhs,
-        (0.0, t1),
-        [0, 0, 0, 0, k["P_0"], k["P_0"]],
-        method="Radau",
-        t_eval=ts,
-        rtol=1e-10,
-        atol=[1e-13, 1e-12, 1e-13, 1e-12, 1e-7, 1e-7],
-        args=(C, lambda t: Z * np.sin(2 * np.pi * f * t), k, area, volume),
-    )
-    assert ref.success
-    for i, name in enumerate(["z_s", "v_s", "z_u", "v_u"]):
-        r = ref.y[i]
-        assert_close(getattr(sim, name), r, rtol=1e-6, atol=1e-6 * np.abs(r).max(), what=name)
-    for i, name in [(4, "P_1"), (5, "P_2")]:
-        r = ref.y[i] - k["P_0"]
-        got = np.asarray(getattr(sim, name)) - k["P_0"]
-        assert_close(got, r, rtol=1e-6, atol=1e-6 * np.abs(r).max(), what=name + " - P_0")
+    road = lambda t: Z * np.sin(2 * np.pi * f * t)  # noqa: E731
+    ref = radau_trajectory(ref_rhs_table, t1, ts, k["P_0"], (C, road, k, area, volume))
+    assert_trajectory_matches(sim, ref, k["P_0"], rtol=1e-6)
 
 
 def test_small_amplitude_on_tabulated_spring_is_the_tangent_linearisation():

@@ -49,7 +49,7 @@ def test_loading_indicator_shows_before_the_numbers(server, browser):
                 window.__first = {cls: document.body.className, t: performance.now()};
             });"""
         )
-        page.goto(server.url + "?eps2=4.2", wait_until="domcontentloaded")
+        page.goto(server.url + "?eps2=4.2", wait_until="domcontentloaded", timeout=WAIT_MS)
         first = page.evaluate("window.__first")
         # From the first paint: Panel's spinner on the body (the HTML the server sends).
         assert "pn-loading" in first["cls"], first
