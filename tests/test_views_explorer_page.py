@@ -11,7 +11,6 @@ import math
 import time
 from urllib.parse import parse_qs
 
-import pytest
 from browser import VIEWPORT, WAIT_MS, browser, needs_chromium, open_page, page, server, text
 
 import jaxsusp
@@ -208,8 +207,8 @@ def test_mode_switch_keeps_the_design(server, page):
         assert math.isclose(back[k], v, rel_tol=1e-9), (k, back)
 
 
-@pytest.mark.slow  # 5 minutes here under load: a tabulated car compiles its own programs
 def test_an_uploaded_spring_table_is_used_and_named(server, page, tmp_path):
+    # About 40 CPU s with an empty compilation cache (server, Chromium and this process).
     import numpy as np
 
     h = np.linspace(0.12, 0.21, 8)
@@ -220,7 +219,9 @@ def test_an_uploaded_spring_table_is_used_and_named(server, page, tmp_path):
     before = text(page, "U")
     page.locator("input[type=file]").first.set_input_files(str(csv))
     t0 = time.perf_counter()
+    refused = page.get_by_text("not a usable spring")
     while _query(page).get("spring") != "custom":
+        assert not refused.count(), refused.first.inner_text()  # fail at once, not at WAIT_MS
         assert time.perf_counter() - t0 < WAIT_MS / 1e3, page.url
         time.sleep(0.05)
     assert _query(page)["spring_name"] == "my_spring.csv"
