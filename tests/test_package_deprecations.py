@@ -82,3 +82,16 @@ def test_the_optimum_locus_plot_warns_and_is_optimum_locus_panels():
     for a, b in zip(old.axes, new.axes, strict=True):
         np.testing.assert_array_equal(a.lines[0].get_ydata(), b.lines[0].get_ydata())
     assert plots.optimum_locus.__name__ == "optimum_locus"
+
+
+def test_the_frequency_responses_plot_warns_and_is_magnitude_curves():
+    pytest.importorskip("matplotlib")
+    from jaxsusp.views import plots
+
+    x, curves = np.linspace(0.0, 5.0, 6), {"flat": np.ones(6)}
+    new = plots.magnitude_curves(x, curves, logy=True)
+    with pytest.deprecated_call(match="magnitude_curves"):
+        old = plots.frequency_responses(x, curves, logy=True)
+    np.testing.assert_array_equal(
+        old.axes[0].lines[0].get_ydata(), new.axes[0].lines[0].get_ydata()
+    )

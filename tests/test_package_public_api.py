@@ -190,7 +190,7 @@ PUBLIC = {
         "STEP_LABEL",
         "criterion_vs_phi",
         "eps2_eps4_line",
-        "frequency_responses",
+        "magnitude_curves",
         "linear_vs_nonlinear",
         "optimum_locus_panels",
         "parameter_effect",
@@ -216,12 +216,12 @@ PUBLIC = {
     ],
     "jaxsusp.views.explorer": [
         "Explorer",
-        "PhysicalDesign",
+        "PhysicalMode",
         "Snapshot",
         "add_parser",
         "app",
         "main",
-        "physical_design",
+        "physical_mode",
         "serve",
         "snapshot",
     ],
@@ -310,3 +310,13 @@ def test_distinct_things_have_distinct_names_across_subpackages():
         > 1
     }
     assert not clashes, f"one name for different things: {clashes}"
+    # nor one name and its plural (a plot named like the function that computes it)
+    live = {
+        n
+        for n, objs in seen.items()
+        if any(
+            not (getattr(o, "__doc__", "") or "").startswith("Deprecated") for _, o in objs.values()
+        )
+    }
+    plurals = sorted(n for n in live if n + "s" in live)
+    assert not plurals, f"a name and its plural for different things: {plurals}"

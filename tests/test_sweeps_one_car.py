@@ -81,9 +81,9 @@ def test_every_documented_field_through_every_spec_kind(kind, name):
 
 
 def _explorer_car(car):
-    from jaxsusp.views.explorer import physical_design
+    from jaxsusp.views.explorer import physical_mode
 
-    return physical_design(car, 0.012, 5e-9).car
+    return physical_mode(car, 0.012, 5e-9).car
 
 
 def _files(tmp_path):
@@ -144,9 +144,9 @@ def test_spring_tables_and_datasheets_through_every_spec_kind(tmp_path, kind, ke
 
 
 def test_the_explorer_takes_a_spring_table():
-    from jaxsusp.views.explorer import physical_design
+    from jaxsusp.views.explorer import physical_mode
 
-    p = physical_design({"spring_table": TABLE}, 0.012, 5e-9)
+    p = physical_mode({"spring_table": TABLE}, 0.012, 5e-9)
     assert float(p.car.A_0) == pytest.approx(
         float(AirSpring.from_table(H, AREA, VOLUME).area(0.165)), rel=1e-13
     )

@@ -36,7 +36,7 @@ def test_frequency_and_time_plots():
     r = np.linspace(0, 10, 50)
     d = {"a": jaxsusp.Design(0.15, 3.0, 0.2, 1.0), "b": jaxsusp.Design(0.15, 5.0, 0.2, 2.0)}
     tr = {k: jaxsusp.transmissibility(v, r) for k, v in d.items()}
-    _labelled(plots.frequency_responses(r, {k: t.mu for k, t in tr.items()}, title="t"))
+    _labelled(plots.magnitude_curves(r, {k: t.mu for k, t in tr.items()}, title="t"))
     _labelled(plots.transmissibility_panels(r, tr, ("u", "eta", "tau")))
     t = np.linspace(0, 10, 30)
     _labelled(plots.time_responses(t, {k: jaxsusp.step_response(v, t).z_s for k, v in d.items()}))
@@ -101,6 +101,6 @@ def test_plots_display_themselves_in_a_notebook():
     # IPython calls _repr_png_ on the last expression of a cell, whatever the backend.
     from IPython.core.formatters import PNGFormatter
 
-    fig = plots.frequency_responses(np.linspace(0, 1, 5), {"a": np.ones(5)})
+    fig = plots.magnitude_curves(np.linspace(0, 1, 5), {"a": np.ones(5)})
     png = PNGFormatter()(fig)
     assert png is not None and png[:8] == b"\x89PNG\r\n\x1a\n"

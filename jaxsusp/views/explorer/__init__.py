@@ -4,8 +4,9 @@
 Bokeh, so that building the ``jaxsusp`` command line stays fast; `Explorer`, `app`
 and `serve` load them on first use. What a page shows is also available without
 Panel: `snapshot` (a `Snapshot` of one design's curves, criteria and poles) and
-`physical_design` (the `PhysicalDesign` of a car, reservoir and orifice), loaded on
-first use too. ``jaxsusp explore`` starts the explorer's
+`physical_mode` (the `PhysicalMode`: the car, reservoir and orifice of the page's
+physical mode and the design they make; `jaxsusp.model.physical_designs` gives a
+grid of them), loaded on first use too. ``jaxsusp explore`` starts the explorer's
 compiled program before it loads Panel (see `main`), whatever was imported before.
 """
 
@@ -19,20 +20,20 @@ from ._cli import main as main
 if TYPE_CHECKING:  # loaded on first use (Panel and Bokeh; or JAX): see __getattr__
     from ._app import Explorer as Explorer
     from ._app import app as app
-    from ._model import PhysicalDesign as PhysicalDesign
+    from ._model import PhysicalMode as PhysicalMode
     from ._model import Snapshot as Snapshot
-    from ._model import physical_design as physical_design
+    from ._model import physical_mode as physical_mode
     from ._model import snapshot as snapshot
     from ._serve import serve as serve
 
 __all__ = [
     "Explorer",
-    "PhysicalDesign",
+    "PhysicalMode",
     "Snapshot",
     "add_parser",
     "app",
     "main",
-    "physical_design",
+    "physical_mode",
     "serve",
     "snapshot",
 ]
@@ -41,9 +42,9 @@ _PANEL = {
     "Explorer": "._app",
     "app": "._app",
     "serve": "._serve",
-    "PhysicalDesign": "._model",
+    "PhysicalMode": "._model",
     "Snapshot": "._model",
-    "physical_design": "._model",
+    "physical_mode": "._model",
     "snapshot": "._model",
 }
 

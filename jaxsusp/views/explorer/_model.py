@@ -257,7 +257,7 @@ def parse_query(args: Mapping[str, object], current: Design) -> tuple[Design, st
         return current, f"{', '.join(bad) or 'the design'} in the URL is not a valid design: {err}"
 
 
-class PhysicalDesign(NamedTuple):
+class PhysicalMode(NamedTuple):
     """A car, a reservoir and an orifice, and the design they make (SI units, docs/model.md §1-§3)."""
 
     car: QuarterCar
@@ -270,9 +270,9 @@ class PhysicalDesign(NamedTuple):
     design: Design
 
 
-def physical_design(
+def physical_mode(
     car_fields: Mapping[str, float], V_20: float, C: float, *, spring=None
-) -> PhysicalDesign:
+) -> PhysicalMode:
     """The design of a car with reservoir V_20 (m³) and conductance C.
 
     ``car_fields`` is a car description, as every entry point takes it
@@ -287,7 +287,7 @@ def physical_design(
 
     Examples
     --------
-    >>> p = physical_design({}, 0.012, 5e-9)
+    >>> p = physical_mode({}, 0.012, 5e-9)
     >>> round(p.R_F)
     8000000
     """
@@ -299,7 +299,7 @@ def physical_design(
         car = QuarterCar(**checked, spring=spring)
     R_F = float(orifice_resistance(float(C)))
     d = car.design(R_F)
-    return PhysicalDesign(car, float(V_20), float(C), R_F, as_design(**fields_of(d)))
+    return PhysicalMode(car, float(V_20), float(C), R_F, as_design(**fields_of(d)))
 
 
 def hardware_for(car: QuarterCar, design: Design) -> tuple[float, float] | None:
@@ -429,7 +429,7 @@ def parse_state(args: Mapping[str, object], current: PageState = DEFAULT_STATE):
     C = numbers.get("C", current.C)
     if mode == "physical":
         try:
-            design = physical_design(_car_kwargs(car, None), V_20, C).design
+            design = physical_mode(_car_kwargs(car, None), V_20, C).design
         except ValueError as err:
             return current, f"the car or hardware in the URL is not valid: {err}"
     else:
@@ -500,7 +500,7 @@ def car_for_design(car: Mapping[str, float], design: Design, spring_obj=None):
     Examples
     --------
     >>> car, V_20, C, note = car_for_design(CAR_DEFAULTS, Design(0.2, 5.18, 0.3, 1.0))
-    >>> p = physical_design(car, V_20, C)
+    >>> p = physical_mode(car, V_20, C)
     >>> [round(float(getattr(p.design, k)), 9) for k in FIELDS], note[:25]
     ([0.2, 5.18, 0.3, 1.0], 'the area slope alpha is -')
     """
@@ -527,11 +527,9 @@ def car_for_design(car: Mapping[str, float], design: Design, spring_obj=None):
     return fields, float(hw.V_20), float(hw.C), note
 
 
-def physical_state(state: PageState, spring_obj=None) -> PhysicalDesign:
-    """The `PhysicalDesign` car of a state (its car fields, V_20 and C, on ``spring_obj`` if given)."""
-    return physical_design(
-        _car_kwargs(state.car, spring_obj), state.V_20, state.C, spring=spring_obj
-    )
+def physical_state(state: PageState, spring_obj=None) -> PhysicalMode:
+    """The `PhysicalMode` car of a state (its car fields, V_20 and C, on ``spring_obj`` if given)."""
+    return physical_mode(_car_kwargs(state.car, spring_obj), state.V_20, state.C, spring=spring_obj)
 
 
 def read_spring_csv(data: bytes, name: str = "upload.csv"):

@@ -26,7 +26,7 @@ def fig01(s: Studies):
     r = 2 * np.pi * f_hz / float(car.omega_s)
     curves = {f"$R_F$ = {sci(v)}": transmissibility(car.design(v), r).mu for v in RF_VALUES}
     eps = ", ".join(f"$\\varepsilon_{i}$ = {float(getattr(car, f'eps{i}')):.3g}" for i in (1, 2, 3))
-    fig = plots.frequency_responses(
+    fig = plots.magnitude_curves(
         f_hz,
         curves,
         xlabel="frequency $f$ (Hz)",

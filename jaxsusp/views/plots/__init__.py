@@ -12,8 +12,9 @@ from ._base import PHI_LABEL as PHI_LABEL
 from ._base import QUANTITY_LABEL as QUANTITY_LABEL
 from ._base import STEP_LABEL as STEP_LABEL
 from ._base import DisplayFigure as DisplayFigure
-from .curves import frequency_responses as frequency_responses
+from .curves import frequency_responses as frequency_responses  # deprecated: magnitude_curves
 from .curves import linear_vs_nonlinear as linear_vs_nonlinear
+from .curves import magnitude_curves as magnitude_curves
 from .curves import step_panels as step_panels
 from .curves import three_point_comparison as three_point_comparison
 from .curves import time_responses as time_responses

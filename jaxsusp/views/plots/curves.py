@@ -11,10 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from ..._deprecate import deprecated_function
 from ._base import QUANTITY_LABEL, STEP_LABEL, as_array, figure_or_axes, legend, new_figure
 
 
-def frequency_responses(
+def magnitude_curves(
     x,
     curves: Mapping[str, object],
     *,
@@ -50,7 +51,7 @@ def frequency_responses(
     Examples
     --------
     >>> import numpy as np
-    >>> fig = frequency_responses(np.linspace(0.0, 5.0, 6), {"flat": np.ones(6)}, logy=True)
+    >>> fig = magnitude_curves(np.linspace(0.0, 5.0, 6), {"flat": np.ones(6)}, logy=True)
     >>> fig.axes[0].get_yscale(), len(fig.axes[0].lines)
     ('log', 1)
     """
@@ -99,7 +100,7 @@ def transmissibility_panels(
     """
     fig, axes = new_figure(ncols=len(quantities), title=title)
     for ax, q in zip(axes, quantities):
-        frequency_responses(
+        magnitude_curves(
             r,
             {k: getattr(t, q) for k, t in transmissibilities.items()},
             ylabel=QUANTITY_LABEL[q],
@@ -287,7 +288,7 @@ def three_point_comparison(
     2
     """
     fig, (a, b) = new_figure(ncols=2, title=title)
-    frequency_responses(
+    magnitude_curves(
         r,
         {k: getattr(v, quantity) for k, v in transmissibilities.items()},
         ylabel=QUANTITY_LABEL[quantity],
@@ -300,3 +301,11 @@ def three_point_comparison(
         ax=b,
     )
     return fig
+
+
+frequency_responses = deprecated_function(
+    magnitude_curves,
+    "jaxsusp.views.plots.frequency_responses",
+    "jaxsusp.views.plots.magnitude_curves",
+    " (jaxsusp.nonlinear.frequency_response computes a response)",
+)
