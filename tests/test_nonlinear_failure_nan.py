@@ -51,7 +51,8 @@ def _check(r, expect_failed):
 
 _RESULTS = [diffrax.RESULTS.successful, diffrax.RESULTS.event_occurred]
 _RESULTS += [diffrax.RESULTS.max_steps_reached, diffrax.RESULTS.singular]
-_float = st.floats(-10.0, 10.0) | st.sampled_from([np.nan, np.inf])
+# No subnormals: XLA's CPU code flushes them to zero, so |x| = 1e-308 would read back as 0.
+_float = st.floats(-10.0, 10.0, allow_subnormal=False) | st.sampled_from([np.nan, np.inf])
 
 
 @settings(max_examples=60, deadline=None)
