@@ -35,15 +35,17 @@ import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 
-import jaxsusp.road as road  # noqa: E402
 from numpy.polynomial import Polynomial as Poly  # noqa: E402
 from scipy.optimize import minimize_scalar  # noqa: E402
-from test_optimise import _air, _reference_rms  # noqa: E402
+from test_optimise_studies import _air, _reference_rms  # noqa: E402
 
 import jaxsusp  # noqa: E402
+from jaxsusp.criteria import road_criterion  # noqa: E402
 from jaxsusp.optimise import (  # noqa: E402
+    comfort_optimum,
     conventional_optimum,
     minima_line,
+    optimum_orifice,
     pareto_front,
     ride_handling_optimum,
 )
@@ -139,10 +141,10 @@ def comfort():
     car = jaxsusp.QuarterCar.paper_table1()
     worst, n = 0.0, 0
     for crit in ("comfort_iso2631", "travel", "tyre_load"):
-        o = road.comfort_optimum(car, "B", [20.0], criterion=crit, xtol=1e-6)
+        o = comfort_optimum(car, "B", [20.0], criterion=crit, xtol=1e-6)
         if not bool(o.converged[0]) or bool(o.on_bound[0]):
             continue
-        f = road.road_criterion(crit, car, "B", 20.0)
+        f = road_criterion(crit, car, "B", 20.0)
 
         def fun(x, f=f):
             return float(f(jaxsusp.Design(car.eps1, car.eps2, car.eps3, math.exp(x))))
@@ -154,9 +156,9 @@ def comfort():
 
 
 def orifice():
-    from test_nonlinear_orifice_optimum import BAND, CAR, Z, ref_offset
+    from test_optimise_orifice_certificate import BAND, CAR, Z, ref_offset
 
-    o = jaxsusp.nonlinear.optimum_orifice(CAR, Z, BAND, "ride")
+    o = optimum_orifice(CAR, Z, BAND, "ride")
     offset, J0 = ref_offset(o.C, BAND, 80)
     return o, offset, J0
 

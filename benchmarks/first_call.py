@@ -132,7 +132,7 @@ if case in NONLINEAR:
             car, nl.Orifice(np.array([[5e-9], [8e-8]])), 2e-3, np.linspace(0.5, 8, 8)
         ).z_s,
         "fr-new-tol": lambda: fr(1e-8).z_s,
-        "optimum_orifice": lambda: nl.optimum_orifice(
+        "optimum_orifice": lambda: opt.optimum_orifice(
             car, 1e-3, [0.8, 1.5, 3.0], max_iterations=2
         ).C,
     })

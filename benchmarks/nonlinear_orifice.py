@@ -2,7 +2,7 @@
 
 For road amplitudes of 1, 2 and 5 mm and the band 0.5-8 Hz (16 points), the
 conductance C* minimising the ride criterion (RMS of r² |Z_s/Z|) of the
-nonlinear periodic response (`jaxsusp.nonlinear.optimum_orifice`: gradients by
+nonlinear periodic response (`jaxsusp.optimise.optimum_orifice`: gradients by
 the implicit function theorem through the shooting fixed point, optax Adam),
 beside the linear model's optimal R_F mapped to C through the paper's secant
 resistance (eq. 21) and through the tangent (small-amplitude) resistance; the
@@ -22,6 +22,7 @@ jax.config.update("jax_enable_x64", True)
 
 import jaxsusp  # noqa: E402
 from jaxsusp import nonlinear as nl  # noqa: E402
+from jaxsusp.optimise import optimum_orifice  # noqa: E402
 
 CAR = jaxsusp.QuarterCar()
 
@@ -47,7 +48,7 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|")
     for Z in opt.amplitudes:
         t = time.perf_counter()
-        o = nl.optimum_orifice(CAR, Z, f, opt.criterion)
+        o = optimum_orifice(CAR, Z, f, opt.criterion)
         s = time.perf_counter() - t
         Js, _ = criterion(o.C_secant, Z, f, opt.criterion)
         Jt, _ = criterion(o.C_tangent, Z, f, opt.criterion)

@@ -60,7 +60,7 @@ _SCRIPT = textwrap.dedent(
         "random_road_response": lambda: nl.random_road_response(
             car, nl.Orifice(5e-9), "B", 10.0, duration=1.5, n_paths=2,
             key=jax.random.key(0), burn_in=0.5).acc_wk_rms,
-        "optimum_orifice": lambda: nl.optimum_orifice(
+        "optimum_orifice": lambda: jaxsusp.optimise.optimum_orifice(
             car, 1e-3, [1.0, 2.0], max_iterations=1).C,
         "explorer": explorer,
     }

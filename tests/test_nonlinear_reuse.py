@@ -7,8 +7,8 @@ the second calls are unusual values, so no other test can have compiled them
 as constants. The values themselves are checked against SciPy elsewhere
 (tests/test_nonlinear_simulate.py, tests/test_nonlinear_contacts.py); here the two calls
 must agree to the looser of their tolerances. And the sensitivity program of
-`optimum_orifice` holds no host callback, which would keep JAX's persistent
-compilation cache from storing it. Concrete `simulate` calls are padded to a few
+`band_criterion` (what `optimum_orifice` minimises) holds no host callback, which
+would keep JAX's persistent compilation cache from storing it. Concrete `simulate` calls are padded to a few
 batch widths and numbers of save times, so a new batch shape or ``ts`` length
 reuses a compiled program too, with the same bits for each case.
 """
@@ -23,7 +23,7 @@ from tolerance import assert_close
 
 import jaxsusp
 from jaxsusp import nonlinear as nl
-from jaxsusp.nonlinear import optimum as op
+from jaxsusp.nonlinear import band as op
 from jaxsusp.nonlinear.field import _cfg, _runtime
 
 CAR = jaxsusp.QuarterCar()

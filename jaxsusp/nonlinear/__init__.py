@@ -2,24 +2,27 @@
 
 ISO 6358 orifice (`orifice`), road profiles (`profiles`), the vector field on
 scaled states (`field`), time histories (`simulate`), linearisations
-(`linearised`), periodic steady states (`periodic`) and the orifice optimised
-through them (`optimum`). Every solve uses
+(`linearised`), periodic steady states (`periodic`) and a band criterion of them
+with its exact derivative in log C (`band`; `jaxsusp.optimise.optimum_orifice`
+minimises it). Every solve uses
 ``throw=False``; each case carries its diffrax result, a ``physical`` flag
 (False when a volume, area or pressure became non-positive, which stops that
 case) and ``ok``. One bad case never aborts a batch.
 """
 
+import importlib as _importlib
+
 from .._deprecate import deprecated_attributes as _deprecated_attributes
 from ..model.hardware import B_STAR as B_STAR
 from ._steady import FrequencyResponse as FrequencyResponse
+from .band import BandCriterion as BandCriterion
+from .band import band_criterion as band_criterion
 from .contacts import Contacts as Contacts
 from .equivalent import EquivalentRoadResponse as EquivalentRoadResponse
 from .equivalent import equivalent_road_response as equivalent_road_response
 from .linearised import LinearFrequencyResponse as LinearFrequencyResponse
 from .linearised import describing_resistance as describing_resistance
 from .linearised import linear_frequency_response as linear_frequency_response
-from .optimum import OrificeOptimum as OrificeOptimum
-from .optimum import optimum_orifice as optimum_orifice
 from .orifice import Orifice as Orifice
 from .orifice import iso6358_flow as iso6358_flow
 from .orifice import secant_resistance as secant_resistance
@@ -40,25 +43,25 @@ from .simulate import simulate_step as simulate_step
 from .simulate import step_response as step_response  # deprecated: simulate_step
 
 __all__ = [
+    "BandCriterion",
     "Contacts",
     "EquivalentRoadResponse",
     "FrequencyResponse",
     "Harmonic",
     "LinearFrequencyResponse",
     "Orifice",
-    "OrificeOptimum",
     "RandomRoadResponse",
     "RoadFunction",
     "SimulatedStep",
     "Simulation",
     "Step",
+    "band_criterion",
     "describing_resistance",
     "equivalent_road_response",
     "frequency_response",
     "harmonic",
     "iso6358_flow",
     "linear_frequency_response",
-    "optimum_orifice",
     "random_road_response",
     "secant_resistance",
     "simulate",
@@ -68,6 +71,18 @@ __all__ = [
     "tangent_resistance",
 ]
 
+
+def _optimise(name):
+    """``jaxsusp.optimise.<name>``, imported only when a deprecated name is read: the
+    optimiser sits above this layer (it imports nonlinear), so the pointer is lazy."""
+    return lambda: getattr(_importlib.import_module("jaxsusp.optimise"), name)
+
+
 __getattr__ = _deprecated_attributes(
-    __name__, {"StepResponse": (lambda: SimulatedStep, "jaxsusp.nonlinear.SimulatedStep")}
+    __name__,
+    {
+        "StepResponse": (lambda: SimulatedStep, "jaxsusp.nonlinear.SimulatedStep"),
+        "optimum_orifice": (_optimise("optimum_orifice"), "jaxsusp.optimise.optimum_orifice"),
+        "OrificeOptimum": (_optimise("OrificeOptimum"), "jaxsusp.optimise.OrificeOptimum"),
+    },
 )

@@ -42,5 +42,7 @@ from .hardware_design import design_hardware as design_hardware
 from .minima import MinimaLine as MinimaLine
 from .minima import minima_line as minima_line
 from .minima import ride_eps4_limit as ride_eps4_limit
+from .orifice import OrificeOptimum as OrificeOptimum
+from .orifice import optimum_orifice as optimum_orifice
 from .pareto import ParetoFront as ParetoFront
 from .pareto import pareto_front as pareto_front

@@ -22,7 +22,7 @@ from test_nonlinear_simulate import ref_constants, ref_rhs  # noqa: E402
 
 import jaxsusp  # noqa: E402
 from jaxsusp import Status  # noqa: E402
-from jaxsusp import nonlinear as nl  # noqa: E402
+from jaxsusp.optimise import optimum_orifice  # noqa: E402
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 K = ref_constants()
@@ -67,7 +67,7 @@ def ref_offset(C, band, periods):
 
 
 def check_against_lsoda(band, periods, xtol=1e-3):
-    o = nl.optimum_orifice(CAR, Z, band, "ride", xtol=xtol)
+    o = optimum_orifice(CAR, Z, band, "ride", xtol=xtol)
     assert o.converged and o.status == Status.OK and not o.on_bound
     assert o.log_C_error <= xtol and o.curvature > 0
     assert abs(o.gradient) <= xtol * o.curvature
@@ -96,7 +96,7 @@ def test_issue_case_within_xtol_of_lsoda_80_periods():
 def test_starved_is_not_certified(kw):
     """Too few optax steps (no Newton stage), or a stalled learning rate with no Newton
     steps: converged False, the last iterate and its values returned, status says why."""
-    o = nl.optimum_orifice(CAR, Z, BAND, "ride", **kw)
+    o = optimum_orifice(CAR, Z, BAND, "ride", **kw)
     assert not o.converged and o.status == Status.MAX_ITERATIONS
     assert np.isfinite(o.C) and np.isfinite(o.value) and np.isfinite(o.gradient)
     assert o.log_C_error > 1e-3
@@ -106,7 +106,7 @@ def test_starved_is_not_certified(kw):
 def test_optimum_on_a_bound_is_a_kkt_point():
     """Bounds below the optimum (C* ~ 38e-9): C on the upper bound, the gradient pointing
     out of the box (dJ/dlog C < 0), converged with status OK and on_bound."""
-    o = nl.optimum_orifice(CAR, Z, BAND, "ride", C_bounds=(1e-9, 2e-8))
+    o = optimum_orifice(CAR, Z, BAND, "ride", C_bounds=(1e-9, 2e-8))
     assert o.converged and o.status == Status.OK and o.on_bound
     assert_close(o.C, 2e-8, rtol=1e-12, what="C on the upper bound")
     assert o.gradient < 0 and o.log_C_error == 0.0
@@ -116,7 +116,7 @@ def test_optimum_on_a_bound_is_a_kkt_point():
 def test_failed_periodic_solves_are_failed_not_a_crash():
     """At 3 mm a nearly closed orifice (C <= 2e-9) has no periodic solution the shooting
     finds (J is NaN): status FAILED and NaN values, not an exception."""
-    o = nl.optimum_orifice(CAR, Z, BAND, "ride", C_bounds=(1e-10, 2e-9))
+    o = optimum_orifice(CAR, Z, BAND, "ride", C_bounds=(1e-10, 2e-9))
     assert not o.converged and o.status == Status.FAILED
     assert np.isnan(o.C) and np.isnan(o.value) and np.isnan(o.gradient)
     assert np.isfinite(o.R_F_linear)  # the linear optimum is still meaningful
@@ -125,25 +125,38 @@ def test_failed_periodic_solves_are_failed_not_a_crash():
 def test_invalid_caps():
     for kw, match in [(dict(xtol=0.0), "xtol"), (dict(max_newton=-1), "max_newton")]:
         with pytest.raises(ValueError, match=match):
-            nl.optimum_orifice(CAR, Z, [1.0], **kw)
+            optimum_orifice(CAR, Z, [1.0], **kw)
 
 
-def test_linear_optimum_matches_minimize_scalar():
-    """The linear model's optimal R_F (the start, and ``R_F_linear``): grid and safeguarded
-    Newton against SciPy's bounded Brent on the same criterion."""
-    import jax.numpy as jnp
-    from scipy.optimize import minimize_scalar
+@pytest.mark.parametrize(
+    "criterion, band",
+    [("ride", BAND), ("travel", np.linspace(0.5, 8.0, 16)), ("handling", np.linspace(0.5, 15, 8))],
+)
+def test_linear_start_matches_minimize_scalar(criterion, band):
+    """The linear model's optimal R_F (the start, and ``R_F_linear``), now the package's
+    safeguarded secant (no golden section), against SciPy on the criterion written out
+    from the public `linear_frequency_response` (another implementation of the linear
+    model than the `transmissibility` the start minimises): bounded Brent on J (its own
+    limit on a flat minimum is ~2e-7 in log R_F), and brentq on J's central difference,
+    the sharper reference (measured: 0.8-5.7e-9; the golden section was 2.4-418e-9)."""
+    from scipy.optimize import brentq, minimize_scalar
 
-    from jaxsusp.nonlinear import optimum as op
+    from jaxsusp.nonlinear import linear_frequency_response
+    from jaxsusp.optimise import orifice as oo
 
-    f = jnp.asarray(BAND)
-    R = op._linear_optimum(CAR, f, "ride")
+    R, status = oo._linear_optimum(CAR, band, criterion)
+    assert status == Status.OK
+    key = {"ride": "z_s", "travel": "travel", "handling": "tyre_force"}[criterion]
+    r = 2 * np.pi * band / float(CAR.omega_s)
+    w = r**2 if criterion == "ride" else 1.0
 
     def J(x):
-        return float(op._linear_criterion(CAR, jnp.exp(jnp.asarray([x])), f, "ride")[0])
+        q = np.asarray(getattr(linear_frequency_response(CAR, np.exp(x), band), key))
+        return float(np.sqrt(np.mean((w * q) ** 2)))
 
     x = np.log(R)
-    ref = minimize_scalar(
-        J, bounds=(x - 0.05, x + 0.05), method="bounded", options={"xatol": 1e-10}
-    )
-    assert abs(x - ref.x) <= 1e-7, (x, ref.x)  # Brent's own limit on a flat minimum ~1e-8
+    brent = minimize_scalar(J, bounds=(x - 0.05, x + 0.05), method="bounded",
+                            options={"xatol": 1e-10})  # fmt: skip
+    assert abs(x - brent.x) <= 3e-7, (x, brent.x)
+    root = brentq(lambda t: (J(t + 1e-4) - J(t - 1e-4)) / 2e-4, x - 0.05, x + 0.05, xtol=1e-14)
+    assert abs(x - root) <= 2e-8, (x, root)

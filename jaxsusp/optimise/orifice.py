@@ -1,26 +1,19 @@
 """The orifice optimised on the nonlinear model, gradients through the periodic solve.
 
-For a road amplitude Z and a band of frequencies f_j, the criterion is the RMS
-over the band of a first-harmonic ratio of the periodic steady state
-(docs/model.md §6 and §7):
-
-    J(C) = sqrt( mean_j  q_j(C)² ),   q = r² |Z_s/Z| (ride), |(Z_s - Z_u)/Z| (travel),
-                                          |1 - Z_u/Z| (handling),  r = 2 pi f / omega_s.
-
-Its derivative in theta = log C comes from the implicit function theorem on the
-shooting fixed point P(y*; theta) = y*: with the monodromy M = dP/dy,
-``dy*/dtheta = -(M - I)^{-1} dP/dtheta`` and ``dH/dtheta = dH/dy dy*/dtheta +
-dH/dtheta``, all from one forward-mode pass (six tangents) through one period
-at y*; the integrator is never differenced. optax's Adam descends in theta
-within ``C_bounds``.
+The criterion J(C) is `jaxsusp.nonlinear.band_criterion`: the RMS over a band of
+a first-harmonic ratio of the periodic steady state at road amplitude Z
+(docs/model.md §6, §7), with its exact derivative in theta = log C by the implicit
+function theorem at the shooting fixed points. The start is the linear model's
+optimum on the same band, found by the package's one 1-D safeguarded secant
+(`jaxsusp.optimise._secant`) and certified by `jaxsusp._optimality.certify_1d`;
+optax's Adam then descends in theta within ``C_bounds``, and safeguarded Newton
+steps on the exact gradient finish.
 """
 
 from __future__ import annotations
 
 from typing import NamedTuple
 
-import diffrax
-import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
@@ -30,14 +23,22 @@ from .._optimality import certify_1d, newton_step_1d
 from .._status import Status
 from .._validate import check_positive
 from ..model.car import QuarterCar
-from ..model.hardware import B_STAR
-from . import _shooting
-from .field import _cfg, _in_phase, _runtime, _scales, _vector_field
-from .linearised import _linear_phasors
-from .orifice import Orifice, _phi_a
-from .profiles import Harmonic
+from ..model.transfer import transmissibility
+from ._secant import _secant_1d
 
 _CRITERIA = ("ride", "travel", "handling")
+_LINEAR_FIELD = {"ride": "mu", "travel": "eta", "handling": "tau"}
+_R_BOUNDS = (1e4, 1e10)
+"""Bounds of the linear model's R_F, Pa/(kg/s), for the start."""
+_LINEAR_GRID = 97
+"""Points of the log grid of the linear start (then secant steps on the exact f')."""
+
+
+def _nonlinear():
+    """`jaxsusp.nonlinear`, loaded on first use (it imports diffrax; `import jaxsusp` does not)."""
+    from .. import nonlinear
+
+    return nonlinear
 
 
 class OrificeOptimum(NamedTuple):
@@ -77,112 +78,34 @@ class OrificeOptimum(NamedTuple):
     or FAILED (non-finite J: NaN values)."""
 
 
-def _weights(car, f, criterion):
-    r = 2 * jnp.pi * f / car.omega_s
-    return r**2 if criterion == "ride" else jnp.ones_like(f)
-
-
-def _ratio(H, criterion, derivative=False):
-    """The complex ratio whose modulus the criterion takes, from (Re, Im) of Z_s/Z, Z_u/Z.
-
-    With ``derivative`` H holds derivatives, and the constant of 1 - Z_u/Z drops out.
-    """
-    X, Xu = H[..., 0] + 1j * H[..., 1], H[..., 2] + 1j * H[..., 3]
-    one = 0.0 if derivative else 1.0
-    return {"ride": X, "travel": X - Xu, "handling": one - Xu}[criterion]
-
-
-def _aug_field(t, Y, args):
-    """The scaled field with its variational equations in (y0, theta) alongside."""
-    car, b, a, road, sc, omega, theta = args
-    y, S = Y[:9], Y[9:].reshape(9, 6)
-
-    def f(y, th):
-        return _vector_field(t, y, (car, Orifice(jnp.exp(th), b, a), road, sc, omega))
-
-    def column(s, dth):
-        return jax.jvp(f, (y, theta), (s, dth))
-
-    dy, dS = jax.vmap(column, in_axes=(1, 0), out_axes=(None, 1))(S, jnp.eye(6)[5])
-    return jnp.concatenate([dy, dS.reshape(-1)])
-
-
-_aug_phase_field = _in_phase(_aug_field)  # the period map over the phase [0, 1]
-
-
-def _sensitivity_one(car, b, a, Z, f, y, theta, cfg):
-    """Harmonics H (4,) at the fixed point and dH/dtheta by the implicit function theorem.
-
-    The period map's Jacobian in (y0, theta) comes from the variational equations
-    integrated with the states under the same error control: the ISO 6358 flow
-    is not C¹ where the laminar branch meets the subsonic one, and tangents
-    carried through steps chosen for the states alone lose about 1e-4 there.
-    """
-    omega = 2.0 * jnp.pi * f
-    sc = _scales(car, jnp.abs(Z))
-    S0 = jnp.eye(9, 6).at[5, 5].set(0.0)  # d(state, quadratures)/d(y0, theta) at t = 0
-    Y0 = jnp.concatenate([y, jnp.zeros(4), S0.reshape(-1)])
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(_aug_phase_field), cfg["solver"], 0.0, 1.0, 1.0 / 64, Y0,
-        args=(car, b, a, Harmonic(Z, f), sc, omega, theta, 1.0 / f),
-        saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=diffrax.PIDController(rtol=cfg["rtol"], atol=cfg["atol"]),
-        max_steps=cfg["max_steps"], throw=False,
-    )  # fmt: skip
-    Y = sol.ys[-1]
-    out = Y[:9] * jnp.concatenate([jnp.ones(5), jnp.full(4, sc.L / (jnp.pi * Z))])
-    J = (
-        Y[9:].reshape(9, 6)
-        * jnp.concatenate([jnp.ones(5), jnp.full(4, sc.L / (jnp.pi * Z))])[:, None]
-    )
-    rhs = jnp.stack([y - out[:5], -J[:5, 5]], axis=1)
-    corr, dy = jnp.linalg.solve(J[:5, :5] - jnp.eye(5), rhs).T  # Newton correction, dy*/dθ
-    return out[5:] + J[5:, :5] @ corr, J[5:, :5] @ dy + J[5:, 5]
+def _linear_criterion(car, t, r, criterion):
+    """J of the linear model (docs/model.md §4) at R_F = exp(t) over r = omega / omega_s."""
+    tr = transmissibility(car.design(jnp.exp(t)), r)
+    w = r**2 if criterion == "ride" else jnp.ones_like(r)
+    return jnp.sqrt(jnp.mean((w * getattr(tr, _LINEAR_FIELD[criterion])) ** 2))
 
 
 @lazy_filter_jit()
-def _sensitivity(car, b, a, Z, f, y, theta, cfg):
-    return jax.vmap(lambda ff, yy: _sensitivity_one(car, b, a, Z, ff, yy, theta, cfg))(f, y)
+def _linear_kernel(car, r, criterion):
+    lo, hi = (float(np.log(x)) for x in _R_BOUNDS)
+
+    def fun(t, i):
+        return _linear_criterion(car, t, r, criterion), jnp.zeros(())
+
+    t0 = jnp.full(1, 0.5 * (lo + hi))
+    t, f, g, h, _, status, _, _ = _secant_1d(fun, lo, hi, _LINEAR_GRID, t0, jnp.zeros(1))
+    return t[0], f[0], g[0], h[0], status[0]
 
 
-def _value_and_grad(car, b, a, Z, f, theta, criterion, cfg):
-    """J(theta), dJ/dtheta and whether every periodic solve converged."""
-    C = float(np.exp(theta))
-    c = _shooting._shoot(car, Orifice(C, b, a), Z, f, cfg, False)
-    H, dH = _sensitivity(car, b, a, Z, f, c.y, jnp.asarray(theta), _runtime(cfg))
-    q, dq = _ratio(H, criterion), _ratio(dH, criterion, derivative=True)
-    w = _weights(car, f, criterion)
-    m = jnp.abs(q)
-    J = jnp.sqrt(jnp.mean((w * m) ** 2))
-    dJ = jnp.mean(w**2 * jnp.real(jnp.conj(q) * dq)) / J
-    return float(J), float(dJ), bool(np.all(np.asarray(c.conv)))
+def _linear_optimum(car, f, criterion):
+    """The linear model's optimal R_F, Pa/(kg/s), and its `jaxsusp.Status` code.
 
-
-def _linear_criterion(car, R, f, criterion):
-    X_s, X_u, _, _ = _linear_phasors(car, R[:, None], 2 * jnp.pi * f[None, :])
-    q = {"ride": X_s, "travel": X_s - X_u, "handling": 1.0 - X_u}[criterion]
-    w = _weights(car, f, criterion)
-    return jnp.sqrt(jnp.mean((w * jnp.abs(q)) ** 2, axis=-1))
-
-
-def _linear_optimum(car, f, criterion, R_bounds=(1e4, 1e10)):
-    """The linear model's optimal R_F, Pa/(kg/s): a log grid, then golden-section refinement."""
-    logR = np.linspace(np.log(R_bounds[0]), np.log(R_bounds[1]), 801)
-    Jg = np.asarray(_linear_criterion(car, jnp.exp(jnp.asarray(logR)), f, criterion))
-    i = int(np.clip(np.argmin(Jg), 1, logR.size - 2))
-    lo, hi = logR[i - 1], logR[i + 1]
-    g = (np.sqrt(5) - 1) / 2
-
-    def J(x):
-        return float(_linear_criterion(car, jnp.exp(jnp.asarray([x])), f, criterion)[0])
-
-    for _ in range(60):
-        x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
-        if J(x1) < J(x2):
-            hi = x2
-        else:
-            lo = x1
-    return float(np.exp(0.5 * (lo + hi)))
+    A log grid over ``_R_BOUNDS``, then Illinois secant steps on the exact dJ/dlog R_F,
+    certified by `certify_1d` (|f'| <= GRAD_TOL f, f'' > 0, or a KKT point on a bound).
+    """
+    r = 2 * jnp.pi * jnp.asarray(f, float) / car.omega_s
+    t, _, _, _, status = _linear_kernel(car, r, criterion)
+    return float(np.exp(float(t))), int(status)
 
 
 def _check(criterion, C_bounds, amplitude, frequencies):
@@ -216,14 +139,17 @@ def optimum_orifice(
 
     ``J(C) = sqrt(mean_j q_j²)`` over the band ``frequencies`` at road amplitude
     Z, with q the ride (``r² |Z_s/Z|``), travel or handling ratio of the
-    periodic steady state (docs/model.md §6, §7). The gradient g = dJ/d(log C) is
-    exact for the discretised period map, by the implicit function theorem at
-    the shooting fixed point (see the module docstring). Two stages in
+    periodic steady state (docs/model.md §6, §7): `jaxsusp.nonlinear.band_criterion`,
+    whose gradient g = dJ/d(log C) is exact for the discretised period map (the
+    implicit function theorem at the shooting fixed point). Three stages in
     theta = log C, clipped to ``C_bounds``:
 
-    1. optax's Adam, with a decaying step, from the linear optimum mapped to C
-       (geometric mean of its secant and tangent images), until a step moves theta
-       by less than 0.03 (or ``max_iterations`` steps);
+    0. the start: the linear model's optimal R_F on the same band and criterion
+       (a log grid, then the safeguarded secant of the lines of minima on the exact
+       derivative, certified to ``|dJ/dlog R_F| <= 1e-8 J``), mapped to C as the
+       geometric mean of its secant and tangent images;
+    1. optax's Adam, with a decaying step, until a step moves theta by less than
+       0.03 (or ``max_iterations`` steps);
     2. safeguarded Newton steps (`jaxsusp._optimality.newton_step_1d`, inside the
        bracket of the gradient's sign changes seen) on g, with the curvature
        h = d²J/dtheta² by a central difference of g (step 1e-3), up to ``max_newton``.
@@ -276,7 +202,7 @@ def optimum_orifice(
     Examples
     --------
     >>> import jaxsusp
-    >>> from jaxsusp.nonlinear import optimum_orifice
+    >>> from jaxsusp.optimise import optimum_orifice
     >>> opt = optimum_orifice(jaxsusp.QuarterCar(), 1e-3, [1.0, 2.0, 3.0])  # doctest: +SKIP
     >>> bool(opt.converged), opt.log_C_error <= 1e-3  # doctest: +SKIP
     (True, True)
@@ -287,14 +213,12 @@ def optimum_orifice(
     for name, n in (("max_iterations", max_iterations), ("max_newton", max_newton)):
         if isinstance(n, bool) or int(n) != n or n < 0:
             raise ValueError(f"{name} must be an integer >= 0; got {n!r}")
-    o = Orifice(1.0, b, a)  # validates b and a
-    f = jnp.atleast_1d(jnp.asarray(frequencies, float))
-    Z = jnp.asarray(float(amplitude))
-    cfg = _cfg(None, rtol, rtol, 20_000)
-    cfg.update(tol=float(tol), max_periods=16, start="describing")
-    R_lin = _linear_optimum(car, f, criterion)
-    C_sec = (1.0 - B_STAR) / (car.rho_ANR * R_lin)
-    C_tan = (1.0 - a) / (R_lin * car.rho_ANR * np.sqrt(car.T_ANR / car.T_0) * float(_phi_a(o)))
+    nl = _nonlinear()
+    unit = nl.Orifice(1.0, b, a)  # validates b and a; R_F of C is R_F(1) / C for both maps
+    f = np.atleast_1d(np.asarray(frequencies, float))
+    R_lin, _ = _linear_optimum(car, f, criterion)
+    C_sec = float(nl.secant_resistance(car, unit)) / R_lin
+    C_tan = float(nl.tangent_resistance(car, unit)) / R_lin
     bounds = float(np.log(lo)), float(np.log(hi))
     theta = float(np.clip(0.5 * (np.log(C_sec) + np.log(C_tan)), *bounds))
 
@@ -302,7 +226,9 @@ def optimum_orifice(
 
     def vg(th):
         if th not in seen:
-            seen[th] = _value_and_grad(car, b, a, Z, f, th, criterion, cfg)
+            o = nl.Orifice(float(np.exp(th)), b, a)
+            j = nl.band_criterion(car, o, amplitude, f, criterion, tol=tol, rtol=rtol)
+            seen[th] = j.value, j.gradient, bool(j.converged)
         return seen[th]
 
     bracket = list(bounds)  # g < 0 at bracket[0], > 0 at bracket[1] where seen
@@ -319,7 +245,7 @@ def optimum_orifice(
         C = J = g = h = err = float("nan")
     return OrificeOptimum(
         C, float(J), float(g), k, converged, theta in bounds, R_lin,
-        float(C_sec), float(C_tan), err, float(h), n, status,
+        C_sec, C_tan, err, float(h), n, status,
     )  # fmt: skip
 
 
