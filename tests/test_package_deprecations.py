@@ -59,3 +59,17 @@ def test_the_new_names_do_not_warn():
         jaxsusp.size_hardware(car, 2.0, 1.0)
         criteria.road_response(car.design(2e6), car, "C", 20.0)
         assert jaxsusp.HardwareSizing is model.HardwareSizing
+
+
+def test_nonlinear_optimum_orifice_warns_and_is_the_optimiser():
+    """Moved to jaxsusp.optimise (the optimisers' home); the old names warn one release and
+    give the same objects, read lazily (nonlinear imports nothing from optimise: the
+    layout test)."""
+    from jaxsusp import nonlinear, optimise
+
+    with pytest.deprecated_call(match=r"jaxsusp\.optimise\.optimum_orifice"):
+        assert nonlinear.optimum_orifice is optimise.optimum_orifice
+    with pytest.deprecated_call(match=r"jaxsusp\.optimise\.OrificeOptimum"):
+        from jaxsusp.nonlinear import OrificeOptimum
+    assert OrificeOptimum is optimise.OrificeOptimum
+    assert "optimum_orifice" not in nonlinear.__all__

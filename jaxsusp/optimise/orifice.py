@@ -241,6 +241,8 @@ def optimum_orifice(
         status = int(Status.MAX_ITERATIONS)
     converged = status == Status.OK
     C, err = float(np.exp(theta)), float(cert.error)
+    if theta in bounds:  # exactly the bound given, not exp(log(bound))
+        C = lo if theta == bounds[0] else hi
     if status == Status.FAILED:  # no meaningful value: NaN in every value of the nonlinear model
         C = J = g = h = err = float("nan")
     return OrificeOptimum(
