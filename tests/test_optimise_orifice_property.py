@@ -2,8 +2,9 @@
 first-order residual above its tolerance (issue 29).
 
 Each example draws a car (the Table 1 spring with another sprung and unsprung mass, tyre
-and reservoir), a road amplitude, three band frequencies, a criterion, bounds on C (some
-put the optimum on a bound) and ``xtol``. Where the answer says it converged, the
+and reservoir), a road amplitude, three band frequencies, a criterion, bounds on C (two
+in three wide, up to the default 300e-9; the others narrow, which often puts the optimum
+on a bound) and ``xtol``. Where the answer says it converged, the
 certificate is re-evaluated at the returned C by code that shares nothing with the
 optimiser's gradient or curvature:
 
@@ -13,7 +14,7 @@ optimiser's gradient or curvature:
   within ``xtol`` (an interior answer), or g must point out of the box (on a bound);
 - slow: the same stencil from SciPy's LSODA on the pressure-form equations of
   docs/model.md §7 written out in `test_nonlinear_simulate.ref_rhs`, integrated from
-  rest until periodic.
+  rest until periodic (cases that do not settle within 150 periods are rejected).
 
 Shapes are fixed (three frequencies, one orifice; five for the check), so one compile
 of each program serves every example.
@@ -26,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -75,6 +76,7 @@ PROBLEMS = st.fixed_dictionaries(
         "amplitude": _log_uniform(5e-4, 4e-3),
         "frequencies": st.lists(st.floats(0.5, 6.0), min_size=3, max_size=3, unique=True),
         "criterion": st.sampled_from(["ride", "travel", "handling"]),
+        "wide": st.sampled_from([True, True, False]),  # mostly bounds that hold C* inside
         "C_lo": _log_uniform(1e-9, 3e-8),
         "width": st.floats(0.7, 5.7),
         "xtol": st.sampled_from([1e-3, 1e-2]),
@@ -86,8 +88,8 @@ def _solve(p):
     fields = {k: p[k] for k in ("m_s", "m_u", "k_t", "V_20")}
     car = jaxsusp.QuarterCar(**dict(TABLE1, **fields))
     band = np.sort(np.asarray(p["frequencies"]))
-    lo = p["C_lo"]
-    hi = min(lo * math.exp(p["width"]), 300e-9)
+    lo = p["C_lo"] / 10.0 if p["wide"] else p["C_lo"]  # wide: [1e-10, 3e-9] to 300e-9
+    hi = 300e-9 if p["wide"] else min(lo * math.exp(p["width"]), 300e-9)
     kw = dict(C_bounds=(lo, hi), xtol=p["xtol"])
     return car, band, (lo, hi), optimum_orifice(car, p["amplitude"], band, p["criterion"], **kw)
 
@@ -109,8 +111,11 @@ def _J_public(car, C, amplitude, band, criterion):
     return _band_J(getattr(fr, KEY[criterion]), band, car, criterion)
 
 
-def _J_lsoda(car_fields, C, amplitude, band, criterion, periods=40):
-    """J at each C from SciPy LSODA from rest, the last of ``periods`` periods."""
+def _J_lsoda(car_fields, C, amplitude, band, criterion, max_periods=150):
+    """J at each C from SciPy LSODA from rest, period after period until the first harmonic
+    changes by less than 1e-9 of itself over a period (at least 20 periods). A case that
+    has not settled by ``max_periods`` (a lightly damped one: a nearly closed or wide open
+    orifice) is rejected (`hypothesis.assume`): the reference cannot speak there."""
     k = dict(ref_constants(), **car_fields)
     k["P_0"] = k["P_A"] + k["m_s"] * k["g"] / k["A_0"]
     out = []
@@ -128,13 +133,20 @@ def _J_lsoda(car_fields, C, amplitude, band, criterion, periods=40):
 
             y = np.array([0.0, 0.0, 0.0, 0.0, k["P_0"], k["P_0"]])
             atol = [1e-14, 1e-13, 1e-14, 1e-13, 1e-6, 1e-6, 1e-16, 1e-16]
-            for n in range(periods):
+            last, settled = np.inf, False
+            for n in range(max_periods):
                 sol = solve_ivp(rhs, (n / f, (n + 1) / f), np.r_[y, 0.0, 0.0], method="LSODA",
                                 rtol=1e-10, atol=atol)  # fmt: skip
                 assert sol.success
                 y = sol.y[:6, -1]
-            h = sol.y[6:, -1] * 2 * f / amplitude
-            q.append(abs(h[0] + 1j * h[1]))
+                h = sol.y[6:, -1] * 2 * f / amplitude
+                h = h[0] + 1j * h[1]
+                settled = n >= 20 and abs(h - last) <= 1e-9 * abs(h)
+                if settled:
+                    break
+                last = h
+            assume(settled)
+            q.append(abs(h))
         out.append(_band_J(np.asarray(q), band, jaxsusp.QuarterCar(**dict(TABLE1, **car_fields)),
                            criterion))  # fmt: skip
     return np.asarray(out)
@@ -194,4 +206,4 @@ def test_no_orifice_optimum_converges_above_its_tolerance_lsoda(p):
     car, band, bounds, o = _solve(p)
     fields = {k: p[k] for k in ("m_s", "m_u", "k_t", "V_20")}
     J_at = lambda C: _J_lsoda(fields, C, p["amplitude"], band, p["criterion"])  # noqa: E731
-    _check(o, bounds, p["xtol"], J_at, value_rtol=1e-5)  # 40 periods from rest
+    _check(o, bounds, p["xtol"], J_at, value_rtol=1e-6)
