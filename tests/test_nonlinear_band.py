@@ -18,7 +18,9 @@ F = jnp.array([1.0, 2.0, 3.5, 6.0])
 
 def J_public(C, Z, name, f=F):
     """The criterion written out here from converged public solves."""
-    fr = nl.frequency_response(CAR, nl.Orifice(C), Z, f, tol=1e-8, rtol=1e-10, atol=1e-10)
+    fr = nl.frequency_response(
+        CAR, nl.Orifice(C), Z, f, tol=1e-8, rtol=1e-10, atol=1e-10, max_periods=40
+    )
     assert bool(np.all(fr.converged))
     r = 2 * np.pi * np.asarray(f) / float(CAR.omega_s)
     q = {"ride": r**2 * fr.z_s, "travel": fr.travel, "handling": fr.tyre_force}[name]

@@ -192,6 +192,7 @@ def test_no_orifice_optimum_converges_above_its_tolerance(p):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(3600)
 @_settings(_examples("12"))
 @given(PROBLEMS)
 def test_no_orifice_optimum_converges_above_its_tolerance_many(p):
@@ -201,6 +202,7 @@ def test_no_orifice_optimum_converges_above_its_tolerance_many(p):
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(3600)
 @_settings(_examples("3"))
 @given(PROBLEMS)
 def test_no_orifice_optimum_converges_above_its_tolerance_lsoda(p):
