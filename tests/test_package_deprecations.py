@@ -61,6 +61,42 @@ def test_the_new_names_do_not_warn():
         assert jaxsusp.HardwareSizing is model.HardwareSizing
 
 
+def test_criteria_criteria_warns_and_is_road_criteria():
+    with pytest.deprecated_call(match="ROAD_CRITERIA"):
+        assert criteria.CRITERIA is criteria.ROAD_CRITERIA
+    assert criteria.ROAD_CRITERIA["comfort_iso2631"] == "acc_wk_rms"
+    with pytest.raises(AttributeError, match="no attribute 'CRITERIO'"):
+        criteria.CRITERIO  # noqa: B018
+
+
+def test_the_optimum_locus_plot_warns_and_is_optimum_locus_panels():
+    pytest.importorskip("matplotlib")
+    from types import SimpleNamespace
+
+    from jaxsusp.views import plots
+
+    locus = SimpleNamespace(eps2=[2.0, 3.0], eps4=[1.0, 1.5])
+    new = plots.optimum_locus_panels([0.1, 0.2], locus)
+    with pytest.deprecated_call(match="optimum_locus_panels"):
+        old = plots.optimum_locus([0.1, 0.2], locus)
+    for a, b in zip(old.axes, new.axes, strict=True):
+        np.testing.assert_array_equal(a.lines[0].get_ydata(), b.lines[0].get_ydata())
+    assert plots.optimum_locus.__name__ == "optimum_locus"
+
+
+def test_the_frequency_responses_plot_warns_and_is_magnitude_curves():
+    pytest.importorskip("matplotlib")
+    from jaxsusp.views import plots
+
+    x, curves = np.linspace(0.0, 5.0, 6), {"flat": np.ones(6)}
+    new = plots.magnitude_curves(x, curves, logy=True)
+    with pytest.deprecated_call(match="magnitude_curves"):
+        old = plots.frequency_responses(x, curves, logy=True)
+    np.testing.assert_array_equal(
+        old.axes[0].lines[0].get_ydata(), new.axes[0].lines[0].get_ydata()
+    )
+
+
 def test_nonlinear_optimum_orifice_warns_and_is_the_optimiser():
     """Moved to jaxsusp.optimise (the optimisers' home); the old names warn one release and
     give the same objects, read lazily (nonlinear imports nothing from optimise: the

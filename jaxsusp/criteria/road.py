@@ -58,7 +58,7 @@ N0 = 0.1
 ROAD_CLASSES = {c: 16e-6 * 4.0**k for k, c in enumerate("ABCDEFGH")}
 """ISO 8608 classes -> Gd(n0) in m³ (geometric mean of the class, at n0 = 0.1 cycles/m, w = 2)."""
 
-CRITERIA = {
+ROAD_CRITERIA = {
     "comfort_iso2631": "acc_wk_rms",
     "acceleration": "acc_rms",
     "travel": "travel_rms",
@@ -288,6 +288,20 @@ def _response_one(design, car, g_v):
     return RoadResponse(*(jnp.where(ok, v, jnp.nan) for v in vals))
 
 
+class _CarScales(NamedTuple):
+    """What the road programs read of a car (m_s kg, k_s N/m, g m/s²), and nothing else: one
+    compiled program then serves every car, a tabulated spring's too (whose table is part
+    of a `QuarterCar`'s PyTree structure)."""
+
+    m_s: jax.Array
+    k_s: jax.Array
+    g: jax.Array
+
+
+def _scales(car) -> _CarScales:
+    return _CarScales(*(jnp.asarray(x, dtype=float) for x in (car.m_s, car.k_s, car.g)))
+
+
 @lazy_jit()
 def _road_response(design, car, g_v):
     leaves = [jnp.asarray(x, dtype=float) for x in (*_fields(design), g_v)]
@@ -349,7 +363,7 @@ def road_response(design: Design, car: QuarterCar, road_class: str, speed) -> Ro
     if not isinstance(design, Design):
         raise TypeError(f"design must be a Design, got {type(design).__name__}")
     design, g_v, restore = padded_design(design, road_velocity_psd(road_class, speed))
-    return restore(_road_response(design, car, g_v))
+    return restore(_road_response(design, _scales(car), g_v))
 
 
 STATES = ("e", "d", "q", "v_s", "v_u")
@@ -425,7 +439,7 @@ def road_state_covariance(design: Design, car: QuarterCar, road_class: str, spee
     if not isinstance(design, Design):
         raise TypeError(f"design must be a Design, got {type(design).__name__}")
     design, g_v, restore = padded_design(design, road_velocity_psd(road_class, speed))
-    return restore(_state_covariance(design, car, g_v))
+    return restore(_state_covariance(design, _scales(car), g_v))
 
 
 def _random_road_response(car: QuarterCar, R_F, road_class: str, speed) -> RoadResponse:
@@ -442,22 +456,22 @@ random_road_response = deprecated_function(
 
 
 def criterion_field(name: str) -> str:
-    """The `RoadResponse` field of the road criterion ``name`` (`CRITERIA`).
+    """The `RoadResponse` field of the road criterion ``name`` (`ROAD_CRITERIA`).
 
     Raises
     ------
     ValueError
-        for a name not in `CRITERIA` (the message lists them).
+        for a name not in `ROAD_CRITERIA` (the message lists them).
 
     Examples
     --------
     >>> criterion_field("comfort_iso2631")
     'acc_wk_rms'
     """
-    if name not in CRITERIA:
-        allowed = ", ".join(repr(c) for c in CRITERIA)
+    if name not in ROAD_CRITERIA:
+        allowed = ", ".join(repr(c) for c in ROAD_CRITERIA)
         raise ValueError(f"name must be one of {allowed}; got {name!r}")
-    return CRITERIA[name]
+    return ROAD_CRITERIA[name]
 
 
 def road_criterion(name: str, car: QuarterCar, road_class: str, speed):
