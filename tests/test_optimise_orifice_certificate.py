@@ -18,7 +18,7 @@ from scipy.integrate import solve_ivp
 from tolerance import assert_close
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_nonlinear_simulate import ref_constants, ref_rhs  # noqa: E402
+from nonlinear_reference import ref_constants, ref_rhs  # noqa: E402
 
 import jaxsusp  # noqa: E402
 from jaxsusp import Status  # noqa: E402
@@ -128,35 +128,33 @@ def test_invalid_caps():
             optimum_orifice(CAR, Z, [1.0], **kw)
 
 
-@pytest.mark.parametrize(
-    "criterion, band",
-    [("ride", BAND), ("travel", np.linspace(0.5, 8.0, 16)), ("handling", np.linspace(0.5, 15, 8))],
-)
-def test_linear_start_matches_minimize_scalar(criterion, band):
-    """The linear model's optimal R_F (the start, and ``R_F_linear``), now the package's
+@pytest.mark.parametrize("criterion", ["ride", "travel", "handling"])
+def test_linear_start_matches_minimize_scalar(criterion):
+    """The linear model's optimal R_F (the start, ``R_F_linear``), now the package's
     safeguarded secant (no golden section), against SciPy on the criterion written out
     from the public `linear_frequency_response` (another implementation of the linear
     model than the `transmissibility` the start minimises): bounded Brent on J (its own
-    limit on a flat minimum is ~2e-7 in log R_F), and brentq on J's central difference,
-    the sharper reference (measured: 0.8-5.7e-9; the golden section was 2.4-418e-9)."""
+    limit on a flat minimum is ~2e-8 in log R_F), and brentq on J's central difference,
+    the sharper reference (measured: 4.7-8.3e-10 on this band; the golden section it
+    replaces was 2.4-418e-9 on the bands tried). Read through the public optimiser with
+    no optax or Newton step (three band evaluations at the start)."""
     from scipy.optimize import brentq, minimize_scalar
 
     from jaxsusp.nonlinear import linear_frequency_response
-    from jaxsusp.optimise import orifice as oo
 
-    R, status = oo._linear_optimum(CAR, band, criterion)
-    assert status == Status.OK
+    o = optimum_orifice(CAR, Z, BAND, criterion, max_iterations=0, max_newton=0)
+    assert o.iterations == 0 and o.newton_iterations == 0
     key = {"ride": "z_s", "travel": "travel", "handling": "tyre_force"}[criterion]
-    r = 2 * np.pi * band / float(CAR.omega_s)
+    r = 2 * np.pi * BAND / float(CAR.omega_s)
     w = r**2 if criterion == "ride" else 1.0
 
     def J(x):
-        q = np.asarray(getattr(linear_frequency_response(CAR, np.exp(x), band), key))
+        q = np.asarray(getattr(linear_frequency_response(CAR, np.exp(x), BAND), key))
         return float(np.sqrt(np.mean((w * q) ** 2)))
 
-    x = np.log(R)
+    x = np.log(o.R_F_linear)
     brent = minimize_scalar(J, bounds=(x - 0.05, x + 0.05), method="bounded",
                             options={"xatol": 1e-10})  # fmt: skip
-    assert abs(x - brent.x) <= 3e-7, (x, brent.x)
+    assert abs(x - brent.x) <= 5e-8, (x, brent.x)
     root = brentq(lambda t: (J(t + 1e-4) - J(t - 1e-4)) / 2e-4, x - 0.05, x + 0.05, xtol=1e-14)
-    assert abs(x - root) <= 2e-8, (x, root)
+    assert abs(x - root) <= 5e-9, (x, root)

@@ -33,7 +33,7 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).parent))
 from constants import TABLE1  # noqa: E402
-from test_nonlinear_simulate import ref_constants, ref_rhs  # noqa: E402
+from nonlinear_reference import ref_constants, ref_rhs  # noqa: E402
 
 import jaxsusp  # noqa: E402
 from jaxsusp import Status  # noqa: E402

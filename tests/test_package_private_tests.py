@@ -59,14 +59,6 @@ PENDING = {
     "tests/test_model_polynomials.py": ("jaxsusp.model._roots",),
     "tests/test_model_roots.py": ("jaxsusp.model._roots",),
     "tests/test_nonlinear_failure_nan.py": ("jaxsusp.nonlinear._steady",),
-    "tests/test_nonlinear_optimum.py": (
-        "jaxsusp.nonlinear.field._cfg",
-        "jaxsusp.nonlinear.optimum._value_and_grad",
-    ),
-    "tests/test_nonlinear_orifice_optimum.py": (
-        "jaxsusp.nonlinear.optimum._linear_criterion",
-        "jaxsusp.nonlinear.optimum._linear_optimum",
-    ),
     "tests/test_nonlinear_periodic.py": (
         "jaxsusp.nonlinear._shooting",
         "jaxsusp.nonlinear.field._cfg",
@@ -75,7 +67,7 @@ PENDING = {
     "tests/test_nonlinear_reuse.py": (
         "jaxsusp.nonlinear.field._cfg",
         "jaxsusp.nonlinear.field._runtime",
-        "jaxsusp.nonlinear.optimum._sensitivity",
+        "jaxsusp.nonlinear.band._sensitivity",
     ),
     "tests/test_nonlinear_road_contacts.py": (
         "jaxsusp.nonlinear._sde",
