@@ -95,3 +95,17 @@ def test_the_frequency_responses_plot_warns_and_is_magnitude_curves():
     np.testing.assert_array_equal(
         old.axes[0].lines[0].get_ydata(), new.axes[0].lines[0].get_ydata()
     )
+
+
+def test_nonlinear_optimum_orifice_warns_and_is_the_optimiser():
+    """Moved to jaxsusp.optimise (the optimisers' home); the old names warn one release and
+    give the same objects, read lazily (nonlinear imports nothing from optimise: the
+    layout test)."""
+    from jaxsusp import nonlinear, optimise
+
+    with pytest.deprecated_call(match=r"jaxsusp\.optimise\.optimum_orifice"):
+        assert nonlinear.optimum_orifice is optimise.optimum_orifice
+    with pytest.deprecated_call(match=r"jaxsusp\.optimise\.OrificeOptimum"):
+        from jaxsusp.nonlinear import OrificeOptimum
+    assert OrificeOptimum is optimise.OrificeOptimum
+    assert "optimum_orifice" not in nonlinear.__all__
