@@ -325,27 +325,30 @@ def _two_bowls():
         H = np.array([2 * np.eye(2), 2 * np.eye(2), np.zeros((2, 2)), np.zeros((2, 2))])
         return f, g, (H if hess else None)
 
-    return SimpleNamespace(n_pieces=2), ev
+    labels = ("objective[0]", "objective[1]", "V_20 lower", "V_20 upper")
+    return SimpleNamespace(n_pieces=2, labels=labels), ev
 
 
 def test_hardware_kkt_is_a_kkt_point_of_the_whole_problem():
-    from jaxsusp.optimise._hardware_refine import newton_kkt, refine
+    from jaxsusp.optimise._hardware_refine import refine
+    from jaxsusp.optimise._newton_kkt import kkt_residual
 
     prob, ev = _two_bowls()
-    u0 = np.array([0.9, 0.5])  # f2 = 0.01 there, f1 = 0.49 the top: only f1 is a candidate
-    # Starved: no KKT point within one Newton step.
-    assert newton_kkt(prob, ev, (0,), u0, iters=1) is None
-    # Newton on {f1} alone meets its own KKT conditions at (0.2, 0.5), where f2 = 0.36
-    # exceeds t = 0: not a KKT point of min max(f1, f2), so it is not accepted.
-    u, t, lam = newton_kkt(prob, ev, (0,), u0)
-    assert_close(u, [0.2, 0.5], rtol=0.0, atol=1e-9, what="the subproblem's point")
-    assert refine(prob, ev, u0, ev(u0, hess=False)[0], spread=0.15) is None
-    # From the middle both pieces are candidates: the true optimum, multipliers 1/2.
-    um = np.array([0.45, 0.55])
-    best = refine(prob, ev, um, ev(um, hess=False)[0], spread=0.5)
-    assert best is not None
-    assert_close(best[0], [0.5, 0.5], rtol=0.0, atol=1e-9, what="u*")
-    assert_close(best[1], 0.09, rtol=1e-9, what="t*")
+    u0 = np.array([0.9, 0.5])  # f2 = 0.01 there, f1 = 0.49 the top
+    # Starved: no evaluation past the start, which is no KKT point.
+    assert refine(prob, ev, u0, iters=0) is None
+    # The KKT point of {f1} alone, (0.2, 0.5) with lam = (1, 0), fails the test of the
+    # whole problem: f2 = 0.36 is the max there, so lam_1 (t - f1) = 0.36.
+    f, g, _ = ev(np.array([0.2, 0.5]))
+    piece = np.array([True, True, False, False])
+    r = kkt_residual(f[None], g[None], np.array([[1.0, 0, 0, 0]]), piece, np.ones((1, 4), bool))
+    assert r[0] >= 0.36 - 1e-12
+    # From either side, the true optimum with both pieces active.
+    for start in (u0, np.array([0.45, 0.55])):
+        best = refine(prob, ev, start)
+        assert best is not None
+        assert_close(best[0], [0.5, 0.5], rtol=0.0, atol=1e-9, what="u*")
+        assert_close(best[1], 0.09, rtol=1e-9, what="t*")
 
 
 def test_design_hardware_starved_is_not_certified(monkeypatch):
@@ -359,9 +362,9 @@ def test_design_hardware_starved_is_not_certified(monkeypatch):
     )  # fmt: skip
     full = jaxsusp.design_hardware(CAR, [285.0, 400.0], "C", 20.0, **kw)
     assert bool(full.converged) and int(full.status) == Status.OK
-    defaults = list(_hardware_refine.newton_kkt.__defaults__)
+    defaults = list(_hardware_refine.refine.__defaults__)
     defaults[0] = 0  # iters
-    monkeypatch.setattr(_hardware_refine.newton_kkt, "__defaults__", tuple(defaults))
+    monkeypatch.setattr(_hardware_refine.refine, "__defaults__", tuple(defaults))
     starved = jaxsusp.design_hardware(CAR, [285.0, 400.0], "C", 20.0, **kw)
     assert not bool(starved.converged)
     assert int(starved.status) in (Status.MAX_ITERATIONS, Status.STALLED)
@@ -371,12 +374,13 @@ def test_design_hardware_starved_is_not_certified(monkeypatch):
 
 def test_newton_kkt_gives_up_on_a_failed_evaluation():
     """A NaN in the pieces or their derivatives (a failed model evaluation) is no KKT
-    point: the active set is dropped instead of raising LinAlgError from lstsq."""
-    from jaxsusp.optimise._hardware_refine import newton_kkt
+    point: no point is returned, and nothing raises (LinAlgError)."""
+    from jaxsusp.optimise._hardware_refine import refine
 
     def ev(u, hess=True):
         f = np.array([np.nan, -0.5])
         g = np.full((2, 2), np.nan)
         return f, g, np.full((2, 2, 2), np.nan)
 
-    assert newton_kkt(SimpleNamespace(n_pieces=1), ev, (0,), np.array([0.5, 0.5])) is None
+    prob = SimpleNamespace(n_pieces=1, labels=("objective", "V_20 lower"))
+    assert refine(prob, ev, np.array([0.5, 0.5])) is None

@@ -12,79 +12,35 @@ import itertools
 
 import numpy as np
 
-
-def newton_kkt(prob, ev, A, u0, iters=40, tol=1e-11):
-    """Newton on the KKT system of the epigraph problem with active set A; (u, t, lam) or None.
-
-    Convergence test, evaluated at the point returned (never after a step): the KKT
-    residual of the active set, sum_A lam_i grad f_i = 0, sum of the pieces'
-    multipliers = 1 and f_i = t (pieces) or 0 (constraints) on A, below ``tol`` in
-    the max norm (the rows are scaled to order one: pieces by the objective's median,
-    constraints by their limits, u in [0, 1]). None after ``iters`` steps without it.
-    """
-    A = np.asarray(A)
-    is_piece = (A < prob.n_pieces).astype(float)
-    f, g, _ = ev(u0, hess=False)
-    u, t = np.array(u0, dtype=float), float(np.max(f[: prob.n_pieces]))
-    lam = np.where(is_piece, 1.0 / max(1, int(is_piece.sum())), 0.0)
-    for _ in range(iters):
-        f, g, H = ev(u)
-        res = np.concatenate([g[A].T @ lam, [1.0 - (lam * is_piece).sum()], f[A] - t * is_piece])
-        if np.max(np.abs(res)) < tol:
-            return u, t, lam
-        n = len(A)
-        Jm = np.zeros((3 + n, 3 + n))
-        Jm[:2, :2] = np.einsum("a,aij->ij", lam, H[A])
-        Jm[:2, 3:] = g[A].T
-        Jm[2, 3:] = -is_piece
-        Jm[3:, :2] = g[A]
-        Jm[3:, 2] = -is_piece
-        if not (np.all(np.isfinite(Jm)) and np.all(np.isfinite(res))):
-            return None  # a failed evaluation (NaN) is no KKT point of this active set
-        try:
-            dz = -np.linalg.lstsq(Jm, res, rcond=None)[0]
-        except np.linalg.LinAlgError:
-            return None
-        du = dz[:2]
-        shrink = min(1.0, 0.2 / max(np.max(np.abs(du)), 1e-300))
-        u, t, lam = u + shrink * du, t + shrink * dz[2], lam + shrink * dz[3:]
-        if not np.all(np.isfinite(u)) or np.any(np.abs(u - 0.5) > 1.0):
-            return None
-    return None
+from ._newton_kkt import solve
 
 
-def refine(prob, ev, u0, f0, spread=0.15, floor=0.0):
-    """Best KKT point over the small active sets near u0; (u, t, active) or None.
+def refine(prob, ev, u0, iters=40, tol=1e-11):
+    """The KKT point that the Newton-KKT core (`_newton_kkt.solve`) reaches from u0:
+    (u, t, active), or None where its convergence test fails (the iteration cap, a
+    stall, or a failed evaluation).
 
-    Pieces within ``max(spread |top|, floor)`` of the largest and constraints
-    above ``-spread`` at u0 are candidates; a KKT point of an active set counts only
-    when it is a KKT point of the whole problem: feasible (every constraint <= 1e-9),
-    multipliers >= 0, and no piece outside the set above the epigraph value t (else t
-    is not the objective there and the stationarity holds for the wrong pieces).
+    The test is the core's, at the point returned: the KKT residual of the whole problem
+    (every piece and constraint, the bounds among them) with the model's multipliers,
+    below ``tol`` in the max norm; the rows are scaled to order one (pieces by the
+    objective's median, constraints by their limits, u in [0, 1]). ``active``: the
+    constraints within 1e-8 of 0 with a multiplier > 0 or on a bound.
     """
     n_p = prob.n_pieces
-    top = float(np.max(f0[:n_p]))
-    pieces = [i for i in range(n_p) if f0[i] >= top - max(spread * abs(top), floor)]
-    cons = [i for i in range(n_p, f0.size) if f0[i] > -spread]
-    best = None
-    for size in (1, 2, 3):
-        for A in itertools.combinations(pieces + cons, size):
-            if not any(i < n_p for i in A):
-                continue
-            out = newton_kkt(prob, ev, A, u0)
-            if out is None:
-                continue
-            u, t, lam = out
-            f, _, _ = ev(u, hess=False)
-            if np.max(f[n_p:], initial=-np.inf) > 1e-9 or np.any(lam < -1e-9):
-                continue
-            if np.max(f[:n_p]) > t + 1e-9 * max(1.0, abs(t)):
-                continue
-            t = float(np.max(f[:n_p]))
-            if best is None or t < best[1] - 1e-14 * abs(t):
-                active = tuple(int(i) for i, li in zip(A, lam) if i >= n_p and abs(f[i]) < 1e-8)
-                best = (u, t, active)
-    return best
+    piece = np.arange(len(prob.labels)) < n_p
+
+    def evaluate(x):
+        out = [ev(u) for u in x]
+        return tuple(np.stack(v) for v in zip(*out))
+
+    s = solve(evaluate, np.asarray(u0, float)[None], piece, lo=0.0, hi=1.0, iters=iters, tol=tol)
+    if not bool(s.converged[0]):
+        return None
+    u, t, lam = s.x[0], float(s.t[0]), s.lam[0]
+    f = ev(u, hess=False)[0]
+    active = tuple(int(i) for i in range(n_p, f.size)
+                   if abs(f[i]) < 1e-8 and (lam[i] > 0 or prob.labels[i].endswith(("lower", "upper"))))  # fmt: skip
+    return u, t, active
 
 
 def around(u0, h):
@@ -107,7 +63,7 @@ def refine_restarts(prob, ev, seeds, t_ref, **kw):
     """
     best = None
     for k, u0 in enumerate(seeds):
-        out = refine(prob, ev, u0, ev(u0, hess=False)[0], **kw)
+        out = refine(prob, ev, u0, **kw)
         if out is not None and out[1] <= t_ref + 1e-12 * max(1.0, abs(t_ref)):
             if best is None or out[1] < best[1]:
                 best = out
@@ -149,7 +105,7 @@ def least_violation(prob, ev, F, U, h):
         order = [prob.labels.index(name) for name in vp.labels]
         return f[order], g[order], None if H is None else H[order]
 
-    best = refine_restarts(vp, vev, seeds, float(worst[i]), floor=0.15)
+    best = refine_restarts(vp, vev, seeds, float(worst[i]))
     if best is None:
         return float(worst[i]), U[i]
     return best[1], best[0]

@@ -473,7 +473,7 @@ def _least_travel(jac, args, U, R, P, travel_limit, index):
     F = (prob.M @ np.concatenate([R, U], axis=1).T).T + prob.b
     i = int(np.argmin(np.max(F[:, :P], axis=1)))
     ev = lambda u, hess=True: _evaluate(prob, jac, args, u, hess)  # noqa: E731
-    best = refine(prob, ev, U[i], F[i])
+    best = refine(prob, ev, U[i])
     if best is None or best[1] > np.max(F[i, :P]):
         return float(np.max(F[i, :P]) * scale), U[i]
     return best[1] * scale, best[0]

@@ -1,0 +1,254 @@
+"""The Newton-KKT core of `jaxsusp.optimise` (private): small problems in the epigraph form.
+
+A problem has d variables x (d = 2 here: log-coordinates of two design parameters) and m
+rows f_r(x), each a *piece* or a *constraint*:
+
+    min t   s.t.   f_p(x) <= t  (pieces),   f_c(x) <= 0  (constraints),
+
+so t = max over the pieces (one piece: an ordinary objective; several: a worst case). An
+equality is two constraint rows, a bound a linear row. Every lane of a batch (leading
+axis n) is its own problem with the same row layout; rows may be unused per lane.
+
+**The KKT conditions** at x with multipliers lam_r >= 0 (t = max_p f_p):
+
+    sum_r lam_r grad f_r = 0,   sum_p lam_p = 1,   lam_p (t - f_p) = 0,
+    f_c <= 0,   lam_c f_c = 0.
+
+**Convergence test** (`kkt_residual`, evaluated at the point returned, never after a
+step): the largest of |sum_r lam_r grad f_r|, |1 - sum_p lam_p|, lam_p (t - f_p),
+max(f_c, 0), |lam_c f_c| and max(-lam_r, 0) is below ``tol``, the rows scaled to order
+one by the caller. The multipliers are those of the local model (`qp_step`) at that
+point; when its step there is zero they are the problem's own.
+
+**The iteration** (`solve`): sequential quadratic programming, which near a solution is
+Newton's method on the KKT conditions of the active set the model picks. At x the
+local model is the quadratic program
+
+    min dt + dx' B dx / 2   s.t.   f_p + g_p dx <= t + dt,   f_c + g_c dx <= 0,   |dx|_inf <= radius,
+
+B = sum_r lam_r H_r the Hessian of the Lagrangian (the multipliers of the previous
+model), solved exactly by enumerating its active sets (at most d + 1 rows; a few
+thousand tiny linear systems, NumPy). A step is taken when the exact penalty
+max_p f_p + rho max(f_c, 0) falls by at least a tenth of the model's prediction;
+otherwise the radius is halved. One evaluation (values, gradients and Hessians of every
+row, all live lanes at once) per iteration.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import NamedTuple
+
+import numpy as np
+
+from .._status import Status
+
+_ACCEPT = 0.1
+_MIN_RADIUS = 1e-13
+
+
+class KKTSolution(NamedTuple):
+    """The result of `solve` for each lane (leading axis n)."""
+
+    x: np.ndarray
+    """The point returned, (n, d): the certified one, or the best iterate (least penalty)."""
+    t: np.ndarray
+    """max over the pieces at x, (n,)."""
+    lam: np.ndarray
+    """Multipliers of the rows at x, (n, m)."""
+    residual: np.ndarray
+    """`kkt_residual` at x, (n,)."""
+    status: np.ndarray
+    """`jaxsusp.Status` per lane: OK (the test held at x), MAX_ITERATIONS, STALLED (the
+    trust radius collapsed) or FAILED (no finite evaluation at the start)."""
+    iterations: np.ndarray
+    """Evaluations spent per lane, (n,)."""
+
+    @property
+    def converged(self):
+        return self.status == int(Status.OK)
+
+
+def kkt_residual(f, g, lam, piece, use):
+    """The KKT residual (max norm) of each lane at its evaluated point.
+
+    f (n, m), g (n, m, d), lam (n, m), piece (m,) bool, use (n, m) bool (unused rows count
+    with lam = 0). Non-finite values give inf.
+    """
+    lam = np.where(use, lam, 0.0)
+    t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
+    stat = np.max(np.abs(np.einsum("nm,nmd->nd", lam, np.where(use[..., None], g, 0.0))), -1)
+    total = np.abs(1.0 - np.sum(np.where(piece, lam, 0.0), axis=-1))
+    comp_p = np.max(np.where(use & piece, lam * (t[:, None] - f), 0.0), axis=-1)
+    con = use & ~piece
+    feas = np.max(np.where(con, np.maximum(f, 0.0), 0.0), axis=-1)
+    comp_c = np.max(np.where(con, np.abs(lam * f), 0.0), axis=-1)
+    sign = np.max(np.maximum(-lam, 0.0), axis=-1)
+    r = np.max(np.stack([stat, total, comp_p, feas, comp_c, sign]), axis=0)
+    finite = np.all(np.isfinite(np.where(use, f, 0.0)), -1) & np.all(
+        np.isfinite(np.where(use[..., None], g, 0.0)), (-1, -2)
+    )
+    return np.where(finite & np.isfinite(r), r, np.inf)
+
+
+def _sets(m_rows, d):
+    """Every set of 1 to d + 1 rows of m_rows, as index arrays grouped by size."""
+    return [np.array(list(itertools.combinations(range(m_rows), k)), dtype=int)
+            for k in range(1, d + 2)]  # fmt: skip
+
+
+def qp_step(f, g, B, piece, use, radius):
+    """The exact solution of the local model of every lane: (dx (n, d), lam (n, m), ok (n,)).
+
+    Rows (n, m): f values, g gradients; B (n, d, d); radius (n,). The model's rows are the
+    problem's m rows, then the 2d trust-region rows +-dx_k <= radius. Every active set of
+    1 to d + 1 rows with at least one piece is solved as a linear KKT system (by the
+    pseudo-inverse); a candidate counts when it solves its system, is feasible for every
+    row, and its multipliers are >= 0; the least model value wins. ``ok`` is False where
+    no candidate counts (the linearised constraints are infeasible in the trust region).
+    """
+    n, m, d = g.shape
+    t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
+    # rows a . (dx, dt) <= b
+    a = np.concatenate([g, np.where(piece[:, None], -1.0, 0.0)[None].repeat(n, 0)], axis=-1)
+    b = np.where(piece, t[:, None] - f, -f)
+    b = np.where(use, b, 1.0)
+    a = np.where(use[..., None], a, 0.0)
+    eye = np.eye(d)
+    tr = np.concatenate([np.concatenate([eye, -eye]), np.zeros((2 * d, 1))], axis=1)
+    a = np.concatenate([a, np.broadcast_to(tr, (n, 2 * d, d + 1))], axis=1)
+    b = np.concatenate([b, np.repeat(radius[:, None], 2 * d, axis=1)], axis=1)
+    is_piece = np.concatenate([piece, np.zeros(2 * d, bool)])
+    Bz = np.zeros((n, d + 1, d + 1))
+    Bz[:, :d, :d] = B
+    c = np.zeros(d + 1)
+    c[d] = 1.0
+    best_val = np.full(n, np.inf)
+    best_z = np.zeros((n, d + 1))
+    best_lam = np.zeros((n, m + 2 * d))
+    scale = 1.0 + np.max(np.abs(b[:, :m]), axis=-1)
+    with np.errstate(all="ignore"):
+        for S in _sets(m + 2 * d, d):
+            S = S[np.any(is_piece[S], axis=1)]
+            if S.size == 0:
+                continue
+            k = S.shape[1]
+            aS = a[:, S]  # (n, s, k, d+1)
+            bS = b[:, S]
+            K = np.zeros((n, len(S), d + 1 + k, d + 1 + k))
+            K[:, :, : d + 1, : d + 1] = Bz[:, None]
+            K[:, :, : d + 1, d + 1 :] = np.swapaxes(aS, -1, -2)
+            K[:, :, d + 1 :, : d + 1] = aS
+            rhs = np.concatenate([np.broadcast_to(-c, (n, len(S), d + 1)), bS], axis=-1)
+            sol = np.einsum("nsij,nsj->nsi", np.linalg.pinv(K), rhs)
+            consistent = np.max(np.abs(np.einsum("nsij,nsj->nsi", K, sol) - rhs), -1) <= 1e-9 * (
+                1.0 + np.max(np.abs(rhs), axis=-1)
+            )
+            z, mu = sol[..., : d + 1], sol[..., d + 1 :]
+            feasible = np.all(np.einsum("nrj,nsj->nsr", a, z) <= b[:, None] + 1e-12 * scale[:, None, None], -1)
+            signs = np.all(mu >= -1e-12, axis=-1)
+            val = z[..., d] + 0.5 * np.einsum("nsi,nij,nsj->ns", z[..., :d], B, z[..., :d])
+            val = np.where(consistent & feasible & signs & np.isfinite(val), val, np.inf)
+            j = np.argmin(val, axis=1)
+            v = val[np.arange(n), j]
+            better = v < best_val
+            best_val = np.where(better, v, best_val)
+            best_z = np.where(better[:, None], z[np.arange(n), j], best_z)
+            lam = np.zeros((n, m + 2 * d))
+            np.put_along_axis(lam, S[j], mu[np.arange(n), j], axis=1)
+            best_lam = np.where(better[:, None], lam, best_lam)
+    ok = np.isfinite(best_val)
+    return best_z[:, :d], best_lam[:, :m], ok
+
+
+def _penalty(f, piece, use, rho):
+    t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
+    v = np.max(np.where(use & ~piece, f, 0.0), axis=-1, initial=0.0)
+    out = t + rho * np.maximum(v, 0.0)
+    finite = np.all(np.isfinite(np.where(use, f, 0.0)), axis=-1)
+    return np.where(finite, out, np.inf)
+
+
+def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-10, radius=0.2):
+    """Solve a batch of epigraph problems (module doc) from x0 (n, d): a `KKTSolution`.
+
+    ``evaluate(x)`` for points x (k, d) returns values (k, m), gradients (k, m, d) and
+    Hessians (k, m, d, d) of every row; it is called once per iteration with every lane
+    still running. ``piece`` (m,) marks the pieces, ``use`` (n, m) the rows of each lane
+    (default all). ``lo``, ``hi`` (d,): a box the iterates are clipped to (its rows
+    must also be rows of the problem for the multipliers to account for it). ``iters``
+    evaluations at most per lane; ``tol``: of the convergence test (module doc).
+    """
+    x = np.array(x0, dtype=float, ndmin=2)
+    n = x.shape[0]
+    piece = np.asarray(piece, bool)
+    m = piece.size
+    use = np.ones((n, m), bool) if use is None else np.asarray(use, bool)
+    lo = -np.inf if lo is None else np.asarray(lo, float)
+    hi = np.inf if hi is None else np.asarray(hi, float)
+    x = np.clip(x, lo, hi)
+    f, g, H = (np.array(v, dtype=float) for v in evaluate(x))
+    d = x.shape[1]
+    top = np.argmax(np.where(use & piece, f, -np.inf), axis=-1)
+    lam = np.zeros((n, m))
+    lam[np.arange(n), top] = 1.0
+    rho = np.full(n, 10.0)
+    rad = np.full(n, float(radius))
+    status = np.full(n, int(Status.MAX_ITERATIONS))
+    status[~np.all(np.isfinite(np.where(use, f, 0.0)), axis=-1)] = int(Status.FAILED)
+    res = np.full(n, np.inf)
+    lam_out = np.zeros((n, m))
+    spent = np.ones(n, int)
+    live = status == int(Status.MAX_ITERATIONS)
+    with np.errstate(all="ignore"):
+        for _ in range(iters):
+            idx = np.flatnonzero(live)
+            if idx.size == 0:
+                break
+            B = np.einsum("nm,nmij->nij", lam[idx], np.where(use[idx, :, None, None], H[idx], 0.0))
+            B = 0.5 * (B + np.swapaxes(B, -1, -2))
+            B = np.where(np.isfinite(B), B, 0.0)
+            dx, lq, ok = qp_step(f[idx], g[idx], B, piece, use[idx], rad[idx])
+            r = kkt_residual(f[idx], g[idx], lq, piece, use[idx])
+            lam_out[idx] = np.where(ok[:, None], lq, lam_out[idx])
+            res[idx] = np.where(ok, r, res[idx])
+            done = ok & (r <= tol)
+            status[idx[done]] = int(Status.OK)
+            live[idx[done]] = False
+            go = ok & ~done
+            stalled = ~ok | (rad[idx] < _MIN_RADIUS)
+            status[idx[stalled & ~done]] = int(Status.STALLED)
+            live[idx[stalled & ~done]] = False
+            go &= ~stalled
+            idx, dx, lq = idx[go], dx[go], lq[go]
+            if idx.size == 0:
+                continue
+            rho[idx] = np.maximum(rho[idx], 2.0 * np.sum(np.where(piece, 0.0, lq), -1) + 1.0)
+            xt = np.clip(x[idx] + dx, lo, hi)
+            ft, gt, Ht = (np.asarray(v, dtype=float) for v in evaluate(xt))
+            spent[idx] += 1
+            before = _penalty(f[idx], piece, use[idx], rho[idx])
+            after = _penalty(ft, piece, use[idx], rho[idx])
+            lin = f[idx] + np.einsum("nmd,nd->nm", g[idx], xt - x[idx])
+            pred = before - _penalty(lin, piece, use[idx], rho[idx])
+            slack = 1e-13 * (1.0 + np.abs(before))  # rounding, where the model predicts ~0
+            take = np.isfinite(after) & (before - after >= _ACCEPT * np.maximum(pred, 0.0) - slack)
+            take &= np.all(np.isfinite(gt.reshape(len(idx), -1)), axis=-1)
+            j = idx[take]
+            x[j], f[j], g[j], H[j] = xt[take], ft[take], gt[take], Ht[take]
+            lam[j] = lq[take]
+            step = np.max(np.abs(dx), axis=-1)
+            rad[j] = np.where(step[take] >= 0.99 * rad[j], np.minimum(2.0 * rad[j], 0.5), rad[j])
+            k = idx[~take]
+            rad[k] = 0.5 * np.minimum(rad[k], np.maximum(step[~take], _MIN_RADIUS))
+        # The test at the last iterate of the lanes still running.
+        idx = np.flatnonzero(live)
+        if idx.size:
+            B = np.einsum("nm,nmij->nij", lam[idx], np.where(use[idx, :, None, None], H[idx], 0.0))
+            B = np.where(np.isfinite(B), 0.5 * (B + np.swapaxes(B, -1, -2)), 0.0)
+            _, lq, ok = qp_step(f[idx], g[idx], B, piece, use[idx], rad[idx])
+            r = np.where(ok, kkt_residual(f[idx], g[idx], lq, piece, use[idx]), np.inf)
+            lam_out[idx], res[idx] = lq, r
+            status[idx[r <= tol]] = int(Status.OK)
+    t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
+    return KKTSolution(x, t, lam_out, res, status, spent)
