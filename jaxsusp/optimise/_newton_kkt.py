@@ -169,6 +169,14 @@ def _penalty(f, piece, use, rho):
     return np.where(finite, out, np.inf)
 
 
+def _accept(before, ft, gt, pred, piece, use, rho):
+    """Whether the exact penalty at the trial point fell by a tenth of the prediction."""
+    after = _penalty(ft, piece, use, rho)
+    slack = 1e-13 * (1.0 + np.abs(before))  # rounding, where the model predicts ~0
+    take = np.isfinite(after) & (before - after >= _ACCEPT * pred - slack)
+    return take & np.all(np.isfinite(gt.reshape(len(before), -1)), axis=-1)
+
+
 def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-10, radius=0.2):
     """Solve a batch of epigraph problems (module doc) from x0 (n, d): a `KKTSolution`.
 
@@ -228,12 +236,23 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
             ft, gt, Ht = (np.asarray(v, dtype=float) for v in evaluate(xt))
             spent[idx] += 1
             before = _penalty(f[idx], piece, use[idx], rho[idx])
-            after = _penalty(ft, piece, use[idx], rho[idx])
             lin = f[idx] + np.einsum("nmd,nd->nm", g[idx], xt - x[idx])
-            pred = before - _penalty(lin, piece, use[idx], rho[idx])
-            slack = 1e-13 * (1.0 + np.abs(before))  # rounding, where the model predicts ~0
-            take = np.isfinite(after) & (before - after >= _ACCEPT * np.maximum(pred, 0.0) - slack)
-            take &= np.all(np.isfinite(gt.reshape(len(idx), -1)), axis=-1)
+            pred = np.maximum(before - _penalty(lin, piece, use[idx], rho[idx]), 0.0)
+            take = _accept(before, ft, gt, pred, piece, use[idx], rho[idx])
+            # Second-order correction where the step failed on the curvature of the rows
+            # (the Maratos effect near a curved active constraint): the model again with
+            # the rows' values at the trial point, one more evaluation.
+            soc = ~take & np.all(np.isfinite(ft), -1) & (spent[idx] < iters + 1)
+            if np.any(soc):
+                k = np.flatnonzero(soc)
+                fc = ft[k] - np.einsum("nmd,nd->nm", g[idx[k]], xt[k] - x[idx[k]])
+                d2, _, ok2 = qp_step(fc, g[idx[k]], B[go][k], piece, use[idx[k]], rad[idx[k]])
+                x2 = np.clip(x[idx[k]] + d2, lo, hi)
+                f2, g2, H2 = (np.asarray(v, dtype=float) for v in evaluate(x2))
+                spent[idx[k]] += 1
+                t2 = ok2 & _accept(before[k], f2, g2, pred[k], piece, use[idx[k]], rho[idx[k]])
+                kk = k[t2]
+                xt[kk], ft[kk], gt[kk], Ht[kk], take[kk] = x2[t2], f2[t2], g2[t2], H2[t2], True
             j = idx[take]
             x[j], f[j], g[j], H[j] = xt[take], ft[take], gt[take], Ht[take]
             lam[j] = lq[take]
