@@ -16,20 +16,23 @@ The responses come from one of two models (``model=``):
 - ``"tangent"``: the linear car with the orifice resistance R_F of paper eq. 21
   (`orifice_resistance`), exact by a Lyapunov solve (`road_response`).
 
-A coarse grid finds the region; Newton's method on the KKT conditions of the
-epigraph problem
+A coarse grid finds the region (``grid`` points per axis: by default 30 on the
+tangent model and 12 on the equivalent one, where each point is a fixed-point solve);
+the Newton-KKT core (`jaxsusp.optimise._newton_kkt`: trust-region SQP, which near the
+solution is Newton's method on the KKT conditions of the active set its local model
+picks) refines the epigraph problem
 
     min t   s.t.   J_p(x) <= t,   travel_p(x) <= travel_limit_p,   tyre_p(x) <= tyre_load_limit_p,
                    f_lo <= f_body,p(x) <= f_hi,   bounds,          p = (load, case)
 
-refines it with exact gradients (JAX, forward mode) for every small active set
-near the grid's best feasible point, and keeps the best KKT point with
-non-negative multipliers that is feasible and no worse than that point. When
-none is found there, it restarts from the point's 8 grid neighbours. When no
-grid point is feasible, the same Newton first minimises the worst scaled
-violation over the bounds: the design is infeasible only when that minimum is
-> 0, and then the least-violation design is returned, flagged, with the binding
-load, road case and limit named.
+from the grid's best feasible point with exact gradients (JAX, forward mode). Its
+answer counts when the KKT residual of the whole problem at the returned point is below
+1e-11 (rows scaled to order one) with multipliers >= 0, and it is no worse than that
+grid point; otherwise the refinement restarts from the point's 8 grid neighbours and
+keeps the best certified answer. When no grid point is feasible, the same core first
+minimises the worst scaled violation over the bounds: the design is infeasible only
+when that minimum is > 0, and then the least-violation design is returned, flagged,
+with the binding load, road case and limit named.
 
 With ``verify=True`` (default) every load on every case is then simulated on
 the nonlinear SDE (`jaxsusp.nonlinear.random_road_response`). The design is
@@ -508,7 +511,7 @@ def design_hardware(
     max_rounds: int = 4,
     contacts=None,
     levelled: bool = True,
-    grid: int = 30,
+    grid: int | None = None,
     max_volume_ratio: float = MAX_VOLUME_RATIO,
 ) -> HardwareDesign:
     """Reservoir volume V_20 and orifice conductance C for every load and road case of a car.
@@ -572,7 +575,8 @@ def design_hardware(
     levelled
         Load cases with a levelling valve (True) or keeping the air mass (False).
     grid
-        Points per axis of the coarse grid, >= 3.
+        Points per axis of the coarse grid, >= 3; None: 30 on the tangent model, 12 on
+        the equivalent one (each of its points is a fixed-point solve).
     max_volume_ratio
         Warn (`ImplausibleHardwareWarning`) above this V_20 / V_1(h_0).
 
@@ -613,6 +617,8 @@ def design_hardware(
                    None if verify_dt is None else float(verify_dt), max_rounds)  # fmt: skip
     freq = body_frequency_bounds
     _check_inputs(car, loads, objective, limits, bounds, model, freq, k_se, verify_opts)
+    if grid is None:
+        grid = 30 if model == "tangent" else 12
     if int(grid) < 3:
         raise ValueError(f"grid must be an integer >= 3; got {grid!r}")
     K, N = loads.size, len(cases)
