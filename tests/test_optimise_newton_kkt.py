@@ -25,7 +25,7 @@ def quadratics(rng, k):
 def problem(c, A, e, radius):
     """Pieces q_i, then the constraint |x - (0.5, 0.5)|² <= radius² and the box rows."""
 
-    def ev(X):
+    def ev(X, lanes=None):
         F, G, H = [], [], []
         for x in X:
             d = x - c
@@ -87,7 +87,7 @@ def test_a_converged_answer_is_the_slsqp_optimum_and_passes_its_test(seed):
 
 def test_a_disc_constraint_meets_its_closed_form():
     # min |x - (2, 0.3)|² s.t. |x|² <= 1: x* = (2, 0.3) / |(2, 0.3)|, lam = |(2,0.3)| - 1
-    def ev(X):
+    def ev(X, lanes=None):
         F = [[(x[0] - 2) ** 2 + (x[1] - 0.3) ** 2, x @ x - 1.0] for x in X]
         G = [[2 * (x - [2, 0.3]), 2 * x] for x in X]
         H = [[2 * np.eye(2), 2 * np.eye(2)] for _ in X]
@@ -107,7 +107,7 @@ def test_starved_and_failed_lanes_are_not_certified():
     assert not s.converged[0] and s.status[0] == Status.MAX_ITERATIONS
     assert_close(s.x[0], [0.3, 0.6], rtol=0.0, atol=0.0, what="the start is returned")
 
-    def nan(X):
+    def nan(X, lanes=None):
         f, g, h = ev(X)
         return np.full_like(f, np.nan), g, h
 

@@ -29,7 +29,7 @@ def refine(prob, ev, u0, iters=40, tol=1e-11):
     n_p = prob.n_pieces
     piece = np.arange(len(prob.labels)) < n_p
 
-    def evaluate(x):
+    def evaluate(x, lanes):
         out = [ev(u) for u in x]
         return tuple(np.stack(v) for v in zip(*out))
 

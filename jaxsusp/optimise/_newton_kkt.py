@@ -39,6 +39,7 @@ from __future__ import annotations
 import itertools
 from typing import NamedTuple
 
+import jax
 import numpy as np
 
 from .._status import Status
@@ -63,6 +64,8 @@ class KKTSolution(NamedTuple):
     trust radius collapsed) or FAILED (no finite evaluation at the start)."""
     iterations: np.ndarray
     """Evaluations spent per lane, (n,)."""
+    aux: object = None
+    """The evaluation's aux at x (arrays with the leading axis n), or None."""
 
     @property
     def converged(self):
@@ -177,12 +180,34 @@ def _accept(before, ft, gt, pred, piece, use, rho):
     return take & np.all(np.isfinite(gt.reshape(len(before), -1)), axis=-1)
 
 
+def _call(evaluate, x, lanes):
+    """(f, g, H, aux) of ``evaluate`` at x for these lanes, as float arrays (aux may be None)."""
+    out = evaluate(x, lanes)
+    f, g, H = (np.asarray(v, dtype=float) for v in out[:3])
+    return f, g, H, (out[3] if len(out) > 3 else None)
+
+
+def _put(store, rows, aux, take=None):
+    """aux (leading axis len(rows), or its rows ``take``) written into store at rows."""
+    if aux is None:
+        return store
+    if take is not None:
+        aux = jax.tree_util.tree_map(lambda a: np.asarray(a)[take], aux)
+
+    def put(o, a):
+        o[rows] = a
+        return o
+
+    return jax.tree_util.tree_map(put, store, aux)
+
+
 def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-10, radius=0.2):
     """Solve a batch of epigraph problems (module doc) from x0 (n, d): a `KKTSolution`.
 
-    ``evaluate(x)`` for points x (k, d) returns values (k, m), gradients (k, m, d) and
-    Hessians (k, m, d, d) of every row; it is called once per iteration with every lane
-    still running. ``piece`` (m,) marks the pieces, ``use`` (n, m) the rows of each lane
+    ``evaluate(x, lanes)`` for points x (k, d) of the lanes ``lanes`` (k,) returns values
+    (k, m), gradients (k, m, d) and Hessians (k, m, d, d) of every row, and optionally an
+    aux (arrays with the leading axis k, kept for the point returned); it is called once
+    per iteration with every lane still running (twice after a second-order correction). ``piece`` (m,) marks the pieces, ``use`` (n, m) the rows of each lane
     (default all). ``lo``, ``hi`` (d,): a box the iterates are clipped to (its rows
     must also be rows of the problem for the multipliers to account for it). ``iters``
     evaluations at most per lane; ``tol``: of the convergence test (module doc).
@@ -195,13 +220,15 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
     lo = -np.inf if lo is None else np.asarray(lo, float)
     hi = np.inf if hi is None else np.asarray(hi, float)
     x = np.clip(x, lo, hi)
-    f, g, H = (np.array(v, dtype=float) for v in evaluate(x))
-    d = x.shape[1]
+    f, g, H, aux0 = _call(evaluate, x, np.arange(n))
+    f, g, H = f.copy(), g.copy(), H.copy()
+    store = None if aux0 is None else jax.tree_util.tree_map(lambda a: np.array(a), aux0)
     top = np.argmax(np.where(use & piece, f, -np.inf), axis=-1)
     lam = np.zeros((n, m))
     lam[np.arange(n), top] = 1.0
     rho = np.full(n, 10.0)
     rad = np.full(n, float(radius))
+    cap = max(0.5, float(radius))
     status = np.full(n, int(Status.MAX_ITERATIONS))
     status[~np.all(np.isfinite(np.where(use, f, 0.0)), axis=-1)] = int(Status.FAILED)
     res = np.full(n, np.inf)
@@ -233,7 +260,7 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
                 continue
             rho[idx] = np.maximum(rho[idx], 2.0 * np.sum(np.where(piece, 0.0, lq), -1) + 1.0)
             xt = np.clip(x[idx] + dx, lo, hi)
-            ft, gt, Ht = (np.asarray(v, dtype=float) for v in evaluate(xt))
+            ft, gt, Ht, at = _call(evaluate, xt, idx)
             spent[idx] += 1
             before = _penalty(f[idx], piece, use[idx], rho[idx])
             lin = f[idx] + np.einsum("nmd,nd->nm", g[idx], xt - x[idx])
@@ -248,16 +275,20 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
                 fc = ft[k] - np.einsum("nmd,nd->nm", g[idx[k]], xt[k] - x[idx[k]])
                 d2, _, ok2 = qp_step(fc, g[idx[k]], B[go][k], piece, use[idx[k]], rad[idx[k]])
                 x2 = np.clip(x[idx[k]] + d2, lo, hi)
-                f2, g2, H2 = (np.asarray(v, dtype=float) for v in evaluate(x2))
+                f2, g2, H2, a2 = _call(evaluate, x2, idx[k])
                 spent[idx[k]] += 1
                 t2 = ok2 & _accept(before[k], f2, g2, pred[k], piece, use[idx[k]], rho[idx[k]])
                 kk = k[t2]
                 xt[kk], ft[kk], gt[kk], Ht[kk], take[kk] = x2[t2], f2[t2], g2[t2], H2[t2], True
+                store = _put(store, idx[kk], a2, t2)
             j = idx[take]
             x[j], f[j], g[j], H[j] = xt[take], ft[take], gt[take], Ht[take]
+            if at is not None:  # the SOC lanes' aux is already stored
+                plain = take & ~soc
+                store = _put(store, idx[plain], at, plain)
             lam[j] = lq[take]
             step = np.max(np.abs(dx), axis=-1)
-            rad[j] = np.where(step[take] >= 0.99 * rad[j], np.minimum(2.0 * rad[j], 0.5), rad[j])
+            rad[j] = np.where(step[take] >= 0.99 * rad[j], np.minimum(2.0 * rad[j], cap), rad[j])
             k = idx[~take]
             rad[k] = 0.5 * np.minimum(rad[k], np.maximum(step[~take], _MIN_RADIUS))
         # The test at the last iterate of the lanes still running.
@@ -270,4 +301,4 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
             lam_out[idx], res[idx] = lq, r
             status[idx[r <= tol]] = int(Status.OK)
     t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
-    return KKTSolution(x, t, lam_out, res, status, spent)
+    return KKTSolution(x, t, lam_out, res, status, spent, store)
