@@ -15,7 +15,14 @@ warm (the least of ``--repeat`` calls in one process after a first). The SDE sta
 errors of the new result are reported against 1 % of each limit, with its verdict.
 Targets (issue 26): fresh <= 60 s, warm <= 15 s, SE <= 1 % of each limit.
 
+Each result also counts the calls of the design's compiled model program (5 points a
+call: the Python-level round trips) and the seconds spent in the SDE verification.
+``--tree DIR`` runs another checkout's jaxsusp (say the main branch, for before and
+after in one run); ``--no-cold`` skips the empty-cache process; ``--cache DIR`` keeps
+the filled cache between runs.
+
 Run: python benchmarks/design_hardware.py [--repeat 2] [--paths 16] [--duration 20]
+     [--tree DIR] [--only new|old] [--no-cold] [--cache DIR]
 """
 
 import argparse
@@ -36,9 +43,38 @@ import jaxsusp
 from jaxsusp.model.spring import AirSpring
 from jaxsusp.optimise.hardware_design import design_hardware
 
+import jaxsusp.optimise.hardware_design as hd
+
 cfg = json.loads(sys.argv[1])
 if cfg["cache"]:
     jaxsusp.enable_compilation_cache(cfg["cache"])
+counts = dict(kernel_calls=0, sde_s=0.0)
+_kernel = hd._kernel
+
+
+def counted(*a, **k):
+    jitted = _kernel(*a, **k)
+
+    def call(*args, **kwargs):
+        counts["kernel_calls"] += 1
+        return jitted(*args, **kwargs)
+
+    return call
+
+
+hd._kernel = counted
+_simulate = hd._simulate
+
+
+def timed(*a, **k):
+    t = time.perf_counter()
+    try:
+        return _simulate(*a, **k)
+    finally:
+        counts["sde_s"] += time.perf_counter() - t
+
+
+hd._simulate = timed
 height = np.linspace(0.10, 0.22, 13)
 gauge = np.array([3e5, 5e5, 7e5])
 d = height - 0.16
@@ -50,14 +86,16 @@ kw = dict(roads=[("B", 25.0), ("C", 5.0)], objective="acc_wk_rms", V_20_bounds=(
           C_bounds=(1e-9, 3e-7), **LIMITS, **cfg["kw"])
 if kw.get("verify", True):  # end stops 45 mm either side, inside the spring's table
     kw["contacts"] = jaxsusp.nonlinear.Contacts(bump_travel=0.045, rebound_travel=0.045)
-times = []
+times, per_call = [], []
 for i in range(cfg["calls"]):
+    counts.update(kernel_calls=0, sde_s=0.0)
     t = time.perf_counter()
     r = design_hardware(car, [350.0, 650.0], **kw)
     times.append(time.perf_counter() - t)
+    per_call.append(dict(counts))
     if i == 0:
         first = time.perf_counter() - t0
-out = dict(process_to_result=first, calls=times, V_20=r.V_20, C=r.C, status=int(r.status),
+out = dict(process_to_result=first, calls=times, counts=per_call, V_20=r.V_20, C=r.C, status=int(r.status),
            verified=bool(r.verified), message=r.message, rounds=r.rounds)
 if r.nonlinear is not None:
     nl = r.nonlinear
@@ -72,11 +110,11 @@ print("RESULT " + json.dumps(out))
 """
 
 
-def run(kw, calls, cache, paths, duration):
+def run(kw, calls, cache, paths, duration, tree=ROOT):
     cfg = dict(kw=kw, calls=calls, cache=cache)
     if kw.get("verify", True):
         cfg["kw"] = dict(kw, verify_paths=paths, verify_duration=duration)
-    env = dict(os.environ, PYTHONPATH=ROOT, TF_CPP_MIN_LOG_LEVEL="3")
+    env = dict(os.environ, PYTHONPATH=tree, TF_CPP_MIN_LOG_LEVEL="3")
     t = time.perf_counter()
     p = subprocess.run([sys.executable, "-c", CASE, json.dumps(cfg)], capture_output=True,
                        text=True, env=env)  # fmt: skip
@@ -94,21 +132,33 @@ def main():
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--paths", type=int, default=16)
     ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--tree", default=ROOT, help="checkout whose jaxsusp is timed")
+    ap.add_argument("--only", choices=("new", "old"), default=None)
+    ap.add_argument("--no-cold", action="store_true", help="skip the empty-cache process")
+    ap.add_argument("--cache", default=None, help="compilation cache kept between runs")
     a = ap.parse_args()
-    print("uptime:", os.popen("uptime").read().strip())
+    print("uptime:", os.popen("uptime").read().strip(), "| tree:", a.tree)
     cases = {"old (tangent, verify=False)": dict(model="tangent", verify=False),
              "new (equivalent, verify=True)": dict(model="equivalent", verify=True)}  # fmt: skip
     for name, kw in cases.items():
-        with tempfile.TemporaryDirectory() as cache:
-            cold = run(kw, 1, cache, a.paths, a.duration)
-            cached = run(kw, 1 + a.repeat, cache, a.paths, a.duration)
+        if a.only and not name.startswith(a.only):
+            continue
+        with tempfile.TemporaryDirectory() as tmp:
+            cache = a.cache or tmp
+            cold = None if a.no_cold else run(kw, 1, cache, a.paths, a.duration, a.tree)
+            cached = run(kw, 1 + a.repeat, cache, a.paths, a.duration, a.tree)
         warm = min(cached["calls"][1:])
         print(f"\n{name}")
-        print(f"  fresh process, empty cache: {cold['wall']:.1f} s wall "
-              f"(call {cold['calls'][0]:.1f} s)")  # fmt: skip
+        if cold is not None:
+            print(f"  fresh process, empty cache: {cold['wall']:.1f} s wall "
+                  f"(call {cold['calls'][0]:.1f} s)")  # fmt: skip
+        else:
+            cold = cached
         print(f"  fresh process, filled cache: {cached['process_to_result']:.1f} s to the "
               f"result (call {cached['calls'][0]:.1f} s)")  # fmt: skip
-        print(f"  warm: {warm:.2f} s (least of {a.repeat})")
+        print(f"  warm: {warm:.2f} s (least of {a.repeat}); per call: "
+              + ", ".join(f"{c['kernel_calls']} model-program calls, SDE {c['sde_s']:.1f} s"
+                          for c in cached["counts"]))  # fmt: skip
         print(
             f"  V_20 = {cold['V_20'] * 1e3:.3g} L, C = {cold['C']:.3g} m³/(s Pa), "
             f"status {cold['status']}, verified {cold['verified']}, rounds {cold['rounds']}"

@@ -18,7 +18,11 @@ def quadratics(rng, k):
     """k random quadratics q_i(x) = (x - c_i)' A_i (x - c_i) + e_i (A_i symmetric, some indefinite)."""
     c = rng.uniform(0.0, 1.0, (k, 2))
     a = rng.normal(size=(k, 2, 2))
-    A = np.einsum("kij,klj->kil", a, a) + 0.2 * np.eye(2) - rng.uniform(0, 0.4, (k, 1, 1)) * np.eye(2)
+    A = (
+        np.einsum("kij,klj->kil", a, a)
+        + 0.2 * np.eye(2)
+        - rng.uniform(0, 0.4, (k, 1, 1)) * np.eye(2)
+    )
     return c, A, rng.uniform(-0.2, 0.2, k)
 
 

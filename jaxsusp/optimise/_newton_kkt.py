@@ -148,7 +148,9 @@ def qp_step(f, g, B, piece, use, radius):
                 1.0 + np.max(np.abs(rhs), axis=-1)
             )
             z, mu = sol[..., : d + 1], sol[..., d + 1 :]
-            feasible = np.all(np.einsum("nrj,nsj->nsr", a, z) <= b[:, None] + 1e-12 * scale[:, None, None], -1)
+            feasible = np.all(
+                np.einsum("nrj,nsj->nsr", a, z) <= b[:, None] + 1e-12 * scale[:, None, None], -1
+            )
             signs = np.all(mu >= -1e-12, axis=-1)
             val = z[..., d] + 0.5 * np.einsum("nsi,nij,nsj->ns", z[..., :d], B, z[..., :d])
             val = np.where(consistent & feasible & signs & np.isfinite(val), val, np.inf)
