@@ -293,7 +293,7 @@ def _kkt_solve(level, x0, mode, swap, lo, hi, *, e1, e3, idx, r1, r2, fn, n_step
     with np.errstate(all="ignore"):
         s = solve(evaluate, x, piece, use, iters=int(n_steps), tol=GRAD_TOL, radius=_RADIUS)
         v, j, h, aux = s.aux
-        lam = (s.lam[:, 1] - s.lam[:, 2]) * (CON_TOL / GRAD_TOL)
+        lam = (s.lam[:, 1] - s.lam[:, 2]) / (CON_TOL / GRAD_TOL)
         batch = (level, lo, hi, mode, swap)
         fs = scale["fs"]
         ok, mult = _pass(False, True, s.x, lam, fs, (v, j, h), *batch)[3:]
