@@ -1,15 +1,14 @@
-"""The small 2-D problems of the Pareto front and the alternatives, on the Newton-KKT core.
+"""Newton on the KKT conditions of the small 2-D problems (Pareto front, alternatives).
 
 Each problem is ``min obj(x)`` subject to ``con(x) = level`` (`Mode.EQ`), ``<= level``
 (`Mode.LE`) or nothing (`Mode.FREE`), in a box of x = (log(eps2 - 1), log eps4) (docs/model.md §6),
-where (obj, con) is (criterion, Phi), or (Phi, criterion) for ``swap``. From the best
-point of a coarse grid, the Newton-KKT core of design_hardware too (`_newton_kkt.solve`:
-trust-region SQP, Newton's method on the KKT conditions of the active set its local
-model picks) solves every problem of a batch at once. Its convergence test holds at the
-point returned: the KKT residual below GRAD_TOL (objective over its size at the start,
-so relative), the constraint within CON_TOL relative, multipliers of the right sign;
-``converged`` also needs the second-order test of `_status` there. A problem stops
-once its test holds, so the iterations left evaluate fewer points.
+where (obj, con) is (criterion, Phi), or (Phi, criterion) for ``swap``. A few Newton
+steps on the KKT system from the best point of a coarse grid: the active set (bounds,
+constraint) is read off each iterate, the Lagrangian's curvature along the free
+directions is kept positive for the step (never for the test), and steps are limited
+to a trust radius. The last pass only evaluates: the status belongs to the point
+returned. A problem whose KKT conditions hold and whose step is below _STILL stops
+there (its point and status are returned), so the passes left evaluate fewer points.
 
 The gradients are exact (forward mode), and so are the KKT test and the point it
 accepts; the Hessian is the central difference of the exact gradients at x +- delta
@@ -20,8 +19,8 @@ exact Hessians, to ~1e-14).
 
 One compiled program holds the criterion: `_jac_kernel`, the criterion, Phi and
 their first derivatives at a fixed-size batch of points. The grid and the five
-stencil points of every problem in every iteration go through it; the iterations
-themselves (small linear algebra) run in NumPy and compile nothing. Forward over forward mode
+stencil points of every problem in every pass go through it; the passes themselves
+(2 x 2 and 3 x 3 algebra) run in NumPy and compile nothing. Forward over forward mode
 inside a loop, the first version, took about three times as long to trace and
 compile, which was most of a first call (benchmarks/first_call.py).
 """
@@ -35,7 +34,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._common import _SOLVE_CHUNK, CON_TOL, GRAD_TOL, _crit_and_rms, _kernel, _padded, _to_design
-from ._newton_kkt import solve
 from ._secant import _DELTA
 
 _N_KKT = 10
@@ -43,6 +41,7 @@ _N_KKT_EQ = 20
 _POINTS = 5 * _SOLVE_CHUNK
 """Points per call of `_jac_kernel`: the stencils of one chunk of problems."""
 _RADIUS = 0.5
+_CURVATURE = 1e-2
 
 
 class Mode(enum.IntEnum):
@@ -56,6 +55,9 @@ class Mode(enum.IntEnum):
     """No constraint."""
 
 
+_STILL = 1e-10
+"""A problem whose KKT conditions hold is finished once a step moves x (log
+coordinates) and the multiplier (relative) by less than this."""
 _FD_CURVATURE = 1e-6
 """Least curvature accepted by a second-order test, relative to the Hessian's largest
 entry: 100 times the error of its central difference (`_derivs`) over the whole box."""
@@ -164,6 +166,16 @@ def _tangent(gc):
     return t / np.maximum(np.linalg.norm(gc, axis=-1), 1e-300)[:, None]
 
 
+def _positive(hl, t, active, fixed):
+    """hl with its curvature along the free direction(s) raised to at least _CURVATURE."""
+    low = _lowest(hl)[0]
+    along = np.where(active[:, None], t, _free_axis(fixed))
+    held = active | np.any(fixed, axis=-1)
+    lift = np.maximum(_CURVATURE - np.where(held, _quad(along, hl), low), 0.0)
+    shape = np.where(held[:, None, None], along[:, :, None] * along[:, None, :], np.eye(2))
+    return hl + lift[:, None, None] * shape
+
+
 def _active_set(x, lam, gl, sc, lo, hi, mode):
     """Bounds held (fixed, fix_lo, pinned) and whether the constraint is active."""
     pinned = lo >= hi
@@ -176,6 +188,36 @@ def _active_set(x, lam, gl, sc, lo, hi, mode):
 def _clip_np(x, lo, hi):
     # As _common._clip, in NumPy.
     return np.where(x < lo, lo, np.where(x > hi, hi, x))
+
+
+def _solve3(a, b):
+    """a (n, 3, 3) \\ b (n, 3); NaN for a singular system."""
+    try:
+        return np.linalg.solve(a, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full_like(b, np.nan)
+        for i in range(b.shape[0]):
+            try:
+                out[i] = np.linalg.solve(a[i], b[i])
+            except np.linalg.LinAlgError:
+                pass
+        return out
+
+
+def _newton_step(x, lam, gl, hl, sc, gc, lo, hi, fixed, fix_lo, active):
+    """The damped Newton step on the KKT system of the active set: (x, lam)."""
+    hs = _positive(hl, _tangent(gc), active, fixed)
+    rows = np.where(fixed, x - np.where(fix_lo, lo, hi), gl)
+    j_rows = np.where(fixed[:, :, None], np.eye(2), hs)
+    j_rows = np.concatenate([j_rows, np.where(fixed, 0.0, gc)[:, :, None]], axis=2)
+    j_con = np.concatenate([gc, np.zeros_like(gc[:, :1])], axis=1)
+    j_last = np.where(active[:, None], j_con, np.array([0.0, 0.0, 1.0]))
+    jac = np.concatenate([j_rows, j_last[:, None, :]], axis=1)
+    dz = _solve3(jac, np.concatenate([rows, np.where(active, sc, lam)[:, None]], axis=1))
+    dz = np.where(np.all(np.isfinite(dz), axis=-1, keepdims=True), dz, 0.0)
+    big = np.maximum(np.max(np.abs(dz[:, :2]), axis=-1), 1e-300)
+    dz = dz * np.minimum(1.0, _RADIUS / big)[:, None]
+    return _clip_np(x - dz[:, :2], lo, hi), lam - dz[:, 2]
 
 
 def _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, margin):
@@ -200,13 +242,8 @@ def _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, margin)
 
 
 def _pass(first, last, x, lam, fs, derivs, level, lo, hi, mode, swap):
-    """The scaled KKT quantities and the status at x (``first``: the objective's scale fs
-    and the multiplier estimated here). Returns (x, lam, fs, converged, multiplier).
-
-    Only the test: the steps are the Newton-KKT core's (`_newton_kkt.solve`), so ``last``
-    must be True (the argument stays for the callers of the first version)."""
-    if not last:
-        raise ValueError("_pass only evaluates the KKT test; the steps are _newton_kkt.solve's")
+    """One pass over the batch: the scaled KKT quantities, the status at x and, unless
+    ``last``, the Newton step. Returns (x, lam, fs, converged, multiplier)."""
     v, j, h = derivs
     o = np.where(swap, v[:, 1], v[:, 0])
     if first:
@@ -220,7 +257,10 @@ def _pass(first, last, x, lam, fs, derivs, level, lo, hi, mode, swap):
     fixed, fix_lo, pinned, active = _active_set(x, lam, gl, sc, lo, hi, mode)
     scale = np.max(np.abs(ho), axis=(1, 2)) + np.abs(lam) * np.max(np.abs(hc), axis=(1, 2))
     ok = _status(x, lam, gl, hl, sc, gc, fixed, fix_lo, pinned, active, mode, _FD_CURVATURE * scale)
-    return x, lam, fs, ok, lam * fs / cs
+    mult = lam * fs / cs
+    if not last:
+        x, lam = _newton_step(x, lam, gl, hl, sc, gc, lo, hi, fixed, fix_lo, active)
+    return x, lam, fs, ok, mult
 
 
 # --------------------------------------------------------------------------- the program
@@ -245,60 +285,49 @@ def _evaluate(x, e1, e3, idx, r1, r2, fn):
 def _kkt_solve(level, x0, mode, swap, lo, hi, *, e1, e3, idx, r1, r2, fn, n_steps):
     """Solve a batch of problems (leading axis n, each lane its own box lo, hi): (x,
     multiplier, on_bound, converged, value (n, 2) of (criterion, Phi), Jacobian
-    (n, 2, 2), Hessian (n, 2, 2, 2), RMS), NumPy. Up to n_steps steps of the Newton-KKT
-    core (`_newton_kkt.solve`), each one call of the one compiled program (`_jac_kernel`).
+    (n, 2, 2), Hessian (n, 2, 2, 2), RMS), NumPy. Up to n_steps Newton steps.
 
-    Each lane is the epigraph problem of the core with one piece, the objective over its
-    magnitude at the start, and the constraint rows (c - level) / (0.01 |level|) <= 0
-    (`Mode.LE`; `Mode.EQ` adds its negative; `Mode.FREE` neither) and the four bounds;
-    the factor 0.01 = CON_TOL / GRAD_TOL makes the core's one tolerance (GRAD_TOL) hold
-    the constraint to CON_TOL relative. ``converged`` is `_status` (first- and
-    second-order KKT conditions) at the point returned, where the core's test held.
+    The passes run here, in NumPy, so the one compiled program (`_jac_kernel`) is
+    traced once whatever n and n_steps; the last pass only evaluates. A problem is
+    finished early at a pass whose point satisfies its KKT conditions and whose step
+    moves x and the multiplier by less than _STILL (the steps left would move them
+    less still): that point and its status are returned, as the last pass would.
     """
     level, mode, swap = (np.asarray(a) for a in (level, mode, swap))
     n = len(level)
-    lo = np.array(np.broadcast_to(lo, (n, 2)), dtype=float)
-    hi = np.array(np.broadcast_to(hi, (n, 2)), dtype=float)
-    pinned = lo >= hi
-    x = _clip_np(np.asarray(x0, dtype=float), lo, hi)
-    rest = (e1, e3, idx, r1, r2, fn)
-    use_con = mode != Mode.FREE
-    cs = np.where(use_con & (level != 0), np.abs(level), 1.0) * (CON_TOL / GRAD_TOL)
-    scale = {}
-
-    def evaluate(xq, lanes):
-        v, j, h, aux = _derivs(xq, pinned[lanes], *rest)
-        s1, s2, s3 = swap[lanes], swap[lanes, None], swap[lanes, None, None]
-        o, c = np.where(s1, v[:, 1], v[:, 0]), np.where(s1, v[:, 0], v[:, 1])
-        go, gc = np.where(s2, j[:, 1], j[:, 0]), np.where(s2, j[:, 0], j[:, 1])
-        ho, hc = np.where(s3, h[:, 1], h[:, 0]), np.where(s3, h[:, 0], h[:, 1])
-        if "fs" not in scale:  # the first call: every lane at its start
-            scale["fs"] = np.where(np.isfinite(o) & (o != 0), np.abs(o), 1.0)
-        fs, k = scale["fs"][lanes], cs[lanes]
-        e = np.eye(2)
-        sc = (c - level[lanes]) / k
-        f = np.stack([o / fs, sc, -sc, lo[lanes, 0] - xq[:, 0], xq[:, 0] - hi[lanes, 0],
-                      lo[lanes, 1] - xq[:, 1], xq[:, 1] - hi[lanes, 1]], axis=-1)  # fmt: skip
-        gk = gc / k[:, None]
-        g = np.stack([go / fs[:, None], gk, -gk] + [np.broadcast_to(r, go.shape) for r in
-                     (-e[0], e[0], -e[1], e[1])], axis=1)  # fmt: skip
-        hk = hc / k[:, None, None]
-        zero = np.zeros_like(ho)
-        H = np.stack([ho / fs[:, None, None], hk, -hk, zero, zero, zero, zero], axis=1)
-        return f, g, H, (v, j, h, aux)
-
-    piece = np.array([True] + [False] * 6)
-    use = np.ones((n, 7), bool)
-    use[:, 1], use[:, 2] = use_con, mode == Mode.EQ
+    x, lam, fs = np.asarray(x0, dtype=float).copy(), np.zeros(n), np.ones(n)
+    lo, hi = np.broadcast_to(lo, (n, 2)), np.broadcast_to(hi, (n, 2))
+    pinned, live, out = lo >= hi, np.arange(n), None
     with np.errstate(all="ignore"):
-        s = solve(evaluate, x, piece, use, iters=int(n_steps), tol=GRAD_TOL, radius=_RADIUS)
-        v, j, h, aux = s.aux
-        lam = (s.lam[:, 1] - s.lam[:, 2]) / (CON_TOL / GRAD_TOL)
-        batch = (level, lo, hi, mode, swap)
-        fs = scale["fs"]
-        ok, mult = _pass(False, True, s.x, lam, fs, (v, j, h), *batch)[3:]
-    ok = ok & s.converged
-    return s.x, mult, (s.x <= lo) | (s.x >= hi), ok, v, j, h, aux
+        for k in range(n_steps + 1):
+            x_k = _clip_np(x[live], lo[live], hi[live])
+            v, j, h, aux = _derivs(x_k, pinned[live], e1, e3, idx, r1, r2, fn)
+            batch = (level, lo, hi, mode, swap)
+            state = (x_k, lam[live], fs[live], (v, j, h)) + tuple(a[live] for a in batch)
+            x_new, lam_new, fs[live], ok, mult = _pass(k == 0, k == n_steps, *state)
+            still = (np.max(np.abs(x_new - x_k), axis=-1) <= _STILL) & (
+                np.abs(lam_new - lam[live]) <= _STILL * np.maximum(1.0, np.abs(lam[live]))
+            )
+            out = _store(out, n, live, (x_k, mult, ok, v, j, h, aux))
+            x[live], lam[live] = x_new, lam_new
+            live = live[~(ok & still)]
+            if live.size == 0:
+                break
+    x, mult, ok, v, j, h, aux = out
+    return x, mult, (x <= lo) | (x >= hi), ok, v, j, h, aux
+
+
+def _store(out, n, live, values):
+    """``values`` (leading axis len(live)) written into the rows ``live`` of ``out``
+    (arrays with the leading axis n, made on the first call)."""
+    if out is None:
+        out = jax.tree_util.tree_map(lambda t: np.zeros((n,) + t.shape[1:], t.dtype), values)
+
+    def put(o, t):
+        o[live] = t
+        return o
+
+    return jax.tree_util.tree_map(put, out, values)
 
 
 def _grid(e1, e3, idx, r1, r2, lo, hi, x1, fn, n_grid):

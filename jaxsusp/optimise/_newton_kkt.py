@@ -166,6 +166,23 @@ def qp_step(f, g, B, piece, use, radius):
     return best_z[:, :d], best_lam[:, :m], ok
 
 
+def _restore(f, g, H, piece, use, radius, bad, dx, lq, lam):
+    """For the lanes ``bad``: the step of least linearised violation of the constraints in
+    the radius (the model with the violated constraints as its pieces; curvature of the
+    most violated one), keeping their multipliers. Returns (dx, lq)."""
+    k = np.flatnonzero(bad)
+    con = use[k] & ~piece
+    worst = np.argmax(np.where(con, f[k], -np.inf), axis=-1)
+    B = H[k, worst]
+    B = np.where(np.isfinite(B), 0.5 * (B + np.swapaxes(B, -1, -2)), 0.0)
+    pieces = np.broadcast_to(~piece, con.shape)
+    d, _, ok = qp_step(f[k], g[k], B, ~piece, con & pieces, radius[k])
+    dx, lq = dx.copy(), lq.copy()
+    dx[k] = np.where(ok[:, None], d, 0.0)
+    lq[k] = lam[k]
+    return dx, lq
+
+
 def _penalty(f, piece, use, rho):
     t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
     v = np.max(np.where(use & ~piece, f, 0.0), axis=-1, initial=0.0)
@@ -252,8 +269,12 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
             done = ok & (r <= tol)
             status[idx[done]] = int(Status.OK)
             live[idx[done]] = False
-            go = ok & ~done
-            stalled = ~ok | (rad[idx] < _MIN_RADIUS)
+            if not np.all(ok):  # the linearised constraints cannot be met in the radius
+                dx, lq = _restore(
+                    f[idx], g[idx], H[idx], piece, use[idx], rad[idx], ~ok, dx, lq, lam[idx]
+                )
+            go = ~done
+            stalled = rad[idx] < _MIN_RADIUS
             status[idx[stalled & ~done]] = int(Status.STALLED)
             live[idx[stalled & ~done]] = False
             go &= ~stalled

@@ -35,13 +35,18 @@ when that minimum is > 0, and then the least-violation design is returned, flagg
 with the binding load, road case and limit named.
 
 With ``verify=True`` (default) every load on every case is then simulated on
-the nonlinear SDE (`jaxsusp.nonlinear.random_road_response`). The design is
+the nonlinear SDE (`jaxsusp.nonlinear.simulate_road`). The design is
 ``verified`` when every limit holds at the SDE estimate plus ``k_se`` standard
 errors. When one fails, the limits of the model are tightened by the simulated
 excess (limit_p <- model_p * limit / (estimate_p + k_se se_p) where it fails)
 and the design is solved again, until the simulation passes, nothing in the
 bounds meets the tightened limits, or ``max_rounds`` re-solves are spent; the
-message says which.
+message says which. On the equivalent model, nothing meeting the tightened limits is
+reported INFEASIBLE; on the tangent model it is STALLED, with the advice to design on
+the equivalent model: the tangent model's error on the nonlinear car changes with the
+design (its tyre load is 1.0x the car's at C = 1e-7 and 0.7x at 3e-8 on the datasheet
+spring of docs/design.md), so a limit tightened by the excess at one design can shut
+out designs where the car passes.
 """
 
 from __future__ import annotations
@@ -177,7 +182,8 @@ class HardwareDesign(NamedTuple):
     max over loads, cases and limits of response / limit - 1 (> 0); else NaN."""
     status: int = int(Status.OK)
     """`jaxsusp.Status` code: OK, MAX_ITERATIONS (not certified: refinement or
-    verification rounds ran out), STALLED (the simulation failed) or INFEASIBLE."""
+    verification rounds ran out), STALLED (the simulation failed, or on the tangent model
+    no design met the limits tightened by the simulated excess) or INFEASIBLE."""
     verified: bool = False
     """The SDE check ran and every limit held at estimate + k_se standard errors."""
     nonlinear: NonlinearCheck | None = None
@@ -952,7 +958,11 @@ def _result(s, sol, check, rounds, outcome, excess=None, tight=None):
         elif outcome == "rounds":
             status, feasible = Status.MAX_ITERATIONS, False
         elif outcome == "nothing_passes":
-            status, feasible = Status.INFEASIBLE, False
+            # On the tangent model the simulated excess is a poor guide away from the design
+            # it was measured at (the nonlinear car's ratio to the linear one changes with C),
+            # so its tightened problem being infeasible says nothing about the car.
+            status = Status.INFEASIBLE if s.model == "equivalent" else Status.STALLED
+            feasible = False
         if outcome in ("rounds", "nothing_passes"):
             binding = _binding_sde(s, check, excess)
     verified = check is not None and outcome == "verified"
@@ -1011,11 +1021,17 @@ def _verification_text(s, check, rounds, outcome, excess, tight):
             f"not verified: after {rounds} re-solve(s) a limit still fails on the nonlinear car "
             f"at estimate + {k} SE ({paths}): {what}; raise max_rounds"
         )
-    return (
+    text = (
         f"not verified: {what} fails at estimate + {k} SE ({paths}), and nothing in the bounds "
-        f"meets the limits tightened by the simulated excess (least violation "
-        f"{tight.violation:.3g}, binding: {_describe(s, tight.binding)}): no design in the "
-        "bounds passes; the last simulated design is returned"
+        f"meets the limits tightened by the simulated excess on the {s.model} model (least "
+        f"violation {tight.violation:.3g}, binding: {_describe(s, tight.binding)})"
+    )
+    if s.model == "equivalent":
+        return text + ": no design in the bounds passes; the last simulated design is returned"
+    return text + (
+        "; the tangent model's error on the nonlinear car changes with the design, so this "
+        "does not show that no hardware passes: design on model='equivalent'; the last "
+        "simulated design is returned"
     )
 
 
