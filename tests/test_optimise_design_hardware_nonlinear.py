@@ -5,8 +5,8 @@ References that share no code with the package: SciPy quad road integrals of the
 Table 1 car (tests/_hardware_reference.py) and numpy.linalg.eigvals of the linear car's
 state matrix written here from docs/model.md §2-§4 (the air spring as a Zener element).
 The planted failure: a datasheet rolling-lobe spring, 350 and 650 kg levelled loads,
-45 kg unsprung, k_t = 2.5e5 N/m, class B at 25 m/s, travel 9.5 mm RMS and tyre load
-0.40 RMS: the linear (tangent) answer breaks the tyre-load limit on the nonlinear car
+45 kg unsprung, k_t = 2.5e5 N/m, class B at 25 m/s, travel 10 mm RMS and tyre load
+0.38 RMS: the linear (tangent) answer breaks the tyre-load limit on the nonlinear car
 by many standard errors, and the equivalent-linear design holds there.
 """
 
@@ -254,12 +254,12 @@ def datasheet_car():
     return QuarterCar(spring=spring, h_0=0.16, m_s=350.0, m_u=45.0, k_t=2.5e5, V_20=0.008)
 
 
-# The planted failure: on class B at 25 m/s a travel limit of 9.5 mm RMS drives the
-# linear (tangent) design to a small C (3.4e-8), where the orifice chokes: the nonlinear
-# car's tyre load is about 1.46x the linear one there (0.50 against 0.34 at 350 kg), far
-# over the 0.40 limit that the linear answer meets on its own model. At C near 1e-7 the
+# The planted failure: on class B at 25 m/s a travel limit of 10 mm RMS drives the
+# linear (tangent) design to a small C (4.3e-8), where the orifice chokes: the nonlinear
+# car's tyre load is about 1.4x the linear one there (0.46 against 0.33 at 350 kg), far
+# over the 0.38 limit that the linear answer meets on its own model. At C near 1e-7 the
 # car meets both limits, which the equivalent-linear design finds.
-TRAVEL, TYRE, ROAD = 0.0095, 0.40, ("B", 25.0)
+TRAVEL, TYRE, ROAD = 0.010, 0.38, ("B", 25.0)
 PLANTED = dict(
     objective="acc_wk_rms", travel_limit=TRAVEL, tyre_load_limit=TYRE,
     V_20_bounds=(2e-3, 3e-2), C_bounds=(1e-9, 3e-7),
