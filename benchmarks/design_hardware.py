@@ -22,7 +22,7 @@ after in one run); ``--no-cold`` skips the empty-cache process; ``--cache DIR`` 
 the filled cache between runs.
 
 Run: python benchmarks/design_hardware.py [--repeat 2] [--paths 16] [--duration 20]
-     [--tree DIR] [--only new|old] [--no-cold] [--cache DIR]
+     [--tree DIR] [--only new|old] [--no-cold] [--cache DIR] [--grid N]
 """
 
 import argparse
@@ -136,6 +136,9 @@ def main():
     ap.add_argument("--only", choices=("new", "old"), default=None)
     ap.add_argument("--no-cold", action="store_true", help="skip the empty-cache process")
     ap.add_argument("--cache", default=None, help="compilation cache kept between runs")
+    ap.add_argument(
+        "--grid", type=int, default=None, help="grid points per axis (default: the function's)"
+    )
     a = ap.parse_args()
     print("uptime:", os.popen("uptime").read().strip(), "| tree:", a.tree)
     cases = {"old (tangent, verify=False)": dict(model="tangent", verify=False),
@@ -143,6 +146,8 @@ def main():
     for name, kw in cases.items():
         if a.only and not name.startswith(a.only):
             continue
+        if a.grid is not None:
+            kw = dict(kw, grid=a.grid)
         with tempfile.TemporaryDirectory() as tmp:
             cache = a.cache or tmp
             cold = None if a.no_cold else run(kw, 1, cache, a.paths, a.duration, a.tree)

@@ -1,4 +1,4 @@
-"""KKT refinement of `design_hardware` (private): Newton on active sets, restarts, least violation.
+"""KKT refinement of `design_hardware` (private): the Newton-KKT core, restarts, least violation.
 
 A problem holds functions f = M r + b of the raw responses r and unit
 coordinates u: the first ``n_pieces`` rows are pieces of a max (the epigraph
