@@ -116,8 +116,9 @@ def run(kw, calls, cache, paths, duration, tree=ROOT):
         cfg["kw"] = dict(kw, verify_paths=paths, verify_duration=duration)
     env = dict(os.environ, PYTHONPATH=tree, TF_CPP_MIN_LOG_LEVEL="3")
     t = time.perf_counter()
+    # cwd=tree: ``python -c`` puts the working directory first on sys.path
     p = subprocess.run([sys.executable, "-c", CASE, json.dumps(cfg)], capture_output=True,
-                       text=True, env=env)  # fmt: skip
+                       text=True, env=env, cwd=tree)  # fmt: skip
     wall = time.perf_counter() - t
     line = [x for x in p.stdout.splitlines() if x.startswith("RESULT ")]
     if not line:
