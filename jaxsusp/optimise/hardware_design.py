@@ -16,29 +16,37 @@ The responses come from one of two models (``model=``):
 - ``"tangent"``: the linear car with the orifice resistance R_F of paper eq. 21
   (`orifice_resistance`), exact by a Lyapunov solve (`road_response`).
 
-A coarse grid finds the region; Newton's method on the KKT conditions of the
-epigraph problem
+A coarse grid finds the region (``grid`` points per axis: by default 30 on the
+tangent model and 12 on the equivalent one, where each point is a fixed-point solve);
+the Newton-KKT core (`jaxsusp.optimise._newton_kkt`: trust-region SQP, which near the
+solution is Newton's method on the KKT conditions of the active set its local model
+picks) refines the epigraph problem
 
     min t   s.t.   J_p(x) <= t,   travel_p(x) <= travel_limit_p,   tyre_p(x) <= tyre_load_limit_p,
                    f_lo <= f_body,p(x) <= f_hi,   bounds,          p = (load, case)
 
-refines it with exact gradients (JAX, forward mode) for every small active set
-near the grid's best feasible point, and keeps the best KKT point with
-non-negative multipliers that is feasible and no worse than that point. When
-none is found there, it restarts from the point's 8 grid neighbours. When no
-grid point is feasible, the same Newton first minimises the worst scaled
-violation over the bounds: the design is infeasible only when that minimum is
-> 0, and then the least-violation design is returned, flagged, with the binding
-load, road case and limit named.
+from the grid's best feasible point with exact gradients (JAX, forward mode). Its
+answer counts when the KKT residual of the whole problem at the returned point is below
+1e-11 (rows scaled to order one) with multipliers >= 0, and it is no worse than that
+grid point; otherwise the refinement restarts from the point's 8 grid neighbours and
+keeps the best certified answer. When no grid point is feasible, the same core first
+minimises the worst scaled violation over the bounds: the design is infeasible only
+when that minimum is > 0, and then the least-violation design is returned, flagged,
+with the binding load, road case and limit named.
 
 With ``verify=True`` (default) every load on every case is then simulated on
-the nonlinear SDE (`jaxsusp.nonlinear.random_road_response`). The design is
+the nonlinear SDE (`jaxsusp.nonlinear.simulate_road`). The design is
 ``verified`` when every limit holds at the SDE estimate plus ``k_se`` standard
 errors. When one fails, the limits of the model are tightened by the simulated
 excess (limit_p <- model_p * limit / (estimate_p + k_se se_p) where it fails)
 and the design is solved again, until the simulation passes, nothing in the
 bounds meets the tightened limits, or ``max_rounds`` re-solves are spent; the
-message says which.
+message says which. On the equivalent model, nothing meeting the tightened limits is
+reported INFEASIBLE; on the tangent model it is STALLED, with the advice to design on
+the equivalent model: the tangent model's error on the nonlinear car changes with the
+design (its tyre load is 1.0x the car's at C = 1e-7 and 0.7x at 3e-8 on the datasheet
+spring of docs/design.md), so a limit tightened by the excess at one design can shut
+out designs where the car passes.
 """
 
 from __future__ import annotations
@@ -174,7 +182,8 @@ class HardwareDesign(NamedTuple):
     max over loads, cases and limits of response / limit - 1 (> 0); else NaN."""
     status: int = int(Status.OK)
     """`jaxsusp.Status` code: OK, MAX_ITERATIONS (not certified: refinement or
-    verification rounds ran out), STALLED (the simulation failed) or INFEASIBLE."""
+    verification rounds ran out), STALLED (the simulation failed, or on the tangent model
+    no design met the limits tightened by the simulated excess) or INFEASIBLE."""
     verified: bool = False
     """The SDE check ran and every limit held at estimate + k_se standard errors."""
     nonlinear: NonlinearCheck | None = None
@@ -473,7 +482,7 @@ def _least_travel(jac, args, U, R, P, travel_limit, index):
     F = (prob.M @ np.concatenate([R, U], axis=1).T).T + prob.b
     i = int(np.argmin(np.max(F[:, :P], axis=1)))
     ev = lambda u, hess=True: _evaluate(prob, jac, args, u, hess)  # noqa: E731
-    best = refine(prob, ev, U[i], F[i])
+    best = refine(prob, ev, U[i])
     if best is None or best[1] > np.max(F[i, :P]):
         return float(np.max(F[i, :P]) * scale), U[i]
     return best[1] * scale, best[0]
@@ -508,7 +517,7 @@ def design_hardware(
     max_rounds: int = 4,
     contacts=None,
     levelled: bool = True,
-    grid: int = 30,
+    grid: int | None = None,
     max_volume_ratio: float = MAX_VOLUME_RATIO,
 ) -> HardwareDesign:
     """Reservoir volume V_20 and orifice conductance C for every load and road case of a car.
@@ -572,7 +581,8 @@ def design_hardware(
     levelled
         Load cases with a levelling valve (True) or keeping the air mass (False).
     grid
-        Points per axis of the coarse grid, >= 3.
+        Points per axis of the coarse grid, >= 3; None: 30 on the tangent model, 12 on
+        the equivalent one (each of its points is a fixed-point solve).
     max_volume_ratio
         Warn (`ImplausibleHardwareWarning`) above this V_20 / V_1(h_0).
 
@@ -613,6 +623,8 @@ def design_hardware(
                    None if verify_dt is None else float(verify_dt), max_rounds)  # fmt: skip
     freq = body_frequency_bounds
     _check_inputs(car, loads, objective, limits, bounds, model, freq, k_se, verify_opts)
+    if grid is None:
+        grid = 30 if model == "tangent" else 12
     if int(grid) < 3:
         raise ValueError(f"grid must be an integer >= 3; got {grid!r}")
     K, N = loads.size, len(cases)
@@ -946,7 +958,11 @@ def _result(s, sol, check, rounds, outcome, excess=None, tight=None):
         elif outcome == "rounds":
             status, feasible = Status.MAX_ITERATIONS, False
         elif outcome == "nothing_passes":
-            status, feasible = Status.INFEASIBLE, False
+            # On the tangent model the simulated excess is a poor guide away from the design
+            # it was measured at (the nonlinear car's ratio to the linear one changes with C),
+            # so its tightened problem being infeasible says nothing about the car.
+            status = Status.INFEASIBLE if s.model == "equivalent" else Status.STALLED
+            feasible = False
         if outcome in ("rounds", "nothing_passes"):
             binding = _binding_sde(s, check, excess)
     verified = check is not None and outcome == "verified"
@@ -1005,11 +1021,17 @@ def _verification_text(s, check, rounds, outcome, excess, tight):
             f"not verified: after {rounds} re-solve(s) a limit still fails on the nonlinear car "
             f"at estimate + {k} SE ({paths}): {what}; raise max_rounds"
         )
-    return (
+    text = (
         f"not verified: {what} fails at estimate + {k} SE ({paths}), and nothing in the bounds "
-        f"meets the limits tightened by the simulated excess (least violation "
-        f"{tight.violation:.3g}, binding: {_describe(s, tight.binding)}): no design in the "
-        "bounds passes; the last simulated design is returned"
+        f"meets the limits tightened by the simulated excess on the {s.model} model (least "
+        f"violation {tight.violation:.3g}, binding: {_describe(s, tight.binding)})"
+    )
+    if s.model == "equivalent":
+        return text + ": no design in the bounds passes; the last simulated design is returned"
+    return text + (
+        "; the tangent model's error on the nonlinear car changes with the design, so this "
+        "does not show that no hardware passes: design on model='equivalent'; the last "
+        "simulated design is returned"
     )
 
 
