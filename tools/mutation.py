@@ -1,4 +1,4 @@
-"""Mutation testing of the model, criteria and sweep-store code: a measurement, not a CI step.
+"""Mutation testing of the package (model, criteria, sweep store, nonlinear, optimise): a measurement, not a CI step.
 
 Copies the package and the tests to a temporary directory (a snapshot: other people
 may be editing the tree meanwhile), then, one mutant at a time, rewrites one file
@@ -13,11 +13,18 @@ Mutations: comparison flips (< <=, > >=, == !=, is / is not, in / not in),
 abs / where calls removed (``where(c, a, b) -> a``), and eager ``check_*`` calls
 removed.
 
+The nonlinear and optimise subsets are derived from the layout (`derived_subset`): the
+doctests of the mutated module and of the modules of its subpackage that import it, then
+``tests/test_<sub>_<module>*.py``, then the ``tests/test_<sub>_*.py`` files that use the
+public names the module (or a module importing it) exports, at most ``--test-files`` files.
+
 Usage (from the repository root)::
 
     python tools/mutation.py --max 120 --seed 0          # a sample of 120 mutants
     python tools/mutation.py --list                      # the mutants, no runs
     python tools/mutation.py --files jaxsusp/model/poles.py --max 0   # all of one file
+    nice -n 10 python tools/mutation.py --subpackages nonlinear optimise --max 80 --seed 3 \
+        --jobs 1 --timeout 300                           # the JAX subpackages, a sample
 
 To re-run the survivors of an earlier run against new tests, keep a copy of its
 ``jaxsusp/`` and pass ``--package COPY --ids FILE#INDEX ...`` (the indices belong
@@ -32,9 +39,11 @@ import argparse
 import ast
 import concurrent.futures
 import dataclasses
+import functools
 import os
 import queue
 import random
+import re
 import shutil
 import subprocess
 import sys
@@ -138,6 +147,73 @@ SUBSETS = [
     ),
     ("jaxsusp/model/", [_MM, *_MODEL]),
 ]
+
+# nonlinear/ and optimise/: subsets derived from the layout (derived_subset), not listed.
+DERIVED = ("jaxsusp/nonlinear/", "jaxsusp/optimise/")
+TEST_FILES = 4  # --test-files: at most this many test files per derived subset
+
+
+def _imports_of(path: Path) -> set[str]:
+    """Stems of the sibling modules `path` imports (``from .x import``, ``from . import x``)."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.level == 1:
+            if node.module:
+                out.add(node.module.split(".")[0])
+            else:
+                out.update(a.name for a in node.names)
+    return out
+
+
+def _exported(pkg: Path, stem: str) -> list[str]:
+    """The names the subpackage's ``__init__`` re-exports from module `stem`."""
+    init = pkg / "__init__.py"
+    names = []
+    for node in ast.walk(ast.parse(init.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module == stem:
+            names += [a.asname or a.name for a in node.names]
+    return names
+
+
+@functools.cache
+def derived_subset(rel: str, root: Path) -> list[str]:
+    """The fast subset of a nonlinear/ or optimise/ module, from the layout alone.
+
+    1. the doctests of the module and of the sibling modules that import it (nearest first);
+    2. ``tests/test_<sub>_<stem>*.py`` (the module's own test files);
+    3. the ``tests/test_<sub>_*.py`` files that name a public name exported from the module,
+       then from its importers (nearest first), smallest file first (cheapest, roughly).
+    Test files that start subprocesses (compile-cache checks) are left out; at most
+    `TEST_FILES` test files in all.
+    """
+    path = root / rel
+    pkg, sub = path.parent, path.parent.name
+    mods = {p.stem: p for p in pkg.glob("*.py") if p.stem != "__init__"}
+    imports = {m: _imports_of(p) for m, p in mods.items()}
+    order, frontier = [path.stem], [path.stem]  # breadth-first over importers
+    while frontier:
+        nxt = [m for m in sorted(mods) if m not in order and set(frontier) & imports[m]]
+        order += nxt
+        frontier = nxt
+    doctests = [str(mods[m].relative_to(root)) for m in order if ">>>" in mods[m].read_text()][:3]
+    tests = sorted((root / "tests").glob(f"test_{sub}_*.py"))
+    tests = [t for t in tests if "subprocess" not in t.read_text()]
+    stem = path.stem.lstrip("_")
+    own = [
+        t
+        for t in tests
+        if t.stem == f"test_{sub}_{stem}" or t.stem.startswith(f"test_{sub}_{stem}_")
+    ]
+    chosen = list(own)
+    for m in order:
+        names = [n for n in _exported(pkg, m) if len(n) > 3]
+        if not names:
+            continue
+        pattern = re.compile(r"\b(" + "|".join(map(re.escape, names)) + r")\b")
+        hits = [(len(pattern.findall(t.read_text())), t) for t in tests if t not in chosen]
+        chosen += [t for n, t in sorted(hits, key=lambda h: (h[1].stat().st_size, h[1].name)) if n]
+    return doctests + [str(t.relative_to(root)) for t in chosen[:TEST_FILES]]
+
 
 CALLS_REMOVED = {"sort", "lexsort", "abs", "where", "sort_complex", "argsort"}
 
@@ -360,6 +436,8 @@ def subset_for(rel: str, root: Path) -> list[str]:
 
 
 def _subset(rel: str, root: Path) -> list[str]:
+    if rel.startswith(DERIVED):
+        return list(derived_subset(rel, root))
     for prefix, tests in QUICK if QUICK_MODE else SUBSETS:
         if rel.startswith(prefix):
             return [t for t in tests if t.startswith("-") or (root / t.split("::")[0]).exists()]
@@ -374,7 +452,7 @@ def run_tests(copy_root: Path, tests: list[str], timeout: float, cache: Path, k:
         JAXSUSP_CACHE_DIR=str(cache),
         TF_CPP_MIN_LOG_LEVEL="3",
     )
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider"]
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-n", "0", "-p", "no:cacheprovider"]
     cmd += ["--timeout", str(int(timeout)), *tests]
     if k:
         cmd += ["-k", k]
@@ -402,16 +480,24 @@ def snapshot(dest: Path, package: Path | None = None) -> None:
     shutil.copy2(ROOT / "pyproject.toml", dest / "pyproject.toml")
 
 
-def target_files(root: Path, only: list[str] | None) -> list[str]:
+SUBPACKAGES = ("model", "criteria", "store", "nonlinear", "optimise")
+
+
+def target_files(root: Path, only: list[str] | None, subpackages=SUBPACKAGES) -> list[str]:
+    """The source files to mutate: `only`, or every module of `subpackages` ("store": the
+    sweep store alone), in this order."""
     if only:
         return only
-    files = sorted(
-        str(p.relative_to(root))
-        for d in ("jaxsusp/model", "jaxsusp/criteria")
-        for p in (root / d).glob("*.py")
-        if p.name != "__init__.py"
-    )
-    files.append(str(_store(root).relative_to(root)))
+    files = []
+    for sub in subpackages:
+        if sub == "store":
+            files.append(str(_store(root).relative_to(root)))
+            continue
+        files += sorted(
+            str(p.relative_to(root))
+            for p in (root / "jaxsusp" / sub).glob("*.py")
+            if p.name != "__init__.py"
+        )
     return files
 
 
@@ -420,6 +506,21 @@ def main(argv=None) -> int:
     ap.add_argument("--max", type=int, default=120, help="sample this many mutants (0: all)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the sample")
     ap.add_argument("--files", nargs="*", help="only these source files (repository paths)")
+    ap.add_argument(
+        "--subpackages",
+        nargs="*",
+        choices=SUBPACKAGES,
+        default=list(SUBPACKAGES),
+        help="mutate these (store: the sweep store); the model/criteria/store run of the "
+        "README used model criteria store",
+    )
+    ap.add_argument("--test-files", type=int, default=4, help="test files per derived subset")
+    ap.add_argument(
+        "--stop-after",
+        type=float,
+        default=0.0,
+        help="start no mutant after this many seconds (0: no limit); the rest is 'not run'",
+    )
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per mutant")
     ap.add_argument("--cache", type=Path, default=Path.home() / ".cache/jaxsusp/mutation-xla")
     ap.add_argument("-k", default=None, help="pytest -k expression for every run")
@@ -435,20 +536,26 @@ def main(argv=None) -> int:
         default=[],
         help="source files whose subset's baseline is not run (it just passed on this --package)",
     )
+    ap.add_argument(
+        "--one-baseline",
+        action="store_true",
+        help="run the baselines of all subsets as one pytest run of their union",
+    )
     ap.add_argument("--tests", nargs="*", help="run these tests first, before each file's subset")
     ap.add_argument("--quick", action="store_true", help="the QUICK subsets (a loaded machine)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary copy")
     args = ap.parse_args(argv)
     FIRST[:] = args.tests or []
-    global QUICK_MODE
+    global QUICK_MODE, TEST_FILES
     QUICK_MODE = args.quick
+    TEST_FILES = args.test_files
 
     tmp = Path(tempfile.mkdtemp(prefix="jaxsusp-mutation-"))
     work = tmp / "tree"
     snapshot(work, args.package)
     pristine = {}
     mutants = []
-    for rel in target_files(work, args.files):
+    for rel in target_files(work, args.files, args.subpackages):
         pristine[rel] = (work / rel).read_text()
         mutants += sites(work / rel, rel)
     total = len(mutants)
@@ -461,6 +568,8 @@ def main(argv=None) -> int:
     if args.list:
         for m in mutants:
             print(f"{m.file}#{m.index} line {m.line}: {m.description}")
+        for group in sorted({tuple(subset_for(m.file, work)) for m in mutants}):
+            print("subset:", " ".join(group))
         shutil.rmtree(tmp, ignore_errors=True)
         return 0
 
@@ -490,6 +599,9 @@ def run_all(mutants, pristine, work, tmp, args):
             free.put(tree)
 
     def one(m):
+        if args.stop_after and time.perf_counter() - t_start > args.stop_after:
+            m.result = "not run"
+            return m
         tree = free.get()
         try:
             (tree / m.file).write_text(mutated_source(pristine[m.file], m.index))
@@ -506,15 +618,21 @@ def run_all(mutants, pristine, work, tmp, args):
             m.detail = "timeout"
         return m
 
+    t_start = time.perf_counter()
     skip = {tuple(subset_for(f, work)) for f in args.skip_baseline}
     groups = sorted({tuple(subset_for(m.file, work)) for m in mutants} - skip)
+    if args.one_baseline and groups:
+        # One process for the union of the subsets (each test once; the subsets' test
+        # files overlap a lot): a pass of the union is a pass of every subset.
+        union = list(dict.fromkeys(t for g in groups for t in g))
+        groups = [tuple(union)]
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         for tests, (res, dt, detail) in zip(groups, pool.map(baseline, groups)):
             print(f"baseline {' '.join(tests)}: {res} in {dt:.0f} s {detail}", flush=True)
             if res != "passed":
                 print("the unmutated tree fails its tests; no score", file=sys.stderr)
                 return 2, 0.0
-        t_start = time.perf_counter()
+        t_start = time.perf_counter()  # read by one() for --stop-after
         for n, m in enumerate(pool.map(one, mutants), 1):
             print(
                 f"[{n}/{len(mutants)}] {m.file}#{m.index} line {m.line} {m.description}: "
@@ -530,6 +648,9 @@ def report(mutants: list[Mutant], seconds: float) -> None:
     print("|---|---|---|---|")
     for m in mutants:
         print(f"| {m.file} | {m.line} | `{m.description}` | {m.result} |")
+    not_run = sum(m.result == "not run" for m in mutants)
+    timeouts = sum(m.detail == "timeout" for m in mutants)
+    mutants = [m for m in mutants if m.result != "not run"]
     killed = sum(m.result == "killed" for m in mutants)
     print()
     by_file = {}
@@ -540,6 +661,7 @@ def report(mutants: list[Mutant], seconds: float) -> None:
         print(f"{f}: {k}/{t} killed")
     score = 100.0 * killed / max(len(mutants), 1)
     print(f"score: {killed}/{len(mutants)} killed = {score:.1f} % ({seconds / 60:.1f} min)")
+    print(f"of the killed, {timeouts} by the timeout; {not_run} not run (--stop-after)")
 
 
 if __name__ == "__main__":
