@@ -444,7 +444,17 @@ def _subset(rel: str, root: Path) -> list[str]:
     return ["tests/test_package_input_errors.py", "tests/test_package_properties.py"]
 
 
-def run_tests(copy_root: Path, tests: list[str], timeout: float, cache: Path, k: str | None):
+def run_tests(
+    copy_root: Path,
+    tests: list[str],
+    timeout: float,
+    cache: Path,
+    k: str | None,
+    first: bool = True,
+    extra: tuple = (),
+):
+    """Run pytest on `tests` in `copy_root`: (result, seconds, the first FAILED/ERROR line),
+    or with ``first=False`` (no -x) every FAILED/ERROR line, as a list."""
     env = dict(os.environ)
     env.update(
         PYTHONPATH=str(copy_root),
@@ -452,8 +462,9 @@ def run_tests(copy_root: Path, tests: list[str], timeout: float, cache: Path, k:
         JAXSUSP_CACHE_DIR=str(cache),
         TF_CPP_MIN_LOG_LEVEL="3",
     )
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-n", "0", "-p", "no:cacheprovider"]
-    cmd += ["--timeout", str(int(timeout)), *tests]
+    cmd = [sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider"]
+    cmd += ["-x"] if first else []
+    cmd += ["--timeout", str(int(timeout)), *extra, *tests]
     if k:
         cmd += ["-k", k]
     t0 = time.perf_counter()
@@ -464,7 +475,10 @@ def run_tests(copy_root: Path, tests: list[str], timeout: float, cache: Path, k:
     except subprocess.TimeoutExpired:
         return "timeout", time.perf_counter() - t0, ""
     dt = time.perf_counter() - t0
-    tail = [ln for ln in p.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))][:1]
+    tail = [ln for ln in p.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]
+    if not first:
+        return ("passed" if p.returncode == 0 else "failed"), time.perf_counter() - t0, tail
+    tail = tail[:1]
     if p.returncode == 0:
         return "passed", dt, ""
     if p.returncode == 5:
@@ -522,6 +536,9 @@ def main(argv=None) -> int:
         help="start no mutant after this many seconds (0: no limit); the rest is 'not run'",
     )
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per mutant")
+    ap.add_argument(
+        "--baseline-timeout", type=float, default=3600.0, help="seconds per baseline run"
+    )
     ap.add_argument("--cache", type=Path, default=Path.home() / ".cache/jaxsusp/mutation-xla")
     ap.add_argument("-k", default=None, help="pytest -k expression for every run")
     ap.add_argument("--ids", nargs="*", help="only these mutants, as printed: FILE#INDEX")
@@ -535,6 +552,14 @@ def main(argv=None) -> int:
         nargs="*",
         default=[],
         help="source files whose subset's baseline is not run (it just passed on this --package)",
+    )
+    ap.add_argument(
+        "--baseline",
+        choices=("before", "after"),
+        default="before",
+        help="before: run every subset on the unmutated tree first; after: run only the "
+        "tests that killed a mutant, on the unmutated tree, once the mutants are done "
+        "(a kill by a test that fails there too is void: not scored)",
     )
     ap.add_argument(
         "--one-baseline",
@@ -562,8 +587,9 @@ def main(argv=None) -> int:
     if args.ids:
         mutants = [m for m in mutants if f"{m.file}#{m.index}" in set(args.ids)]
     elif args.max and args.max < total:
+        # Run in the sampled (random) order: a run cut short by --stop-after is still a
+        # uniform sample of the sites, of the size that ran.
         mutants = random.Random(args.seed).sample(mutants, args.max)
-        mutants.sort(key=lambda m: (m.file, m.line, m.index))
     print(f"snapshot: {work}; {total} mutants in {len(pristine)} files, running {len(mutants)}")
     if args.list:
         for m in mutants:
@@ -594,7 +620,7 @@ def run_all(mutants, pristine, work, tmp, args):
     def baseline(tests):
         tree = free.get()
         try:
-            return run_tests(tree, list(tests), args.timeout, args.cache, args.k)
+            return run_tests(tree, list(tests), args.baseline_timeout, args.cache, args.k)
         finally:
             free.put(tree)
 
@@ -621,6 +647,8 @@ def run_all(mutants, pristine, work, tmp, args):
     t_start = time.perf_counter()
     skip = {tuple(subset_for(f, work)) for f in args.skip_baseline}
     groups = sorted({tuple(subset_for(m.file, work)) for m in mutants} - skip)
+    if args.baseline == "after":
+        groups = []
     if args.one_baseline and groups:
         # One process for the union of the subsets (each test once; the subsets' test
         # files overlap a lot): a pass of the union is a pass of every subset.
@@ -639,29 +667,68 @@ def run_all(mutants, pristine, work, tmp, args):
                 f"{m.result} ({m.seconds:.0f} s) {m.detail}",
                 flush=True,
             )
-    return 0, time.perf_counter() - t_start
+    seconds = time.perf_counter() - t_start
+    if args.baseline == "after":
+        void_killers(mutants, work, args)
+    return 0, seconds
+
+
+def _node(line) -> str:
+    """The node id of a pytest summary line ``FAILED id - message`` / ``ERROR id``."""
+    line = line[0] if isinstance(line, list) and line else line
+    if not isinstance(line, str) or not line.startswith(("FAILED ", "ERROR ")):
+        return ""
+    return line.split(" ", 1)[1].split(" - ", 1)[0].strip()
+
+
+def void_killers(mutants, work, args) -> None:
+    """Run the tests that killed mutants on the unmutated tree (collection errors: collect
+    the file); a mutant killed by a test that fails there too is 'void'."""
+    killers = sorted({_node(m.detail) for m in mutants if m.result == "killed"} - {""})
+    tests = [t for t in killers if "::" in t]
+    files = [t for t in killers if "::" not in t]
+    bad = set()
+    for ids, extra in ((tests, ()), (files, ("--collect-only",))):
+        if not ids:
+            continue
+        res, dt, lines = run_tests(
+            work, ids, args.baseline_timeout, args.cache, args.k, first=False, extra=extra
+        )
+        bad |= {_node(ln) for ln in lines}
+        print(
+            f"baseline after, {len(ids)} killing tests{' (collect)' * bool(extra)}: "
+            f"{res} in {dt:.0f} s; failing unmutated: {sorted(bad) or 'none'}",
+            flush=True,
+        )
+    for m in mutants:
+        if m.result == "killed" and _node(m.detail) in bad:
+            m.result = "void"
 
 
 def report(mutants: list[Mutant], seconds: float) -> None:
     print()
     print("| file | line | mutation | result |")
     print("|---|---|---|---|")
-    for m in mutants:
+    for m in sorted(mutants, key=lambda m: (m.file, m.line, m.index)):
         print(f"| {m.file} | {m.line} | `{m.description}` | {m.result} |")
     not_run = sum(m.result == "not run" for m in mutants)
+    void = sum(m.result == "void" for m in mutants)
     timeouts = sum(m.detail == "timeout" for m in mutants)
-    mutants = [m for m in mutants if m.result != "not run"]
+    mutants = [m for m in mutants if m.result not in ("not run", "void")]
     killed = sum(m.result == "killed" for m in mutants)
     print()
     by_file = {}
-    for m in mutants:
+    for m in sorted(mutants, key=lambda m: m.file):
         k, t = by_file.get(m.file, (0, 0))
         by_file[m.file] = (k + (m.result == "killed"), t + 1)
     for f, (k, t) in by_file.items():
         print(f"{f}: {k}/{t} killed")
     score = 100.0 * killed / max(len(mutants), 1)
     print(f"score: {killed}/{len(mutants)} killed = {score:.1f} % ({seconds / 60:.1f} min)")
-    print(f"of the killed, {timeouts} by the timeout; {not_run} not run (--stop-after)")
+    print(
+        f"of the killed, {timeouts} by the timeout; {not_run} not run (--stop-after); "
+        f"{void} void (killed by a test failing unmutated too)"
+    )
 
 
 if __name__ == "__main__":
