@@ -428,6 +428,7 @@ def mutated_source(source: str, index: int) -> str:
 
 
 FIRST: list[str] = []  # --tests: run before every subset
+MARKER = ""  # --marker: pytest -m expression (default: pyproject's "not slow")
 QUICK_MODE = False
 
 
@@ -467,6 +468,8 @@ def run_tests(
     cmd += ["--timeout", str(int(timeout)), *extra, *tests]
     if k:
         cmd += ["-k", k]
+    if MARKER:
+        cmd += ["-m", MARKER]
     t0 = time.perf_counter()
     try:
         p = subprocess.run(
@@ -541,6 +544,7 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--cache", type=Path, default=Path.home() / ".cache/jaxsusp/mutation-xla")
     ap.add_argument("-k", default=None, help="pytest -k expression for every run")
+    ap.add_argument("--marker", default="", help='pytest -m expression, e.g. "slow or not slow"')
     ap.add_argument("--ids", nargs="*", help="only these mutants, as printed: FILE#INDEX")
     ap.add_argument("--list", action="store_true", help="list the sampled mutants; run nothing")
     ap.add_argument("--jobs", type=int, default=1, help="mutants run at once (copies of the tree)")
@@ -571,7 +575,8 @@ def main(argv=None) -> int:
     ap.add_argument("--keep", action="store_true", help="keep the temporary copy")
     args = ap.parse_args(argv)
     FIRST[:] = args.tests or []
-    global QUICK_MODE, TEST_FILES
+    global QUICK_MODE, TEST_FILES, MARKER
+    MARKER = args.marker
     QUICK_MODE = args.quick
     TEST_FILES = args.test_files
 
