@@ -501,20 +501,19 @@ SUBPACKAGES = ("model", "criteria", "store", "nonlinear", "optimise")
 
 
 def target_files(root: Path, only: list[str] | None, subpackages=SUBPACKAGES) -> list[str]:
-    """The source files to mutate: `only`, or every module of `subpackages` ("store": the
-    sweep store alone), in this order."""
+    """The source files to mutate: `only`, or every module of `subpackages` sorted by path,
+    then the sweep store ("store") last (the order the sample of --seed draws from)."""
     if only:
         return only
-    files = []
-    for sub in subpackages:
-        if sub == "store":
-            files.append(str(_store(root).relative_to(root)))
-            continue
-        files += sorted(
-            str(p.relative_to(root))
-            for p in (root / "jaxsusp" / sub).glob("*.py")
-            if p.name != "__init__.py"
-        )
+    files = sorted(
+        str(p.relative_to(root))
+        for sub in subpackages
+        if sub != "store"
+        for p in (root / "jaxsusp" / sub).glob("*.py")
+        if p.name != "__init__.py"
+    )
+    if "store" in subpackages:
+        files.append(str(_store(root).relative_to(root)))
     return files
 
 
