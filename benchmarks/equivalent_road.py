@@ -7,6 +7,12 @@ grid of conductance C from 3e-9 to 1e-7 m³/(s Pa) and reservoir V_20 from 4 to
 linear `road_response` with the tangent resistance on the same designs, and one
 case of the nonlinear SDE (`simulate_road`) per path-second.
 
+Then the first calls from a fresh process (no compilation cache): one design, its
+gradient (`jax.jacfwd` over V_20 and log C, the program design_hardware compiles),
+and the 1,000 designs (first call and warm), for this tree and for the baseline
+``--baseline-ref`` (default ``main``), each in its own subprocess on that commit's
+tree, in the same run (the load average printed beside each).
+
 (b) Prints the error table of the equivalent-linear fields against the SDE, with the
 SDE's standard error, over the cases of docs/nonlinear.md ("Equivalent
 linearisation"): classes A-D, 5-40 m/s, C 3e-9 to 1e-7, V_20 4-30 L, the Table 1
@@ -15,13 +21,19 @@ car and a datasheet spring at 350 and 650 kg. Each SDE case is 12 paths of 43 s
 shared cores. ``--cases 0,3`` runs a few; ``--no-table`` skips it.
 
     python benchmarks/equivalent_road.py [--repeat 5] [--cases all|i,j,...] [--no-table]
+        [--baseline-ref main]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -142,6 +154,92 @@ def timing(repeat):
           f"equivalent design)")  # fmt: skip
 
 
+_FRESH_SCRIPT = r"""
+import json, os, sys, time
+t0 = time.perf_counter()
+import jax, jax.numpy as jnp, numpy as np
+jax.config.update("jax_enable_x64", True)
+import jaxsusp
+from jaxsusp.nonlinear import Orifice, equivalent_road_response
+repeat = int(sys.argv[1])
+car0 = jaxsusp.QuarterCar.paper_table1()
+out = dict(file=jaxsusp.__file__, load=os.getloadavg()[0], import_s=time.perf_counter() - t0)
+t = time.perf_counter()
+r = equivalent_road_response(car0, Orifice(3e-8), "B", 20.0)
+jax.block_until_ready(r.acc_wk_rms)
+out["first_s"] = time.perf_counter() - t
+
+def fields(x):
+    e = equivalent_road_response(car0.with_reservoir(x[0]), Orifice(jnp.exp(x[1])), "B", 20.0)
+    return jnp.stack([e.acc_wk_rms, e.travel_rms, e.tyre_load_ratio])
+
+x = jnp.array([0.012, np.log(3e-8)])
+t = time.perf_counter()
+g = jax.block_until_ready(jax.jit(jax.jacfwd(fields))(x))
+out["grad_first_s"] = time.perf_counter() - t
+C = np.geomspace(3e-9, 1e-7, 40)[:, None]
+V_20 = np.linspace(0.004, 0.030, 25)[None, :]
+car = car0.with_reservoir(np.broadcast_to(V_20, (40, 25)))
+orifice = Orifice(np.broadcast_to(C, (40, 25)))
+t = time.perf_counter()
+jax.block_until_ready(equivalent_road_response(car, orifice, "B", 20.0).acc_wk_rms)
+out["batch_first_s"] = time.perf_counter() - t
+warm = []
+for _ in range(repeat):
+    t = time.perf_counter()
+    b = equivalent_road_response(car, orifice, "B", 20.0)
+    jax.block_until_ready(b.acc_wk_rms)
+    warm.append(time.perf_counter() - t)
+out["warm_ms_per_design"] = min(warm)  # s per 1000 designs = ms per design
+out["a_w"] = float(r.acc_wk_rms)
+out["grad"] = np.asarray(g).tolist()
+out["converged"] = int(np.sum(b.converged))
+print(json.dumps(out))
+"""
+
+
+def _fresh(tree, repeat):
+    """`_FRESH_SCRIPT` in a fresh process importing jaxsusp from ``tree``."""
+    env = {
+        "PYTHONPATH": str(tree),
+        "PATH": "/usr/bin:/bin",
+        "JAX_ENABLE_COMPILATION_CACHE": "false",
+    }
+    out = subprocess.run(
+        [sys.executable, "-c", _FRESH_SCRIPT, str(repeat)],
+        env=env,
+        cwd=str(tree),  # python -c puts the working directory first
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def fresh(ref, repeat):
+    """First calls from fresh processes: this tree against commit ``ref``'s tree."""
+    root = Path(__file__).resolve().parents[1]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        if ref:
+            archive = subprocess.run(
+                ["git", "-C", str(root), "archive", ref, "jaxsusp"], check=True, capture_output=True
+            ).stdout
+            subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+            rows.append((f"baseline {ref}", _fresh(tmp, repeat)))
+        rows.append(("this tree", _fresh(root, repeat)))
+    print("\n(a') fresh process, no compilation cache (wall s; load = 1-min load average):")
+    print(f"{'':16s} {'load':>5s} {'1 design':>9s} {'gradient':>9s} {'1000 first':>11s} "
+          f"{'warm ms/design':>15s} {'a_w':>9s}  converged")  # fmt: skip
+    for name, r in rows:
+        print(f"{name:16s} {r['load']:5.1f} {r['first_s']:9.2f} {r['grad_first_s']:9.2f} "
+              f"{r['batch_first_s']:11.2f} {r['warm_ms_per_design']:15.3f} {r['a_w']:9.6f}  "
+              f"{r['converged']}/1000")  # fmt: skip
+    if len(rows) == 2:
+        g0, g1 = (np.asarray(r["grad"]) for _, r in rows)
+        print(f"  largest relative gradient difference: {np.max(np.abs(g1 / g0 - 1)):.1e}")
+
+
 def table(indices):
     print("\n(b) equivalent-linear / SDE - 1, with the SDE's relative standard error in ()")
     head = " | ".join(SHORT[f] for f in FIELDS)
@@ -170,8 +268,12 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--cases", default="all", help="'all' or comma-separated indices")
     ap.add_argument("--no-table", action="store_true")
+    ap.add_argument("--baseline-ref", default="main", help="'' to skip the baseline")
+    ap.add_argument("--no-fresh", action="store_true", help="skip the fresh-process timings")
     args = ap.parse_args()
     timing(args.repeat)
+    if not args.no_fresh:
+        fresh(args.baseline_ref, args.repeat)
     if not args.no_table:
         idx = range(len(CASES)) if args.cases == "all" else [int(x) for x in args.cases.split(",")]
         table(idx)

@@ -33,7 +33,13 @@ from .. import _xarray_base
 from .._jit import lazy_jit, pad_batch
 from .._status import Status, nan_where_failed, status_code
 from .._validate import check_interval, check_positive, is_traced
-from ..criteria.road import road_response, road_state_covariance, road_velocity_psd
+from ..criteria import (
+    RoadResponse,
+    road_state_covariance,
+    road_state_space,
+    road_velocity_psd,
+    wk_state_space,
+)
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
 from .contacts import Contacts
@@ -170,46 +176,165 @@ def _orifice_moments(car, orifice, var_dp, cov_m, var_m):
 
 
 def _covariances(car, speed_a, R):
-    """Covariance of (e, d) (m²) of the linear car with resistance R, and the moments
+    """Covariance of the car's states (5, 5) (SI) with resistance R, and the moments
     (var dp, cov(pm, dp), var pm) of its orifice pressures (Pa²)."""
-    P = road_state_covariance(car.design(R), car, "A", speed_a)[:2, :2]
+    P = road_state_covariance(car.design(R), car, "A", speed_a)
     row_dp, row_m = _pressure_rows(car)
-    return P, (row_dp @ P @ row_dp, row_m @ P @ row_dp, row_m @ P @ row_m)
+    Q = P[:2, :2]
+    return P, (row_dp @ Q @ row_dp, row_m @ Q @ row_dp, row_m @ Q @ row_m)
 
 
-def _map(car, orifice, speed_a, log_R):
-    """log R_eq(R) at R = exp(log_R), and the RMS dp there (the fixed-point map)."""
-    _, moments = _covariances(car, speed_a, jnp.exp(log_R))
-    R_new, sigma = _orifice_moments(car, orifice, *moments)
-    return jnp.log(R_new), sigma
+def _residuals(car, orifice, speed_a, x):
+    """The fixed-point equations at x = (log R, mean travel, mean air-mass change): log
+    R_eq(R) - log R, then the scaled mean equations at the fluctuations of R (3,)."""
+    R = jnp.exp(x[0])
+    P, moments = _covariances(car, speed_a, R)
+    R_new, _ = _orifice_moments(car, orifice, *moments)
+    mean = _mean_equations(car, orifice, P[:2, :2], R)(x[1:])
+    return jnp.concatenate([jnp.log(R_new)[None] - x[0], mean])
 
 
-def _newton_solve(tol, max_iterations):
-    """``solve(f, x0)`` for `jax.lax.custom_root`: Newton steps on f (R^k -> R^k) until
-    max |f| < tol at the returned point; aux (f there, steps, stalled)."""
+def _passes(f, tol):
+    """The fixed-point test on the residuals f of `_residuals`."""
+    return (jnp.abs(jnp.expm1(f[0])) < tol) & (jnp.max(jnp.abs(f[1:])) < tol)
+
+
+def _joint_solve(tol, max_iterations, h):
+    """``solve(f, x0)`` for `jax.lax.custom_root` on the three equations of `_residuals`.
+
+    One Newton loop for all three unknowns. A pass evaluates the residuals at x and at
+    x + h_j e_j (one batched evaluation: the Jacobian by forward differences, which
+    compiles as one copy of the residuals where forward-mode derivatives would be about
+    three), stops there when the test holds (so the returned point is the tested one),
+    at the cap or on a non-finite or vanishing step, and otherwise steps. log R takes
+    Newton steps on its own equation (its row does not depend on the means; r' = s - 1
+    with s = dlog R_eq/dlog R < 1 on physical cases), a plain contracting step where
+    that slope is doubtful, at most 2 in log R; the means take the Newton step of their
+    rows given that step. The difference Jacobian only steers the steps: the test is on
+    the residuals themselves, and gradients come from the exact Jacobian (custom_root's
+    tangent solve). aux: (f at x, Newton steps taken, stalled).
+    """
 
     def solve(f, x0):
         def cond(s):
-            x, r, i, stalled = s
-            return ~(jnp.max(jnp.abs(r)) < tol) & (i < max_iterations) & ~stalled
+            return ~s[3]
 
         def body(s):
-            x, r, i, _ = s
-            x_new = x - jnp.linalg.solve(jax.jacfwd(f)(x), r)
-            ok = jnp.all(jnp.isfinite(x_new))
-            x_new = jnp.where(ok, x_new, x)
-            return x_new, f(x_new), i + 1, ~ok | jnp.all(x_new == x)
+            x, _, n, _, _ = s
+            vals = jax.vmap(f)(x + jnp.concatenate([jnp.zeros((1, 3)), jnp.diag(h)]))
+            r = vals[0]
+            J = (vals[1:] - r).T / h
+            ok = _passes(r, tol)
+            dr = J[0, 0]
+            newton = dr < -0.1
+            du = jnp.clip(jnp.where(newton, -r[0] / jnp.where(newton, dr, -1.0), r[0]), -2.0, 2.0)
+            a, b, c, d = J[1, 1], J[1, 2], J[2, 1], J[2, 2]
+            g = r[1:] + J[1:, 0] * du
+            det = a * d - b * c
+            dmu = -jnp.stack([d * g[0] - b * g[1], a * g[1] - c * g[0]]) / det
+            step = jnp.concatenate([du[None], dmu])
+            finite = jnp.all(jnp.isfinite(r)) & jnp.all(jnp.isfinite(step))
+            x_new = x + step
+            moves = jnp.any(x_new != x)
+            go = ~ok & (n < max_iterations) & finite & moves
+            stalled = ~ok & (n < max_iterations) & ~go
+            return jnp.where(go, x_new, x), r, n + go, ~go, stalled
 
-        x, r, i, stalled = jax.lax.while_loop(
-            cond, body, (x0, f(x0), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
-        )
-        return x, (r, i.astype(r.dtype), stalled.astype(r.dtype))
+        r0 = jnp.full_like(x0, jnp.nan)
+        s0 = (x0, r0, jnp.zeros((), jnp.int32), jnp.zeros((), bool), jnp.zeros((), bool))
+        x, r, n, _, stalled = jax.lax.while_loop(cond, body, s0)
+        # Float aux only: custom_root's JVP on jax 0.9 gives integer aux int tangents.
+        return x, (r, n.astype(r.dtype), stalled.astype(r.dtype))
 
     return solve
 
 
-def _tangent_solve(g, y):
-    return jnp.linalg.solve(jax.jacfwd(g)(y), y)
+def _difference_steps(car):
+    """Forward-difference steps of (log R, mean travel m, mean air mass kg): 1e-6 of
+    log R, 1e-6 of the static deflection m_s g / k_sv and 1e-7 of the spring's air mass."""
+    rho0 = car.P_0 / (car.R * car.T_0)
+    return jnp.stack([1e-6 + 0.0 * rho0, 1e-6 * car.m_s * car.g / car.k_sv, 1e-7 * rho0 * car.V_10])
+
+
+def _central_jacobian(f, x, h):
+    """Jacobian of f at x by central differences of steps 10 h (one batched evaluation)."""
+    H = 10.0 * jnp.diag(h)
+    vals = jax.vmap(f)(jnp.concatenate([x + H, x - H]))
+    return (vals[:3] - vals[3:]).T / (2.0 * jnp.diag(H))
+
+
+@jax.custom_jvp
+def _fixed_point(params, x0, tol, max_iterations):
+    """x = (log R_eq, mean travel, mean air mass) solving `_residuals` = 0 for
+    params = (car, orifice, speed_a), and aux (f at x, Newton steps, stalled)."""
+    car = params[0]
+
+    def f(x):
+        return _residuals(*params, x)
+
+    return _joint_solve(tol, max_iterations, _difference_steps(car))(f, x0)
+
+
+@_fixed_point.defjvp
+def _fixed_point_jvp(primals, tangents):
+    """The implicit function theorem at the returned point, F(x(p), p) = 0:
+    x' = -F_x^-1 F_p p'. F_p p' is a forward-mode derivative (exact, and linear in p', so
+    reverse mode transposes it); F_x, a 3 x 3 matrix of primal values only, is taken by
+    central differences (relative error about 1e-10 here), which compiles as one batched
+    copy of the residuals instead of the three of a forward-mode Jacobian."""
+    params, x0, tol, max_iterations = primals
+    out = _fixed_point(params, x0, tol, max_iterations)
+    x = out[0]
+    J = _central_jacobian(lambda y: _residuals(*params, y), x, _difference_steps(params[0]))
+    _, F_dot = jax.jvp(lambda p: _residuals(*p, x), (params,), (tangents[0],))
+    x_dot = -jnp.linalg.solve(J, F_dot)
+    aux_dot = jax.tree_util.tree_map(jnp.zeros_like, out[1])
+    return out, (x_dot, aux_dot)
+
+
+# The ISO 2631-1 Wk filter x_f' = A_f x_f + b_f a_s, y = c_f x_f + d_f a_s, diagonalised
+# once (its poles are distinct and fixed, in rad/s: eigenvector condition about 10).
+# For the car's states x_c' = A x_c + b w (white w), the variance of y needs only the car's
+# covariance P: with A_f = V D V^-1, beta = V^-1 b_f, gamma = V^T c_f and g = P c_acc, the
+# blocks of the full Lyapunov solution (docs/model.md §9) are P21 = V Y with the rows
+# y_i = -beta_i ((A + d_i I)^-1 g)^T and P22 = V Z V^T with Z_ij = -(beta_i eta_j +
+# eta_i beta_j) / (d_i + d_j), eta = Y c_acc. Then
+#   var y = d_f² c_acc P c_acc + 2 d_f c_f P21 c_acc + c_f P22 c_f
+#         = d_f² c_acc P c_acc + Re sum_j omega_j c_acc (A + d_j I)^-1 g,
+# omega_j = -2 beta_j gamma_j (d_f - M_j), M_j = sum_i beta_i gamma_i / (d_i + d_j):
+# eight complex 5 x 5 solves instead of the 40- and 64-unknown Kronecker systems.
+def _wk_constants():
+    a, b, c, d = (np.asarray(x, dtype=float) for x in wk_state_space())
+    poles, V = np.linalg.eig(a)
+    beta = np.linalg.solve(V, b)
+    gamma = V.T @ c
+    kappa = beta * gamma
+    M = (kappa[:, None] / (poles[:, None] + poles[None, :])).sum(axis=0)
+    return poles, -2.0 * kappa * (d - M), float(d)
+
+
+_WK_POLES, _WK_OMEGA, _WK_D = _wk_constants()
+
+
+def _linear_response(car, R, speed_a, P):
+    """`road_response` of ``car.design(R)`` from the car's covariance P (5, 5) at R."""
+    design = car.design(R)
+    ss = road_state_space(design, car)
+    A, c_acc = ss.a[:5, :5], ss.c[0, :5]
+    g = P @ c_acc
+    var_acc = c_acc @ g
+    shifted = A.astype(complex)[None] + jnp.asarray(_WK_POLES)[:, None, None] * jnp.eye(5)
+    sol = jnp.linalg.solve(shifted, jnp.broadcast_to(g.astype(complex), (8, 5))[..., None])
+    var_wk = _WK_D**2 * var_acc + jnp.real(jnp.sum(jnp.asarray(_WK_OMEGA) * (sol[..., 0] @ c_acc)))
+    tyre = jnp.abs(ss.c[3, 2]) * jnp.sqrt(P[2, 2])
+    m_u = design.eps1 * car.m_s
+    return RoadResponse(
+        acc_rms=jnp.sqrt(var_acc),
+        acc_wk_rms=jnp.sqrt(var_wk),
+        travel_rms=jnp.sqrt(P[0, 0]),
+        tyre_force_rms=tyre,
+        tyre_load_ratio=tyre / ((car.m_s + m_u) * car.g),
+    )
 
 
 # The mean shift: expectations over the Gaussian (e, d) in the coordinates z_1 along
@@ -261,10 +386,11 @@ def _mean_equations(car, orifice, P, R_eq):
         return P_1, P_2, A
 
     def f(mu):
-        z1 = jnp.zeros_like(z2)
-        for _ in range(4):  # the cusp, dp(z_1*) = 0; dp falls with z_1 at about k_v1 s / A_0
+        def cusp(_, z1):  # dp(z_1*) = 0; dp falls with z_1 at about k_v1 s / A_0
             P_1, P_2, _ = state(mu, z1)
-            z1 = z1 + (P_1 - P_2) / (car.k_v1 * s / car.A_0)
+            return z1 + (P_1 - P_2) / (car.k_v1 * s / car.A_0)
+
+        z1 = jax.lax.fori_loop(0, 4, cusp, jnp.zeros_like(z2))
         t_max = jnp.sqrt(8.5 + jnp.abs(z1))
         t = 0.5 * t_max * (jnp.asarray(_X_M) + 1.0)
         sides = jnp.asarray(_SIGNS)[:, None, None]
@@ -286,69 +412,28 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
     orifice = jax.tree_util.tree_map(
         lambda x, y: jnp.where(good, x, y), orifice, Orifice(1e-8, 0.3, 0.999)
     )
-    u0 = jnp.log(tangent_resistance(car, orifice))
-
-    def residual_fn(u):
-        return _map(car, orifice, speed_a, u)[0] - u
-
-    def solve(f, u):
-        def evaluate(u):
-            return jax.jvp(f, (u,), (jnp.ones_like(u),))
-
-        def test(r):
-            return jnp.abs(jnp.expm1(r)) < tol
-
-        def cond(s):
-            u, r, _, i, stalled = s
-            return ~test(r) & (i < max_iterations) & jnp.isfinite(r) & ~stalled
-
-        def body(s):
-            u, r, dr, i, _ = s
-            # Newton on r(u) = log R_eq(e^u) - u; r' = s - 1 with s = dlog R_eq/dlog R < 1
-            # on physical cases; a plain (contracting) step where that slope is doubtful.
-            newton = dr < -0.1
-            step = jnp.where(newton, -r / jnp.where(newton, dr, -1.0), r)
-            step = jnp.clip(step, -2.0, 2.0)
-            u_new = u + step
-            r_new, dr_new = evaluate(u_new)
-            return u_new, r_new, dr_new, i + 1, u_new == u
-
-        r0, dr0 = evaluate(u)
-        u, r, _, i, stalled = jax.lax.while_loop(
-            cond, body, (u, r0, dr0, jnp.zeros((), jnp.int32), jnp.zeros((), bool))
-        )
-        # Float aux only: custom_root's JVP on jax 0.9 gives integer aux int tangents.
-        return u, (r, i.astype(r.dtype), stalled.astype(r.dtype))
-
-    u, (r, iterations, stalled) = jax.lax.custom_root(
-        residual_fn, u0, solve, lambda g, y: y / g(1.0), has_aux=True
+    x0 = jnp.concatenate([jnp.log(tangent_resistance(car, orifice))[None], jnp.zeros(2)])
+    # R = R_eq(R) and the mean equations at its fluctuations, solved together; gradients
+    # by the implicit function theorem on the three equations.
+    x, (f, iterations, stalled) = _fixed_point(
+        (car, orifice, speed_a), x0, jnp.asarray(tol), jnp.asarray(max_iterations)
     )
     iterations, stalled = iterations.astype(jnp.int32), stalled > 0
-    R_eq = jnp.exp(u)
+    R_eq, mu = jnp.exp(x[0]), x[1:]
     P, moments = _covariances(car, speed_a, R_eq)
     sigma = jnp.sqrt(moments[0])
-    # The mean shift (rectification) of the nonlinear spring and orifice, at the
-    # fluctuations of the fixed point: E[F_as] = m_s g and E[G] = 0.
-    mu, (r_mu, _, stalled_mu) = jax.lax.custom_root(
-        _mean_equations(car, orifice, P, R_eq),
-        jnp.zeros(2),
-        _newton_solve(tol, max_iterations),
-        _tangent_solve,
-        has_aux=True,
-    )
-    stalled_mu = stalled_mu > 0
-    resp = road_response(car.design(R_eq), car, "A", speed_a)
-    resp = resp._replace(travel_rms=jnp.sqrt(resp.travel_rms**2 + mu[0] ** 2))
-    residual = jnp.maximum(jnp.abs(jnp.expm1(r)), jnp.max(jnp.abs(r_mu)))
-    finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(x) for x in resp]))
-    ok = residual < tol
-    status = status_code(ok, failed=~(good & finite), stalled=(stalled | stalled_mu) & ~ok)
+    resp = _linear_response(car, R_eq, speed_a, P)
+    std = resp.travel_rms
+    resp = resp._replace(travel_rms=jnp.sqrt(std**2 + mu[0] ** 2))
+    residual = jnp.maximum(jnp.abs(jnp.expm1(f[0])), jnp.max(jnp.abs(f[1:])))
+    finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(v) for v in resp]))
+    ok = _passes(f, tol)
+    status = status_code(ok, failed=~(good & finite), stalled=stalled & ~ok)
     # The stops of ``contacts``, and the ends of a tabulated spring's table (the model
     # has no spring beyond them), against the Gaussian travel: mean +- k_sigma std.
     lo, hi = car.spring.height_range()
     bump = jnp.minimum(contacts.bump_travel, car.h_0 - lo)
     rebound = jnp.minimum(contacts.rebound_travel, hi - car.h_0)
-    std = jnp.sqrt(jnp.maximum(resp.travel_rms**2 - mu[0] ** 2, 0.0))
     reach = (k_sigma * std - mu[0] >= bump) | (mu[0] + k_sigma * std >= rebound)
     out = EquivalentRoadResponse(
         *resp,
