@@ -272,7 +272,20 @@ def scipy_equivalent(p, C, road_class, speed):
         tyre_force_rms=p["k_t"] * math.sqrt(P[1, 1]),
     )
     out["tyre_load_ratio"] = out["tyre_force_rms"] / ((p["m_s"] + p["m_u"]) * p["g"])
+    out["acc_wk_rms"] = weighted_rms(A, acc_row, p, road_class, speed)
     return R, s, out
+
+
+def weighted_rms(A, row, p, road_class, speed):
+    """RMS of the output ``row @ x`` weighted by |Wk| (`wk_magnitude`), in the frequency
+    domain: the one-sided PSD |row (j w - A)^-1 B|² G_v on a fine logarithmic grid."""
+    f = np.geomspace(1e-3, 1e4, 200_001)
+    B = np.array([-1.0, -1.0, 0, 0, 0])
+    s = 2j * np.pi * f
+    h = np.einsum("i,fij,j->f", row, np.linalg.inv(s[:, None, None] * np.eye(5) - A), B)
+    g_v = (2 * np.pi * N0) ** 2 * GD0[road_class] * speed
+    psd = np.abs(h) ** 2 * wk_magnitude(f) ** 2 * g_v
+    return math.sqrt(integrate.trapezoid(psd * f, np.log(f)))
 
 
 @pytest.mark.parametrize(
@@ -363,6 +376,25 @@ def test_table_ends_of_a_tabulated_spring_count_as_stops():
     calm = equivalent_road_response(car, Orifice(3e-8), "A", 5.0)
     rough = equivalent_road_response(car, Orifice(1e-8), "C", 15.0)  # 3 std > 45 mm
     assert not bool(calm.stops_within_reach) and bool(rough.stops_within_reach)
+
+
+def test_reach_rate_is_rices_formula():
+    """reach_rate against Rice's formula on the written-again linear car at the SciPy
+    fixed point: the travel's std and its rate's std from `linear_covariance`."""
+    car, p = _car()
+    near = Contacts(bump_travel=0.07, rebound_travel=0.075)
+    r = equivalent_road_response(car, Orifice(1e-8), "C", 15.0, contacts=near)
+    R, _, _ = scipy_equivalent(p, 1e-8, "C", 15.0)
+    P, _, _ = linear_covariance(p, R, "C", 15.0)
+    s_x = math.sqrt(P[0, 0] - 2 * P[0, 1] + P[1, 1])
+    s_v = math.sqrt(P[2, 2] - 2 * P[2, 3] + P[3, 3])
+    mu = float(r.mean_travel)
+    gauss = lambda a: math.exp(-0.5 * (a / s_x) ** 2)  # noqa: E731
+    ref = s_v / (2 * math.pi * s_x) * (gauss(0.07 + mu) + gauss(0.075 - mu))
+    assert 1e-3 < ref < 10
+    assert_close(r.reach_rate, ref, rtol=1e-4, what="reach_rate")
+    free = equivalent_road_response(car, Orifice(1e-8), "C", 15.0)
+    assert float(free.reach_rate) == 0.0  # a linear spring and no stops: nothing to reach
 
 
 # ------------------------------------------------------------- errors

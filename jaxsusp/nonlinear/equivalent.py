@@ -35,11 +35,11 @@ from .._status import Status, nan_where_failed, status_code
 from .._validate import check_interval, check_positive, is_traced
 from ..criteria import (
     RoadResponse,
-    road_state_covariance,
     road_state_space,
     road_velocity_psd,
     wk_state_space,
 )
+from ..criteria.lyapunov import lyapunov
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
 from .contacts import Contacts
@@ -53,9 +53,10 @@ from .orifice import Orifice, _flow, _orifice_valid, tangent_resistance
 _N_DP = 16
 _T_MAX = math.sqrt(8.5)
 _X, _W_X = np.polynomial.legendre.leggauss(_N_DP)
-_XI, _W_XI = np.polynomial.hermite_e.hermegauss(5)
+_XI, _W_XI = np.polynomial.hermite_e.hermegauss(3)
 _W_XI = _W_XI / math.sqrt(2 * math.pi)
 _SIGNS = np.array([1.0, -1.0])
+_G_V_A = float(road_velocity_psd("A", 1.0))  # class A's road velocity PSD per m/s
 
 
 class EquivalentRoadResponse(NamedTuple):
@@ -99,6 +100,13 @@ class EquivalentRoadResponse(NamedTuple):
     the stops within reach: the result does not hold there)."""
     lift_off_within_reach: jax.Array
     """``k_sigma`` times tyre_load_ratio reaches 1 (the wheel would leave the road)."""
+    reach_rate: jax.Array
+    """Expected number of times a second that the Gaussian travel reaches a stop of
+    ``contacts`` or an end of a tabulated spring's table (Rice's formula, both ends
+    summed), 1/s; 0 with neither. ``stops_within_reach`` asks where the travel is at an
+    instant; this asks how often a drive gets there: over T seconds about
+    ``reach_rate * T`` times, and at least once with probability about
+    ``1 - exp(-reach_rate * T)`` (docs/nonlinear.md, "Stops")."""
 
     @property
     def converged(self):
@@ -124,6 +132,7 @@ _SPEC = {
     "status": ("1", "jaxsusp.Status code (0 OK: converged)"),
     "stops_within_reach": ("1", "mean +- k_sigma std of the travel reaches a stop"),
     "lift_off_within_reach": ("1", "k_sigma tyre_load_ratio reaches 1"),
+    "reach_rate": ("1/s", "expected rate at which the travel reaches a stop or table end"),
 }
 _to_xarray = _xarray_base._plain("EquivalentRoadResponse", _SPEC)
 
@@ -176,19 +185,27 @@ def _orifice_moments(car, orifice, var_dp, cov_m, var_m):
 
 
 def _covariances(car, speed_a, R):
-    """Covariance of the car's states (5, 5) (SI) with resistance R, and the moments
-    (var dp, cov(pm, dp), var pm) of its orifice pressures (Pa²)."""
-    P = road_state_covariance(car.design(R), car, "A", speed_a)
+    """Covariance P (5, 5) of the car's states `jaxsusp.criteria.STATES` (SI) with orifice
+    resistance R on the class-A road at speed_a, the moments (var dp, cov(pm, dp),
+    var pm) of its orifice pressures (Pa²), and its `RoadStateSpace`.
+
+    P solves the Lyapunov equation of docs/model.md §9 for the car's block, as
+    `road_state_covariance` does, by the symmetric solve (15 unknowns), in time units
+    of 1/omega_s so that the matrix entries are O(1..100)."""
+    ss = road_state_space(car.design(R), car)
+    omega = car.omega_s
+    w = 0.5 * _G_V_A * speed_a  # two-sided intensity of the white road velocity
+    P = lyapunov(ss.a[:5, :5] / omega, jnp.outer(ss.b[:5], ss.b[:5]) * (w / omega))
     row_dp, row_m = _pressure_rows(car)
     Q = P[:2, :2]
-    return P, (row_dp @ Q @ row_dp, row_m @ Q @ row_dp, row_m @ Q @ row_m)
+    return P, (row_dp @ Q @ row_dp, row_m @ Q @ row_dp, row_m @ Q @ row_m), ss
 
 
 def _residuals(car, orifice, speed_a, x):
     """The fixed-point equations at x = (log R, mean travel, mean air-mass change): log
     R_eq(R) - log R, then the scaled mean equations at the fluctuations of R (3,)."""
     R = jnp.exp(x[0])
-    P, moments = _covariances(car, speed_a, R)
+    P, moments, _ = _covariances(car, speed_a, R)
     R_new, _ = _orifice_moments(car, orifice, *moments)
     mean = _mean_equations(car, orifice, P[:2, :2], R)(x[1:])
     return jnp.concatenate([jnp.log(R_new)[None] - x[0], mean])
@@ -199,54 +216,58 @@ def _passes(f, tol):
     return (jnp.abs(jnp.expm1(f[0])) < tol) & (jnp.max(jnp.abs(f[1:])) < tol)
 
 
-def _joint_solve(tol, max_iterations, h):
-    """``solve(f, x0)`` for `jax.lax.custom_root` on the three equations of `_residuals`.
+def _solve(params, x0, tol, max_iterations):
+    """Newton steps on the three equations of `_residuals` from x0; returns x and aux
+    (the residuals at x, Newton steps taken, stalled).
 
-    One Newton loop for all three unknowns. A pass evaluates the residuals at x and at
-    x + h_j e_j (one batched evaluation: the Jacobian by forward differences, which
-    compiles as one copy of the residuals where forward-mode derivatives would be about
-    three), stops there when the test holds (so the returned point is the tested one),
-    at the cap or on a non-finite or vanishing step, and otherwise steps. log R takes
-    Newton steps on its own equation (its row does not depend on the means; r' = s - 1
-    with s = dlog R_eq/dlog R < 1 on physical cases), a plain contracting step where
-    that slope is doubtful, at most 2 in log R; the means take the Newton step of their
-    rows given that step. The difference Jacobian only steers the steps: the test is on
-    the residuals themselves, and gradients come from the exact Jacobian (custom_root's
-    tangent solve). aux: (f at x, Newton steps taken, stalled).
+    One loop for all three unknowns, each pass evaluating once, where the Jacobian is
+    also taken (by forward differences, batched with the point itself: that compiles
+    as one copy of the residuals where forward-mode derivatives would be about three).
+    log R's row does not depend on the means: it is evaluated at log R and log R + h
+    (two Lyapunov solves and orifice expectations), and the means' rows at the
+    covariance of log R, at the means and at the means + h e_j (three mean-equation
+    evaluations). A pass stops when the test holds at x (so the returned point is the
+    tested one), at the cap, or on a non-finite or vanishing step, and otherwise steps:
+    log R by Newton on its own equation (r' = s - 1 with s = dlog R_eq/dlog R < 1 on
+    physical cases), by a plain contracting step where that slope is doubtful, at most
+    2; the means by Newton on their rows at that covariance. The difference Jacobian
+    only steers the steps: the test is on the residuals themselves, and gradients come
+    from the implicit function theorem (`_fixed_point`).
     """
+    car, orifice, speed_a = params
+    h = _difference_steps(car)
 
-    def solve(f, x0):
-        def cond(s):
-            return ~s[3]
+    def log_map(u):
+        P, moments, _ = _covariances(car, speed_a, jnp.exp(u))
+        return jnp.log(_orifice_moments(car, orifice, *moments)[0]) - u, P
 
-        def body(s):
-            x, _, n, _, _ = s
-            vals = jax.vmap(f)(x + jnp.concatenate([jnp.zeros((1, 3)), jnp.diag(h)]))
-            r = vals[0]
-            J = (vals[1:] - r).T / h
-            ok = _passes(r, tol)
-            dr = J[0, 0]
-            newton = dr < -0.1
-            du = jnp.clip(jnp.where(newton, -r[0] / jnp.where(newton, dr, -1.0), r[0]), -2.0, 2.0)
-            a, b, c, d = J[1, 1], J[1, 2], J[2, 1], J[2, 2]
-            g = r[1:] + J[1:, 0] * du
-            det = a * d - b * c
-            dmu = -jnp.stack([d * g[0] - b * g[1], a * g[1] - c * g[0]]) / det
-            step = jnp.concatenate([du[None], dmu])
-            finite = jnp.all(jnp.isfinite(r)) & jnp.all(jnp.isfinite(step))
-            x_new = x + step
-            moves = jnp.any(x_new != x)
-            go = ~ok & (n < max_iterations) & finite & moves
-            stalled = ~ok & (n < max_iterations) & ~go
-            return jnp.where(go, x_new, x), r, n + go, ~go, stalled
+    def cond(s):
+        return ~s[3]
 
-        r0 = jnp.full_like(x0, jnp.nan)
-        s0 = (x0, r0, jnp.zeros((), jnp.int32), jnp.zeros((), bool), jnp.zeros((), bool))
-        x, r, n, _, stalled = jax.lax.while_loop(cond, body, s0)
-        # Float aux only: custom_root's JVP on jax 0.9 gives integer aux int tangents.
-        return x, (r, n.astype(r.dtype), stalled.astype(r.dtype))
+    def body(s):
+        x, _, n, _, _ = s
+        rs, Ps = jax.vmap(log_map)(jnp.stack([x[0], x[0] + h[0]]))
+        r, dr = rs[0], (rs[1] - rs[0]) / h[0]
+        mean = _mean_equations(car, orifice, Ps[0][:2, :2], jnp.exp(x[0]))
+        ms = jax.vmap(mean)(x[1:] + jnp.concatenate([jnp.zeros((1, 2)), jnp.diag(h[1:])]))
+        m, J = ms[0], (ms[1:] - ms[0]).T / h[1:]
+        f = jnp.concatenate([r[None], m])
+        ok = _passes(f, tol)
+        newton = dr < -0.1
+        du = jnp.clip(jnp.where(newton, -r / jnp.where(newton, dr, -1.0), r), -2.0, 2.0)
+        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+        dmu = -jnp.stack([J[1, 1] * m[0] - J[0, 1] * m[1], J[0, 0] * m[1] - J[1, 0] * m[0]]) / det
+        step = jnp.concatenate([du[None], dmu])
+        finite = jnp.all(jnp.isfinite(f)) & jnp.all(jnp.isfinite(step))
+        x_new = x + step
+        go = ~ok & (n < max_iterations) & finite & jnp.any(x_new != x)
+        stalled = ~ok & (n < max_iterations) & ~go
+        return jnp.where(go, x_new, x), f, n + go, ~go, stalled
 
-    return solve
+    f0 = jnp.full_like(x0, jnp.nan)
+    s0 = (x0, f0, jnp.zeros((), jnp.int32), jnp.zeros((), bool), jnp.zeros((), bool))
+    x, f, n, _, stalled = jax.lax.while_loop(cond, body, s0)
+    return x, (f, n.astype(f.dtype), stalled.astype(f.dtype))
 
 
 def _difference_steps(car):
@@ -267,12 +288,7 @@ def _central_jacobian(f, x, h):
 def _fixed_point(params, x0, tol, max_iterations):
     """x = (log R_eq, mean travel, mean air mass) solving `_residuals` = 0 for
     params = (car, orifice, speed_a), and aux (f at x, Newton steps, stalled)."""
-    car = params[0]
-
-    def f(x):
-        return _residuals(*params, x)
-
-    return _joint_solve(tol, max_iterations, _difference_steps(car))(f, x0)
+    return _solve(params, x0, tol, max_iterations)
 
 
 @_fixed_point.defjvp
@@ -316,10 +332,10 @@ def _wk_constants():
 _WK_POLES, _WK_OMEGA, _WK_D = _wk_constants()
 
 
-def _linear_response(car, R, speed_a, P):
-    """`road_response` of ``car.design(R)`` from the car's covariance P (5, 5) at R."""
+def _linear_response(car, R, P, ss):
+    """`road_response` of ``car.design(R)`` from the car's covariance P (5, 5) at R and
+    its `RoadStateSpace` ss."""
     design = car.design(R)
-    ss = road_state_space(design, car)
     A, c_acc = ss.a[:5, :5], ss.c[0, :5]
     g = P @ c_acc
     var_acc = c_acc @ g
@@ -420,9 +436,9 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
     )
     iterations, stalled = iterations.astype(jnp.int32), stalled > 0
     R_eq, mu = jnp.exp(x[0]), x[1:]
-    P, moments = _covariances(car, speed_a, R_eq)
+    P, moments, ss = _covariances(car, speed_a, R_eq)
     sigma = jnp.sqrt(moments[0])
-    resp = _linear_response(car, R_eq, speed_a, P)
+    resp = _linear_response(car, R_eq, P, ss)
     std = resp.travel_rms
     resp = resp._replace(travel_rms=jnp.sqrt(std**2 + mu[0] ** 2))
     residual = jnp.maximum(jnp.abs(jnp.expm1(f[0])), jnp.max(jnp.abs(f[1:])))
@@ -435,6 +451,13 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
     bump = jnp.minimum(contacts.bump_travel, car.h_0 - lo)
     rebound = jnp.minimum(contacts.rebound_travel, hi - car.h_0)
     reach = (k_sigma * std - mu[0] >= bump) | (mu[0] + k_sigma * std >= rebound)
+    # Rice's formula: the Gaussian travel (std, its rate e' = v_s - v_u of std std_v)
+    # reaches the level a on average std_v / (2 pi std) exp(-a² / (2 std²)) times a second.
+    std_v = jnp.sqrt(jnp.maximum(P[3, 3] + P[4, 4] - 2.0 * P[3, 4], 0.0))
+    rate = std_v / (2.0 * math.pi * std)
+    reach_rate = rate * (
+        jnp.exp(-0.5 * ((bump + mu[0]) / std) ** 2) + jnp.exp(-0.5 * ((rebound - mu[0]) / std) ** 2)
+    )
     out = EquivalentRoadResponse(
         *resp,
         R_eq=R_eq,
@@ -445,6 +468,7 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
         status=status,
         stops_within_reach=reach,
         lift_off_within_reach=k_sigma * resp.tyre_load_ratio >= 1.0,
+        reach_rate=reach_rate,
     )
     return nan_where_failed(status, out)
 
