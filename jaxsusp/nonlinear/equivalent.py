@@ -249,8 +249,7 @@ def _solve(params, x0, tol, max_iterations):
         rs, Ps = jax.vmap(log_map)(jnp.stack([x[0], x[0] + h[0]]))
         r, dr = rs[0], (rs[1] - rs[0]) / h[0]
         mean = _mean_equations(car, orifice, Ps[0][:2, :2], jnp.exp(x[0]))
-        ms = jax.vmap(mean)(x[1:] + jnp.concatenate([jnp.zeros((1, 2)), jnp.diag(h[1:])]))
-        m, J = ms[0], (ms[1:] - ms[0]).T / h[1:]
+        m, J = mean(x[1:], jacobian=True)
         f = jnp.concatenate([r[None], m])
         ok = _passes(f, tol)
         newton = dr < -0.1
@@ -401,7 +400,7 @@ def _mean_equations(car, orifice, P, R_eq):
         A = jnp.where(valid, A, car.A_0)
         return P_1, P_2, A
 
-    def f(mu):
+    def f(mu, jacobian=False):
         def cusp(_, z1):  # dp(z_1*) = 0; dp falls with z_1 at about k_v1 s / A_0
             P_1, P_2, _ = state(mu, z1)
             return z1 + (P_1 - P_2) / (car.k_v1 * s / car.A_0)
@@ -416,7 +415,21 @@ def _mean_equations(car, orifice, P, R_eq):
         P_1, P_2, A = state(mu, zz)
         F = (P_1 - car.P_A) * A - car.m_s * car.g
         G = _flow(P_1, P_2, orifice, car.T_0, car.P_0, car.n, car.rho_ANR, car.T_ANR)
-        return jnp.stack([jnp.sum(w * F) / scale_F, jnp.sum(w * G) / scale_G])
+        scale = jnp.stack([scale_F, scale_G])[:, None]
+        g = jnp.stack([F, G]).reshape(2, -1) * w.reshape(1, -1) / scale
+        val = jnp.sum(g, axis=1)
+        if not jacobian:
+            return val
+        # Stein's lemma: with (e, d) = mean + M z, z standard normal, the derivative of
+        # E[g] in the mean of (e, d) is M^-T E[g z], from the same nodes (no further
+        # evaluation of the laws); the mean air mass shifts dm as c_m times d does.
+        z = jnp.stack([zz, jnp.broadcast_to(z2, zz.shape)]).reshape(2, -1)
+        Egz = g @ z.T  # (equation, z_j)
+        M = jnp.stack([m_1, m_2], axis=1)
+        det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+        M_inv_T = jnp.stack([jnp.stack([M[1, 1], -M[1, 0]]), jnp.stack([-M[0, 1], M[0, 0]])]) / det
+        grad = Egz @ M_inv_T.T  # (equation, mean of e / of d)
+        return val, grad * jnp.stack([1.0, 1.0 / c_m])
 
     return f
 
