@@ -17,7 +17,7 @@ and R is iterated to the self-consistent ``R = R_eq(R)`` (Newton steps in log R)
 through the exact Lyapunov solve of the linear car (`road_state_covariance`). The
 mean travel (the nonlinear spring and orifice rectify) then solves ``E[F_as] = m_s g``
 and ``E[G] = 0`` over the Gaussian fluctuations. Both fixed points are differentiated
-by the implicit function theorem (`jax.lax.custom_root`), not through the iterations.
+by the implicit function theorem (a `jax.custom_jvp`), not through the iterations.
 """
 
 from __future__ import annotations
@@ -221,12 +221,11 @@ def _solve(params, x0, tol, max_iterations):
     (the residuals at x, Newton steps taken, stalled).
 
     One loop for all three unknowns, each pass evaluating once, where the Jacobian is
-    also taken (by forward differences, batched with the point itself: that compiles
-    as one copy of the residuals where forward-mode derivatives would be about three).
-    log R's row does not depend on the means: it is evaluated at log R and log R + h
-    (two Lyapunov solves and orifice expectations), and the means' rows at the
-    covariance of log R, at the means and at the means + h e_j (three mean-equation
-    evaluations). A pass stops when the test holds at x (so the returned point is the
+    also taken without forward-mode derivatives (which would compile as about three
+    copies of the residuals). log R's row does not depend on the means: it is
+    evaluated at log R and log R + h (two Lyapunov solves and orifice expectations,
+    batched), a forward difference; the means' rows at the covariance of log R, with
+    their Jacobian by Stein's lemma from the same nodes (`_mean_equations`). A pass stops when the test holds at x (so the returned point is the
     tested one), at the cap, or on a non-finite or vanishing step, and otherwise steps:
     log R by Newton on its own equation (r' = s - 1 with s = dlog R_eq/dlog R < 1 on
     physical cases), by a plain contracting step where that slope is doubtful, at most
@@ -365,7 +364,8 @@ _W_Z2 = _W_Z2 / math.sqrt(2 * math.pi)
 def _mean_equations(car, orifice, P, R_eq):
     """f(mu) for the means mu = (mean travel, m; mean air-mass change of the spring, kg):
     E[F_as] = m_s g and E[G] = 0 over the Gaussian fluctuations of (e, d), with the
-    nonlinear spring (its area and volume laws, polytropic air) and orifice; scaled."""
+    nonlinear spring (its area and volume laws, polytropic air) and orifice; scaled.
+    ``f(mu, jacobian=True)`` also returns df/dmu (2, 2) by Stein's lemma."""
     C_1 = car.V_10 / (car.n * car.R * car.T_0)
     c_m = C_1 * (car.k_v1 - car.k_v12) / car.A_0  # spring air mass per unit d, kg/m
     q = jnp.array([1.0, -1.0])
@@ -526,7 +526,7 @@ def equivalent_road_response(
     larger); only then is ``converged`` True (``status`` OK). At the iteration cap the
     last iterate is returned with ``status`` MAX_ITERATIONS. Gradients (`jax.grad`,
     `jax.jvp`) with respect to the car, the orifice and the speed come from the
-    implicit function theorem on both fixed points (`jax.lax.custom_root`).
+    implicit function theorem at the returned point (a `jax.custom_jvp`).
 
     Parameters
     ----------
