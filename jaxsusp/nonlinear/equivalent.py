@@ -221,11 +221,12 @@ def _solve(params, x0, tol, max_iterations):
     (the residuals at x, Newton steps taken, stalled).
 
     One loop for all three unknowns, each pass evaluating once, where the Jacobian is
-    also taken without forward-mode derivatives (which would compile as about three
-    copies of the residuals). log R's row does not depend on the means: it is
-    evaluated at log R and log R + h (two Lyapunov solves and orifice expectations,
-    batched), a forward difference; the means' rows at the covariance of log R, with
-    their Jacobian by Stein's lemma from the same nodes (`_mean_equations`). A pass stops when the test holds at x (so the returned point is the
+    also taken (by forward differences, batched with the point itself: that compiles
+    as one copy of the residuals where forward-mode derivatives would be about three).
+    log R's row does not depend on the means: it is evaluated at log R and log R + h
+    (two Lyapunov solves and orifice expectations), and the means' rows at the
+    covariance of log R, at the means and at the means + h e_j (three mean-equation
+    evaluations). A pass stops when the test holds at x (so the returned point is the
     tested one), at the cap, or on a non-finite or vanishing step, and otherwise steps:
     log R by Newton on its own equation (r' = s - 1 with s = dlog R_eq/dlog R < 1 on
     physical cases), by a plain contracting step where that slope is doubtful, at most
@@ -248,7 +249,8 @@ def _solve(params, x0, tol, max_iterations):
         rs, Ps = jax.vmap(log_map)(jnp.stack([x[0], x[0] + h[0]]))
         r, dr = rs[0], (rs[1] - rs[0]) / h[0]
         mean = _mean_equations(car, orifice, Ps[0][:2, :2], jnp.exp(x[0]))
-        m, J = mean(x[1:], jacobian=True)
+        ms = jax.vmap(mean)(x[1:] + jnp.concatenate([jnp.zeros((1, 2)), jnp.diag(h[1:])]))
+        m, J = ms[0], (ms[1:] - ms[0]).T / h[1:]
         f = jnp.concatenate([r[None], m])
         ok = _passes(f, tol)
         newton = dr < -0.1
@@ -364,8 +366,7 @@ _W_Z2 = _W_Z2 / math.sqrt(2 * math.pi)
 def _mean_equations(car, orifice, P, R_eq):
     """f(mu) for the means mu = (mean travel, m; mean air-mass change of the spring, kg):
     E[F_as] = m_s g and E[G] = 0 over the Gaussian fluctuations of (e, d), with the
-    nonlinear spring (its area and volume laws, polytropic air) and orifice; scaled.
-    ``f(mu, jacobian=True)`` also returns df/dmu (2, 2) by Stein's lemma."""
+    nonlinear spring (its area and volume laws, polytropic air) and orifice; scaled."""
     C_1 = car.V_10 / (car.n * car.R * car.T_0)
     c_m = C_1 * (car.k_v1 - car.k_v12) / car.A_0  # spring air mass per unit d, kg/m
     q = jnp.array([1.0, -1.0])
@@ -400,7 +401,7 @@ def _mean_equations(car, orifice, P, R_eq):
         A = jnp.where(valid, A, car.A_0)
         return P_1, P_2, A
 
-    def f(mu, jacobian=False):
+    def f(mu):
         def cusp(_, z1):  # dp(z_1*) = 0; dp falls with z_1 at about k_v1 s / A_0
             P_1, P_2, _ = state(mu, z1)
             return z1 + (P_1 - P_2) / (car.k_v1 * s / car.A_0)
@@ -415,21 +416,7 @@ def _mean_equations(car, orifice, P, R_eq):
         P_1, P_2, A = state(mu, zz)
         F = (P_1 - car.P_A) * A - car.m_s * car.g
         G = _flow(P_1, P_2, orifice, car.T_0, car.P_0, car.n, car.rho_ANR, car.T_ANR)
-        scale = jnp.stack([scale_F, scale_G])[:, None]
-        g = jnp.stack([F, G]).reshape(2, -1) * w.reshape(1, -1) / scale
-        val = jnp.sum(g, axis=1)
-        if not jacobian:
-            return val
-        # Stein's lemma: with (e, d) = mean + M z, z standard normal, the derivative of
-        # E[g] in the mean of (e, d) is M^-T E[g z], from the same nodes (no further
-        # evaluation of the laws); the mean air mass shifts dm as c_m times d does.
-        z = jnp.stack([zz, jnp.broadcast_to(z2, zz.shape)]).reshape(2, -1)
-        Egz = g @ z.T  # (equation, z_j)
-        M = jnp.stack([m_1, m_2], axis=1)
-        det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
-        M_inv_T = jnp.stack([jnp.stack([M[1, 1], -M[1, 0]]), jnp.stack([-M[0, 1], M[0, 0]])]) / det
-        grad = Egz @ M_inv_T.T  # (equation, mean of e / of d)
-        return val, grad * jnp.stack([1.0, 1.0 / c_m])
+        return jnp.stack([jnp.sum(w * F) / scale_F, jnp.sum(w * G) / scale_G])
 
     return f
 
