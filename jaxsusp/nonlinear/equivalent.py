@@ -17,7 +17,7 @@ and R is iterated to the self-consistent ``R = R_eq(R)`` (Newton steps in log R)
 through the exact Lyapunov solve of the linear car (`road_state_covariance`). The
 mean travel (the nonlinear spring and orifice rectify) then solves ``E[F_as] = m_s g``
 and ``E[G] = 0`` over the Gaussian fluctuations. Both fixed points are differentiated
-by the implicit function theorem (`jax.lax.custom_root`), not through the iterations.
+by the implicit function theorem (a `jax.custom_jvp`), not through the iterations.
 """
 
 from __future__ import annotations
@@ -33,7 +33,13 @@ from .. import _xarray_base
 from .._jit import lazy_jit, pad_batch
 from .._status import Status, nan_where_failed, status_code
 from .._validate import check_interval, check_positive, is_traced
-from ..criteria.road import road_response, road_state_covariance, road_velocity_psd
+from ..criteria import (
+    RoadResponse,
+    road_state_space,
+    road_velocity_psd,
+    wk_state_space,
+)
+from ..criteria.lyapunov import lyapunov
 from ..model.car import QuarterCar
 from ._batch import _broadcast_vmap
 from .contacts import Contacts
@@ -47,9 +53,10 @@ from .orifice import Orifice, _flow, _orifice_valid, tangent_resistance
 _N_DP = 16
 _T_MAX = math.sqrt(8.5)
 _X, _W_X = np.polynomial.legendre.leggauss(_N_DP)
-_XI, _W_XI = np.polynomial.hermite_e.hermegauss(5)
+_XI, _W_XI = np.polynomial.hermite_e.hermegauss(3)
 _W_XI = _W_XI / math.sqrt(2 * math.pi)
 _SIGNS = np.array([1.0, -1.0])
+_G_V_A = float(road_velocity_psd("A", 1.0))  # class A's road velocity PSD per m/s
 
 
 class EquivalentRoadResponse(NamedTuple):
@@ -93,6 +100,13 @@ class EquivalentRoadResponse(NamedTuple):
     the stops within reach: the result does not hold there)."""
     lift_off_within_reach: jax.Array
     """``k_sigma`` times tyre_load_ratio reaches 1 (the wheel would leave the road)."""
+    reach_rate: jax.Array
+    """Expected number of times a second that the Gaussian travel reaches a stop of
+    ``contacts`` or an end of a tabulated spring's table (Rice's formula, both ends
+    summed), 1/s; 0 with neither. ``stops_within_reach`` asks where the travel is at an
+    instant; this asks how often a drive gets there: over T seconds about
+    ``reach_rate * T`` times, and at least once with probability about
+    ``1 - exp(-reach_rate * T)`` (docs/nonlinear.md, "Stops")."""
 
     @property
     def converged(self):
@@ -118,6 +132,7 @@ _SPEC = {
     "status": ("1", "jaxsusp.Status code (0 OK: converged)"),
     "stops_within_reach": ("1", "mean +- k_sigma std of the travel reaches a stop"),
     "lift_off_within_reach": ("1", "k_sigma tyre_load_ratio reaches 1"),
+    "reach_rate": ("1/s", "expected rate at which the travel reaches a stop or table end"),
 }
 _to_xarray = _xarray_base._plain("EquivalentRoadResponse", _SPEC)
 
@@ -170,46 +185,172 @@ def _orifice_moments(car, orifice, var_dp, cov_m, var_m):
 
 
 def _covariances(car, speed_a, R):
-    """Covariance of (e, d) (m²) of the linear car with resistance R, and the moments
-    (var dp, cov(pm, dp), var pm) of its orifice pressures (Pa²)."""
-    P = road_state_covariance(car.design(R), car, "A", speed_a)[:2, :2]
+    """Covariance P (5, 5) of the car's states `jaxsusp.criteria.STATES` (SI) with orifice
+    resistance R on the class-A road at speed_a, the moments (var dp, cov(pm, dp),
+    var pm) of its orifice pressures (Pa²), and its `RoadStateSpace`.
+
+    P solves the Lyapunov equation of docs/model.md §9 for the car's block, as
+    `road_state_covariance` does, by the symmetric solve (15 unknowns), in time units
+    of 1/omega_s so that the matrix entries are O(1..100)."""
+    ss = road_state_space(car.design(R), car)
+    omega = car.omega_s
+    w = 0.5 * _G_V_A * speed_a  # two-sided intensity of the white road velocity
+    P = lyapunov(ss.a[:5, :5] / omega, jnp.outer(ss.b[:5], ss.b[:5]) * (w / omega))
     row_dp, row_m = _pressure_rows(car)
-    return P, (row_dp @ P @ row_dp, row_m @ P @ row_dp, row_m @ P @ row_m)
+    Q = P[:2, :2]
+    return P, (row_dp @ Q @ row_dp, row_m @ Q @ row_dp, row_m @ Q @ row_m), ss
 
 
-def _map(car, orifice, speed_a, log_R):
-    """log R_eq(R) at R = exp(log_R), and the RMS dp there (the fixed-point map)."""
-    _, moments = _covariances(car, speed_a, jnp.exp(log_R))
-    R_new, sigma = _orifice_moments(car, orifice, *moments)
-    return jnp.log(R_new), sigma
+def _residuals(car, orifice, speed_a, x):
+    """The fixed-point equations at x = (log R, mean travel, mean air-mass change): log
+    R_eq(R) - log R, then the scaled mean equations at the fluctuations of R (3,)."""
+    R = jnp.exp(x[0])
+    P, moments, _ = _covariances(car, speed_a, R)
+    R_new, _ = _orifice_moments(car, orifice, *moments)
+    mean = _mean_equations(car, orifice, P[:2, :2], R)(x[1:])
+    return jnp.concatenate([jnp.log(R_new)[None] - x[0], mean])
 
 
-def _newton_solve(tol, max_iterations):
-    """``solve(f, x0)`` for `jax.lax.custom_root`: Newton steps on f (R^k -> R^k) until
-    max |f| < tol at the returned point; aux (f there, steps, stalled)."""
-
-    def solve(f, x0):
-        def cond(s):
-            x, r, i, stalled = s
-            return ~(jnp.max(jnp.abs(r)) < tol) & (i < max_iterations) & ~stalled
-
-        def body(s):
-            x, r, i, _ = s
-            x_new = x - jnp.linalg.solve(jax.jacfwd(f)(x), r)
-            ok = jnp.all(jnp.isfinite(x_new))
-            x_new = jnp.where(ok, x_new, x)
-            return x_new, f(x_new), i + 1, ~ok | jnp.all(x_new == x)
-
-        x, r, i, stalled = jax.lax.while_loop(
-            cond, body, (x0, f(x0), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
-        )
-        return x, (r, i.astype(r.dtype), stalled.astype(r.dtype))
-
-    return solve
+def _passes(f, tol):
+    """The fixed-point test on the residuals f of `_residuals`."""
+    return (jnp.abs(jnp.expm1(f[0])) < tol) & (jnp.max(jnp.abs(f[1:])) < tol)
 
 
-def _tangent_solve(g, y):
-    return jnp.linalg.solve(jax.jacfwd(g)(y), y)
+def _solve(params, x0, tol, max_iterations):
+    """Newton steps on the three equations of `_residuals` from x0; returns x and aux
+    (the residuals at x, Newton steps taken, stalled).
+
+    One loop for all three unknowns, each pass evaluating once, where the Jacobian is
+    also taken (by forward differences, batched with the point itself: that compiles
+    as one copy of the residuals where forward-mode derivatives would be about three).
+    log R's row does not depend on the means: it is evaluated at log R and log R + h
+    (two Lyapunov solves and orifice expectations), and the means' rows at the
+    covariance of log R, at the means and at the means + h e_j (three mean-equation
+    evaluations). A pass stops when the test holds at x (so the returned point is the
+    tested one), at the cap, or on a non-finite or vanishing step, and otherwise steps:
+    log R by Newton on its own equation (r' = s - 1 with s = dlog R_eq/dlog R < 1 on
+    physical cases), by a plain contracting step where that slope is doubtful, at most
+    2; the means by Newton on their rows at that covariance. The difference Jacobian
+    only steers the steps: the test is on the residuals themselves, and gradients come
+    from the implicit function theorem (`_fixed_point`).
+    """
+    car, orifice, speed_a = params
+    h = _difference_steps(car)
+
+    def log_map(u):
+        P, moments, _ = _covariances(car, speed_a, jnp.exp(u))
+        return jnp.log(_orifice_moments(car, orifice, *moments)[0]) - u, P
+
+    def cond(s):
+        return ~s[3]
+
+    def body(s):
+        x, _, n, _, _ = s
+        rs, Ps = jax.vmap(log_map)(jnp.stack([x[0], x[0] + h[0]]))
+        r, dr = rs[0], (rs[1] - rs[0]) / h[0]
+        mean = _mean_equations(car, orifice, Ps[0][:2, :2], jnp.exp(x[0]))
+        ms = jax.vmap(mean)(x[1:] + jnp.concatenate([jnp.zeros((1, 2)), jnp.diag(h[1:])]))
+        m, J = ms[0], (ms[1:] - ms[0]).T / h[1:]
+        f = jnp.concatenate([r[None], m])
+        ok = _passes(f, tol)
+        newton = dr < -0.1
+        du = jnp.clip(jnp.where(newton, -r / jnp.where(newton, dr, -1.0), r), -2.0, 2.0)
+        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+        dmu = -jnp.stack([J[1, 1] * m[0] - J[0, 1] * m[1], J[0, 0] * m[1] - J[1, 0] * m[0]]) / det
+        step = jnp.concatenate([du[None], dmu])
+        finite = jnp.all(jnp.isfinite(f)) & jnp.all(jnp.isfinite(step))
+        x_new = x + step
+        go = ~ok & (n < max_iterations) & finite & jnp.any(x_new != x)
+        stalled = ~ok & (n < max_iterations) & ~go
+        return jnp.where(go, x_new, x), f, n + go, ~go, stalled
+
+    f0 = jnp.full_like(x0, jnp.nan)
+    s0 = (x0, f0, jnp.zeros((), jnp.int32), jnp.zeros((), bool), jnp.zeros((), bool))
+    x, f, n, _, stalled = jax.lax.while_loop(cond, body, s0)
+    return x, (f, n.astype(f.dtype), stalled.astype(f.dtype))
+
+
+def _difference_steps(car):
+    """Forward-difference steps of (log R, mean travel m, mean air mass kg): 1e-6 of
+    log R, 1e-6 of the static deflection m_s g / k_sv and 1e-7 of the spring's air mass."""
+    rho0 = car.P_0 / (car.R * car.T_0)
+    return jnp.stack([1e-6 + 0.0 * rho0, 1e-6 * car.m_s * car.g / car.k_sv, 1e-7 * rho0 * car.V_10])
+
+
+def _central_jacobian(f, x, h):
+    """Jacobian of f at x by central differences of steps 10 h (one batched evaluation)."""
+    H = 10.0 * jnp.diag(h)
+    vals = jax.vmap(f)(jnp.concatenate([x + H, x - H]))
+    return (vals[:3] - vals[3:]).T / (2.0 * jnp.diag(H))
+
+
+@jax.custom_jvp
+def _fixed_point(params, x0, tol, max_iterations):
+    """x = (log R_eq, mean travel, mean air mass) solving `_residuals` = 0 for
+    params = (car, orifice, speed_a), and aux (f at x, Newton steps, stalled)."""
+    return _solve(params, x0, tol, max_iterations)
+
+
+@_fixed_point.defjvp
+def _fixed_point_jvp(primals, tangents):
+    """The implicit function theorem at the returned point, F(x(p), p) = 0:
+    x' = -F_x^-1 F_p p'. F_p p' is a forward-mode derivative (exact, and linear in p', so
+    reverse mode transposes it); F_x, a 3 x 3 matrix of primal values only, is taken by
+    central differences (relative error about 1e-10 here), which compiles as one batched
+    copy of the residuals instead of the three of a forward-mode Jacobian."""
+    params, x0, tol, max_iterations = primals
+    out = _fixed_point(params, x0, tol, max_iterations)
+    x = out[0]
+    J = _central_jacobian(lambda y: _residuals(*params, y), x, _difference_steps(params[0]))
+    _, F_dot = jax.jvp(lambda p: _residuals(*p, x), (params,), (tangents[0],))
+    x_dot = -jnp.linalg.solve(J, F_dot)
+    aux_dot = jax.tree_util.tree_map(jnp.zeros_like, out[1])
+    return out, (x_dot, aux_dot)
+
+
+# The ISO 2631-1 Wk filter x_f' = A_f x_f + b_f a_s, y = c_f x_f + d_f a_s, diagonalised
+# once (its poles are distinct and fixed, in rad/s: eigenvector condition about 10).
+# For the car's states x_c' = A x_c + b w (white w), the variance of y needs only the car's
+# covariance P: with A_f = V D V^-1, beta = V^-1 b_f, gamma = V^T c_f and g = P c_acc, the
+# blocks of the full Lyapunov solution (docs/model.md §9) are P21 = V Y with the rows
+# y_i = -beta_i ((A + d_i I)^-1 g)^T and P22 = V Z V^T with Z_ij = -(beta_i eta_j +
+# eta_i beta_j) / (d_i + d_j), eta = Y c_acc. Then
+#   var y = d_f² c_acc P c_acc + 2 d_f c_f P21 c_acc + c_f P22 c_f
+#         = d_f² c_acc P c_acc + Re sum_j omega_j c_acc (A + d_j I)^-1 g,
+# omega_j = -2 beta_j gamma_j (d_f - M_j), M_j = sum_i beta_i gamma_i / (d_i + d_j):
+# eight complex 5 x 5 solves instead of the 40- and 64-unknown Kronecker systems.
+def _wk_constants():
+    a, b, c, d = (np.asarray(x, dtype=float) for x in wk_state_space())
+    poles, V = np.linalg.eig(a)
+    beta = np.linalg.solve(V, b)
+    gamma = V.T @ c
+    kappa = beta * gamma
+    M = (kappa[:, None] / (poles[:, None] + poles[None, :])).sum(axis=0)
+    return poles, -2.0 * kappa * (d - M), float(d)
+
+
+_WK_POLES, _WK_OMEGA, _WK_D = _wk_constants()
+
+
+def _linear_response(car, R, P, ss):
+    """`road_response` of ``car.design(R)`` from the car's covariance P (5, 5) at R and
+    its `RoadStateSpace` ss."""
+    design = car.design(R)
+    A, c_acc = ss.a[:5, :5], ss.c[0, :5]
+    g = P @ c_acc
+    var_acc = c_acc @ g
+    shifted = A.astype(complex)[None] + jnp.asarray(_WK_POLES)[:, None, None] * jnp.eye(5)
+    sol = jnp.linalg.solve(shifted, jnp.broadcast_to(g.astype(complex), (8, 5))[..., None])
+    var_wk = _WK_D**2 * var_acc + jnp.real(jnp.sum(jnp.asarray(_WK_OMEGA) * (sol[..., 0] @ c_acc)))
+    tyre = jnp.abs(ss.c[3, 2]) * jnp.sqrt(P[2, 2])
+    m_u = design.eps1 * car.m_s
+    return RoadResponse(
+        acc_rms=jnp.sqrt(var_acc),
+        acc_wk_rms=jnp.sqrt(var_wk),
+        travel_rms=jnp.sqrt(P[0, 0]),
+        tyre_force_rms=tyre,
+        tyre_load_ratio=tyre / ((car.m_s + m_u) * car.g),
+    )
 
 
 # The mean shift: expectations over the Gaussian (e, d) in the coordinates z_1 along
@@ -261,10 +402,11 @@ def _mean_equations(car, orifice, P, R_eq):
         return P_1, P_2, A
 
     def f(mu):
-        z1 = jnp.zeros_like(z2)
-        for _ in range(4):  # the cusp, dp(z_1*) = 0; dp falls with z_1 at about k_v1 s / A_0
+        def cusp(_, z1):  # dp(z_1*) = 0; dp falls with z_1 at about k_v1 s / A_0
             P_1, P_2, _ = state(mu, z1)
-            z1 = z1 + (P_1 - P_2) / (car.k_v1 * s / car.A_0)
+            return z1 + (P_1 - P_2) / (car.k_v1 * s / car.A_0)
+
+        z1 = jax.lax.fori_loop(0, 4, cusp, jnp.zeros_like(z2))
         t_max = jnp.sqrt(8.5 + jnp.abs(z1))
         t = 0.5 * t_max * (jnp.asarray(_X_M) + 1.0)
         sides = jnp.asarray(_SIGNS)[:, None, None]
@@ -286,70 +428,36 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
     orifice = jax.tree_util.tree_map(
         lambda x, y: jnp.where(good, x, y), orifice, Orifice(1e-8, 0.3, 0.999)
     )
-    u0 = jnp.log(tangent_resistance(car, orifice))
-
-    def residual_fn(u):
-        return _map(car, orifice, speed_a, u)[0] - u
-
-    def solve(f, u):
-        def evaluate(u):
-            return jax.jvp(f, (u,), (jnp.ones_like(u),))
-
-        def test(r):
-            return jnp.abs(jnp.expm1(r)) < tol
-
-        def cond(s):
-            u, r, _, i, stalled = s
-            return ~test(r) & (i < max_iterations) & jnp.isfinite(r) & ~stalled
-
-        def body(s):
-            u, r, dr, i, _ = s
-            # Newton on r(u) = log R_eq(e^u) - u; r' = s - 1 with s = dlog R_eq/dlog R < 1
-            # on physical cases; a plain (contracting) step where that slope is doubtful.
-            newton = dr < -0.1
-            step = jnp.where(newton, -r / jnp.where(newton, dr, -1.0), r)
-            step = jnp.clip(step, -2.0, 2.0)
-            u_new = u + step
-            r_new, dr_new = evaluate(u_new)
-            return u_new, r_new, dr_new, i + 1, u_new == u
-
-        r0, dr0 = evaluate(u)
-        u, r, _, i, stalled = jax.lax.while_loop(
-            cond, body, (u, r0, dr0, jnp.zeros((), jnp.int32), jnp.zeros((), bool))
-        )
-        # Float aux only: custom_root's JVP on jax 0.9 gives integer aux int tangents.
-        return u, (r, i.astype(r.dtype), stalled.astype(r.dtype))
-
-    u, (r, iterations, stalled) = jax.lax.custom_root(
-        residual_fn, u0, solve, lambda g, y: y / g(1.0), has_aux=True
+    x0 = jnp.concatenate([jnp.log(tangent_resistance(car, orifice))[None], jnp.zeros(2)])
+    # R = R_eq(R) and the mean equations at its fluctuations, solved together; gradients
+    # by the implicit function theorem on the three equations.
+    x, (f, iterations, stalled) = _fixed_point(
+        (car, orifice, speed_a), x0, jnp.asarray(tol), jnp.asarray(max_iterations)
     )
     iterations, stalled = iterations.astype(jnp.int32), stalled > 0
-    R_eq = jnp.exp(u)
-    P, moments = _covariances(car, speed_a, R_eq)
+    R_eq, mu = jnp.exp(x[0]), x[1:]
+    P, moments, ss = _covariances(car, speed_a, R_eq)
     sigma = jnp.sqrt(moments[0])
-    # The mean shift (rectification) of the nonlinear spring and orifice, at the
-    # fluctuations of the fixed point: E[F_as] = m_s g and E[G] = 0.
-    mu, (r_mu, _, stalled_mu) = jax.lax.custom_root(
-        _mean_equations(car, orifice, P, R_eq),
-        jnp.zeros(2),
-        _newton_solve(tol, max_iterations),
-        _tangent_solve,
-        has_aux=True,
-    )
-    stalled_mu = stalled_mu > 0
-    resp = road_response(car.design(R_eq), car, "A", speed_a)
-    resp = resp._replace(travel_rms=jnp.sqrt(resp.travel_rms**2 + mu[0] ** 2))
-    residual = jnp.maximum(jnp.abs(jnp.expm1(r)), jnp.max(jnp.abs(r_mu)))
-    finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(x) for x in resp]))
-    ok = residual < tol
-    status = status_code(ok, failed=~(good & finite), stalled=(stalled | stalled_mu) & ~ok)
+    resp = _linear_response(car, R_eq, P, ss)
+    std = resp.travel_rms
+    resp = resp._replace(travel_rms=jnp.sqrt(std**2 + mu[0] ** 2))
+    residual = jnp.maximum(jnp.abs(jnp.expm1(f[0])), jnp.max(jnp.abs(f[1:])))
+    finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(v) for v in resp]))
+    ok = _passes(f, tol)
+    status = status_code(ok, failed=~(good & finite), stalled=stalled & ~ok)
     # The stops of ``contacts``, and the ends of a tabulated spring's table (the model
     # has no spring beyond them), against the Gaussian travel: mean +- k_sigma std.
     lo, hi = car.spring.height_range()
     bump = jnp.minimum(contacts.bump_travel, car.h_0 - lo)
     rebound = jnp.minimum(contacts.rebound_travel, hi - car.h_0)
-    std = jnp.sqrt(jnp.maximum(resp.travel_rms**2 - mu[0] ** 2, 0.0))
     reach = (k_sigma * std - mu[0] >= bump) | (mu[0] + k_sigma * std >= rebound)
+    # Rice's formula: the Gaussian travel (std, its rate e' = v_s - v_u of std std_v)
+    # reaches the level a on average std_v / (2 pi std) exp(-a² / (2 std²)) times a second.
+    std_v = jnp.sqrt(jnp.maximum(P[3, 3] + P[4, 4] - 2.0 * P[3, 4], 0.0))
+    rate = std_v / (2.0 * math.pi * std)
+    reach_rate = rate * (
+        jnp.exp(-0.5 * ((bump + mu[0]) / std) ** 2) + jnp.exp(-0.5 * ((rebound - mu[0]) / std) ** 2)
+    )
     out = EquivalentRoadResponse(
         *resp,
         R_eq=R_eq,
@@ -360,6 +468,7 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
         status=status,
         stops_within_reach=reach,
         lift_off_within_reach=k_sigma * resp.tyre_load_ratio >= 1.0,
+        reach_rate=reach_rate,
     )
     return nan_where_failed(status, out)
 
@@ -404,7 +513,7 @@ def equivalent_road_response(
     larger); only then is ``converged`` True (``status`` OK). At the iteration cap the
     last iterate is returned with ``status`` MAX_ITERATIONS. Gradients (`jax.grad`,
     `jax.jvp`) with respect to the car, the orifice and the speed come from the
-    implicit function theorem on both fixed points (`jax.lax.custom_root`).
+    implicit function theorem at the returned point (a `jax.custom_jvp`).
 
     Parameters
     ----------
