@@ -3,13 +3,17 @@
 - `lazy_jit` / `lazy_filter_jit` (`LazyJit`): `jax.jit` or `equinox.filter_jit`, built
   at the first call, with XLA's default options; ``lazy_jit(quick=True)`` compiles
   with `QUICK_COMPILE` on a CPU (the one XLA option the package sets, and where).
-- One padding rule and one table: a concrete batch of n cases runs at the first of
-  `BATCH_WIDTHS` that holds it (`batch_width`), padded by repeating a case. Every
-  entry point uses it: `pad_batch` for the flat batches of the linear programs and
-  `simulate`'s save times, `chunks` for the outer loop of the periodic solves
-  (the widths `CHUNK_WIDTHS`), `piece_width` for a sweep's per-device pieces. A new
-  batch shape then reuses a program already compiled, and each case's result is the
-  same at every width (the programs are vmaps of one case).
+- One padding rule and one table: a concrete batch of n cases runs at
+  `batch_width` (n, least, most), the first of `BATCH_WIDTHS` that holds it and is
+  at least ``least``, at most ``most`` (a larger batch then runs in chunks), padded
+  by repeating a case. Every entry point uses it: `pad_batch` for the flat batches
+  of the linear programs and `simulate`'s save times, `piece_width` for a sweep's
+  per-device pieces, `chunks` for the outer loop of the periodic solves (16 to 64
+  lanes, `PERIODIC_LEAST` and `CHUNK`) and `chunked` for the optimisers' kernels
+  (one fixed width each, ``least = most``). A new batch shape then reuses a program
+  already compiled, and each case's result is the same at every width of its
+  range (the programs are vmaps of one case; `PERIODIC_LEAST` says why the
+  periodic solves start at 16 lanes).
 - `enable_compilation_cache`: JAX's persistent compilation cache, the only cache of
   compiled programs. From jax 0.11 it also keeps programs that hold host callbacks
   (the runtime checks of diffrax and ``equinox.error_if``); an older jax compiles those
@@ -119,41 +123,51 @@ def lazy_filter_jit():
 # --- batch padding --------------------------------------------------------------------------
 
 BATCH_WIDTHS = (4, 16, 64, 256, 1024)
-"""The widths a concrete batch runs at (`batch_width`): a call with a new batch shape
-then reuses the program of a width already compiled. None is 1: XLA compiles a batch
-of one differently, and its results can then differ in the last bits from those of a
-batch, which agree with each other at every width. Batches above 1024 keep their size
-(they are few and run long; padding would cost run time)."""
+"""The one table of widths a concrete batch runs at (`batch_width`): a call with a new
+batch shape then reuses the program of a width already compiled. None is 1: XLA
+compiles a batch of one differently, and its results can then differ in the last bits
+from those of a batch. Batches above 1024 keep their size (they are few and run long;
+padding would cost run time)."""
 
-CHUNK_WIDTHS = (16, 64)
-"""The widths of `BATCH_WIDTHS` a chunk of an outer loop over cases runs at (`chunks`).
-64 lanes already reach the per-lane cost of much larger batches on a CPU, and a
-narrower chunk lets cases that finish early stop costing time. None is narrower than
-16: with jax 0.12 on a CPU the shooting programs give other bits at 4 or 8 lanes than
-at 16 or 64 (which agree with each other), differences at the level of the
-integration error (2e-7 relative); at 16 lanes and up a case has the same bits in
-every batch."""
+CHUNK = 64
+"""The widest chunk of a loop over cases (`chunks`, `chunked`): 64 lanes already reach
+the per-lane cost of much larger batches on a CPU, and narrower chunks let cases that
+finish early stop costing time."""
+
+PERIODIC_LEAST = 16
+"""The narrowest width of the periodic solves (`chunks`). On a CPU, jax >= 0.12 (XLA's
+new CPU emitters) reduces an array of more than 4096 elements in another order than a
+smaller one (benchmarks/lane_bits.py), so a case's last bits depend on the width of
+the batch it runs in; the shooting programs give results about 2e-7 relative apart
+at 4 or 8 lanes and at 16 or 64 lanes, which agree with each other. That is well
+inside the solver's own tolerance (the periodic state is certified to ``tol`` = 1e-5
+relative), but with at least 16 lanes a case has the same bits in every batch."""
 
 REUSE_WIDTH = 4
 """`chunks` runs a chunk at a width already compiled when that wastes at most this
 factor of lanes: a compile costs seconds, a few wider iterations milliseconds."""
 
 
-def batch_width(n: int, widths=BATCH_WIDTHS) -> int:
-    """The width n cases run at: the first of ``widths`` (default `BATCH_WIDTHS`) that
-    holds them, or n itself above the last of `BATCH_WIDTHS` (and for n = 0), the
-    last of ``widths`` above a shorter table.
+def batch_width(n: int, least: int = BATCH_WIDTHS[0], most: int | None = None) -> int:
+    """The one padding rule: the width n cases run at.
+
+    The first width of `BATCH_WIDTHS` that holds n cases and is at least ``least``;
+    with ``most`` (a width of the table) never more than that, a larger batch then
+    running in chunks of ``most``. Without ``most``, n itself above the table (and
+    for n = 0). ``least = most`` is one fixed width whatever n: the optimisers'
+    kernels, which run once per study, compile one program whatever the number of
+    points.
 
     Examples
     --------
-    >>> from jaxsusp._jit import CHUNK_WIDTHS, batch_width
-    >>> batch_width(1), batch_width(5), batch_width(2000), batch_width(100, CHUNK_WIDTHS)
+    >>> from jaxsusp._jit import batch_width
+    >>> batch_width(1), batch_width(5), batch_width(2000), batch_width(100, 16, 64)
     (4, 16, 2000, 64)
     """
     if n <= 0:
         return n
-    last = n if widths == BATCH_WIDTHS else widths[-1]
-    return next((w for w in widths if w >= n), last)
+    width = next((w for w in BATCH_WIDTHS if w >= max(n, least)), n)
+    return width if most is None else min(width, most)
 
 
 def piece_width(n: int, pieces: int) -> int:
@@ -231,15 +245,16 @@ def _unpadder(n, shape, steps):
     return jax.jit(_unpad)
 
 
-def chunks(order, compiled=frozenset()):
-    """Cut the case indices ``order`` into chunks of the widths `CHUNK_WIDTHS`.
+def chunks(order, compiled=frozenset(), least=PERIODIC_LEAST, most=CHUNK):
+    """Cut the case indices ``order`` into chunks of `batch_width` widths in [least, most].
 
     Each chunk is padded (by repeating its first case) to its width; returns a list of
     ``(indices, m)``, the padded indices and the number of real cases. A chunk takes
     the smallest width in ``compiled`` (widths already compiled) that holds its cases
     when that wastes at most `REUSE_WIDTH` times their lanes; otherwise the width that
-    fits best: the one that holds them, or the widest below them when the padding
-    would outnumber the cases.
+    fits best: ``batch_width(r, least, most)`` for the r cases left, or the widest
+    width below r when its padding would outnumber the cases. The defaults are the
+    periodic solves' (`PERIODIC_LEAST`, `CHUNK`).
 
     Examples
     --------
@@ -253,16 +268,47 @@ def chunks(order, compiled=frozenset()):
     out, i, total, compiled = [], 0, len(order), set(compiled)
     while i < total:
         r = total - i
-        up = batch_width(r, CHUNK_WIDTHS)
-        fits = [b for b in CHUNK_WIDTHS if b <= r]
+        up = batch_width(r, least, most)
+        fits = [b for b in BATCH_WIDTHS if least <= b <= min(r, most)]
         size = up if up - r <= r or not fits else max(fits)
-        near = [b for b in sorted(compiled) if r <= b <= REUSE_WIDTH * max(r, CHUNK_WIDTHS[0])]
+        near = [b for b in sorted(compiled) if r <= b <= REUSE_WIDTH * max(r, least)]
         size = near[0] if near and size not in compiled else size
         compiled.add(size)
         idx = order[i : i + size]
         out.append((pad_repeating(idx, size), len(idx)))
         i += len(idx)
     return out
+
+
+def chunked(kernel, width: int, batched, *rest, **static):
+    """``kernel(*chunk, *rest, **static)`` on the rows of ``batched`` in chunks of ``width``.
+
+    ``batched`` are arrays of one leading length n; each chunk has ``width`` rows (a
+    width of `BATCH_WIDTHS`, ``batch_width(n, width, width)``), the last one padded by
+    repeating its last row. One batch shape per kernel means one trace and one
+    compilation per process (and one entry in the persistent compilation cache),
+    whatever n: for the optimisers' kernels tracing costs more than running a few
+    padded rows. Padding and joining are done in NumPy, so they compile nothing.
+    Returns the outputs' NumPy leaves, of leading length n.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from jaxsusp._jit import chunked
+    >>> chunked(lambda x, k: x * k, 4, (np.arange(6.0),), 2.0)
+    array([ 0.,  2.,  4.,  6.,  8., 10.])
+    """
+    if width not in BATCH_WIDTHS:
+        raise ValueError(f"width must be one of BATCH_WIDTHS {BATCH_WIDTHS}; got {width!r}")
+    batched = [np.asarray(x) for x in batched]
+    n = batched[0].shape[0]
+    total = -(-n // width) * width
+    full = [np.concatenate([x, np.repeat(x[-1:], total - n, axis=0)]) for x in batched]
+    outs = []
+    for k in range(0, total, width):
+        out = kernel(*(x[k : k + width] for x in full), *rest, **static)
+        outs.append(jax.tree_util.tree_map(np.asarray, out))
+    return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:n], *outs)
 
 
 # --- the on-disk cache ----------------------------------------------------------------------

@@ -250,7 +250,7 @@ def test_chunks_cover_every_case_once_in_bucket_sizes():
     for m in (1, 3, 4, 5, 17, 40, 64, 65, 130, 256):
         order = np.arange(m)[::-1]
         chunks = _jit.chunks(order)
-        widths = set(_jit.CHUNK_WIDTHS) & set(_jit.BATCH_WIDTHS)
+        widths = {w for w in _jit.BATCH_WIDTHS if _jit.PERIODIC_LEAST <= w <= _jit.CHUNK}
         assert all(len(idx) in widths and 1 <= k <= len(idx) for idx, k in chunks)
         real = np.concatenate([idx[:k] for idx, k in chunks])
         assert real.tolist() == order.tolist()

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._jit import BATCH_WIDTHS, chunks, flat_columns
+from .._jit import PERIODIC_LEAST, chunks, flat_columns
 
 
 def _broadcast_vmap(fn, *trees):
@@ -68,9 +68,9 @@ def _run_chunked(trees, start, advance, active, cfg):
     advances = advance if isinstance(advance, tuple) else (advance,)
     shape, N, params = _columns(trees)
     s_leaves, s_def = None, None
-    # One chunk width for the start: a sum compiled for 64 lanes can differ from
-    # 4 or 16 lanes in the last bits.
-    B = BATCH_WIDTHS[1]
+    # One chunk width for the start (`batch_width(N, 16, 16)`): on jax >= 0.12 a sum
+    # compiled for 64 lanes can differ from one for 16 lanes in the last bits.
+    B = PERIODIC_LEAST
     for i in range(0, N, B):
         idx = np.arange(i, i + B) % N
         m = min(B, N - i)

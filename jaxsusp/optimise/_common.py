@@ -1,4 +1,4 @@
-"""Shared pieces of the optimisers: criteria, coordinates, input checks, fixed-size batching.
+"""Shared pieces of the optimisers: criteria, coordinates, input checks, the kernels' jit.
 
 Named criteria are passed to the kernels as a dynamic index into (U, Phi, gamma), so
 that "ride", "travel" and "handling" share one compilation; a callable is static.
@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._jit import lazy_jit
+from .._jit import CHUNK, lazy_jit
 from .._validate import check_greater, check_positive
 from ..criteria.rms import RMS
 from ..criteria.rms import traced_squared_integrals as _integrals_one
@@ -29,10 +29,12 @@ CON_TOL = 1e-10
 
 _FIELDS = ("U", "Phi", "gamma")
 
-_LINE_CHUNK = 64
+_LINE_CHUNK = CHUNK
+"""Points of a line of minima per call of the line kernel (`jaxsusp._jit.chunked`)."""
 _LINE_GRID = 8
 _REFINE = ("newton", "optax")
 _SOLVE_CHUNK = 16
+"""2-D problems per call of the optax start kernel, a width of `jaxsusp._jit.BATCH_WIDTHS`."""
 
 # --------------------------------------------------------------------------- criteria
 
@@ -140,31 +142,6 @@ def _kernel(*, static_argnames=()):
     """Decorator: `jax.jit` built at the first call, compiled with `jaxsusp._jit.QUICK_COMPILE`
     (the kernels take and return NumPy, so they are never traced)."""
     return lazy_jit(static_argnames=static_argnames, quick=True)
-
-
-def _bucket(n, size):
-    """n rounded up to a whole number of chunks of `size`."""
-    return -(-n // size) * size
-
-
-def _padded(kernel, size, batched, *rest, **static):
-    """Call a vmapped kernel on `batched` arrays in chunks of one fixed size; NumPy out.
-
-    The last chunk is padded with its last row. One batch shape per kernel means one
-    trace and one compilation per process (and one entry in the persistent
-    compilation cache), whatever the number of points asked for: tracing these
-    kernels costs more than running a few padded rows. The padding and the joining
-    are done in NumPy, so that they compile nothing.
-    """
-    batched = [np.asarray(x) for x in batched]
-    n = batched[0].shape[0]
-    extra = _bucket(n, size) - n
-    full = [np.concatenate([x, np.repeat(x[-1:], extra, axis=0)]) for x in batched]
-    outs = []
-    for k in range(0, n + extra, size):
-        out = kernel(*(x[k : k + size] for x in full), *rest, **static)
-        outs.append(jax.tree_util.tree_map(np.asarray, out))
-    return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:n], *outs)
 
 
 def _to_jax(tree):

@@ -33,7 +33,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ._common import _SOLVE_CHUNK, CON_TOL, GRAD_TOL, _crit_and_rms, _kernel, _padded, _to_design
+from .._jit import CHUNK, chunked
+from ._common import _SOLVE_CHUNK, CON_TOL, GRAD_TOL, _crit_and_rms, _kernel, _to_design
 from ._secant import _DELTA
 
 _N_KKT = 10
@@ -278,8 +279,8 @@ def _jac_kernel(x, e1, e3, idx, r1, r2, fn):
 
 
 def _evaluate(x, e1, e3, idx, r1, r2, fn):
-    """`_jac_kernel` at any number of points x (m, 2), in chunks of one size; NumPy."""
-    return _padded(_jac_kernel, _POINTS, (x,), e1, e3, idx, r1, r2, fn=fn)
+    """`_jac_kernel` at any number of points x (m, 2), in chunks of `CHUNK`; NumPy."""
+    return chunked(_jac_kernel, CHUNK, (x,), e1, e3, idx, r1, r2, fn=fn)
 
 
 def _kkt_solve(level, x0, mode, swap, lo, hi, *, e1, e3, idx, r1, r2, fn, n_steps):

@@ -6,9 +6,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .._jit import chunked
 from .._status import status_code
 from ..criteria.rms import RMS
-from ._common import _SOLVE_CHUNK, _padded
+from ._common import _SOLVE_CHUNK
 from ._kkt import _N_KKT, _kkt_solve
 from ._optax import _al_kernel
 
@@ -48,7 +49,7 @@ def _solve(
     rest = (e1, e3, idx, r1, r2)
     if refine == "optax":
         batched = (level, x0, mode, swap, lo, hi)
-        x0 = _padded(_al_kernel, _SOLVE_CHUNK, batched, *rest, fn=fn)
+        x0 = chunked(_al_kernel, _SOLVE_CHUNK, batched, *rest, fn=fn)
     out = _kkt_solve(
         level, x0, mode, swap, lo, hi, e1=e1, e3=e3, idx=idx, r1=r1, r2=r2, fn=fn,
         n_steps=int(n_steps),

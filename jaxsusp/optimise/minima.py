@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import _xarray
 from .._cache import first_call_notice
+from .._jit import chunked
 from .._status import nan_where_failed
 from .._validate import check_greater, check_range
 from ..criteria.rms import RMS
@@ -26,7 +27,6 @@ from ._common import (
     _crit_and_phi,
     _crit_and_rms,
     _kernel,
-    _padded,
     _rms_one,
     _split_criterion,
     _to_jax,
@@ -140,7 +140,7 @@ def _line(e1, e2, e3, idx, r1, r2, blo, bhi, fn, n_grid, refine="newton"):
     """The line kernel on flat arrays e1, e2, e3, idx of one length, in fixed-size chunks."""
     batched = (e1, e2, e3, np.asarray(idx, dtype=np.int32))
     static = dict(fn=fn, n_grid=n_grid, refine=refine)
-    return _padded(_line_kernel, _LINE_CHUNK, batched, r1, r2, blo, bhi, **static)
+    return chunked(_line_kernel, _LINE_CHUNK, batched, r1, r2, blo, bhi, **static)
 
 
 @first_call_notice("minima_line")
