@@ -58,9 +58,9 @@ total = (time.perf_counter() - t0, time.process_time() - c0)
 n_events = len(events)
 warm = []
 for _ in range(2):
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     jax.block_until_ready(calls[case]())
-    warm.append(time.perf_counter() - t)
+    warm.append((time.perf_counter() - t, time.process_time() - c))
 del events[n_events:]
 programs, last_cpu, traced = [], c0, {}
 for event, name, dur, cpu in events:
@@ -129,7 +129,9 @@ def main():
             r = run(py, tree or args.tree, case, flags)
             wall, cpu = r["total"]
             print(f"\n{case}: jax {r['jax']} ({py}, {tree or args.tree}) XLA_FLAGS={flags!r}")
-            print(f"  whole call: {wall:.2f} s wall, {cpu:.2f} CPU s; warm {r['warm']:.3f} s")
+            print(
+                f"  whole call: {wall:.2f} s wall, {cpu:.2f} CPU s; warm {r['warm'][0]:.3f} s, {r['warm'][1]:.3f} CPU s"
+            )
             print(
                 f"  {'program':28s} {'trace s':>8s} {'lower s':>8s} {'XLA s':>8s} {'XLA cpu':>8s}"
             )

@@ -36,7 +36,9 @@ Targets of issue 14: line cold <= 3 s, front cold <= 5 s; warm line <= 0.3 s, fr
 
 ``--baseline DIR [DIR ...]`` times other copies of the package (each DIR holds its
 ``jaxsusp/``, e.g. ``git archive <commit> jaxsusp | tar -x -C DIR``) case by case in
-the same run, each labelled by its directory's name.
+the same run, each labelled by its directory's name; ``--baseline-python PY`` runs them
+under another interpreter (another jax), e.g. ``/work/venv313/bin/python
+benchmarks/first_call.py --baseline /tmp/old --baseline-python python``.
 
 Run: python benchmarks/first_call.py [--cases line front] [--repeat 1] [--baseline DIR]
 """
@@ -157,7 +159,7 @@ print(json.dumps({"first": first, "cpu": first_cpu, "warm": min(warm), "converge
 """
 
 
-def run_child(case, cache_dir, pythonpath=None):
+def run_child(case, cache_dir, pythonpath=None, python=sys.executable):
     env = dict(os.environ)
     # This checkout's jaxsusp unless another copy is named (the child runs elsewhere).
     env["PYTHONPATH"] = pythonpath or ROOT
@@ -165,7 +167,7 @@ def run_child(case, cache_dir, pythonpath=None):
     env["JAX_COMPILATION_CACHE_DIR"] = cache_dir
     env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
     res = subprocess.run(
-        [sys.executable, "-c", CHILD, case, os.path.dirname(os.path.abspath(__file__))],
+        [python, "-c", CHILD, case, os.path.dirname(os.path.abspath(__file__))],
         env=env,
         capture_output=True,
         text=True,
@@ -177,15 +179,15 @@ def run_child(case, cache_dir, pythonpath=None):
     return json.loads(res.stdout.strip().splitlines()[-1]), None
 
 
-def measure(case, repeat, pythonpath):
+def measure(case, repeat, pythonpath, python=sys.executable):
     """(cold wall, cold cpu, cache wall, warm, converged) for one case, or an error line."""
     rows = []
     for _ in range(repeat):
         with tempfile.TemporaryDirectory(prefix="jaxsusp-cache-") as d:
-            cold, err = run_child(case, d, pythonpath)
+            cold, err = run_child(case, d, pythonpath, python)
             if cold is None:
                 return err
-            again, err = run_child(case, d, pythonpath)
+            again, err = run_child(case, d, pythonpath, python)
             if again is None:
                 return err
         warm = min(cold["warm"], again["warm"])
@@ -204,6 +206,11 @@ def main():
         help="directories each holding another jaxsusp package (e.g. the version before "
         "a change, from git archive), timed beside this checkout's, case by case",
     )
+    ap.add_argument(
+        "--baseline-python",
+        default=sys.executable,
+        help="the interpreter (stack) that runs the --baseline copies, e.g. an older jax",
+    )
     args = ap.parse_args()
     with open("/proc/loadavg") as f:
         load = f.read().split()[0]
@@ -212,10 +219,11 @@ def main():
         f"{'case':14s} {'version':9s} {'cold s':>8s} {'cold cpu':>9s} {'cache s':>8s} {'warm s':>8s}  conv"
     )
     named = [(os.path.basename(os.path.normpath(d))[:9], d) for d in args.baseline]
-    versions = [("this tree", None)] + named
+    versions = [("this tree", None, sys.executable)]
+    versions += [(name, d, args.baseline_python) for name, d in named]
     for case in args.cases:
-        for name, path in versions:
-            r = measure(case, args.repeat, path)
+        for name, path, python in versions:
+            r = measure(case, args.repeat, path, python)
             if isinstance(r, str):
                 print(f"{case:14s} {name:9s} error: {r}")
                 continue
