@@ -11,7 +11,7 @@ Each is traced, lowered and compiled with the public AOT API
 printed (each program and option in a fresh process), for XLA's default options and
 for each option that the installed XLA takes:
 ``xla_cpu_use_fusion_emitters=False`` (jax <= 0.9, removed from later XLA) and
-``xla_backend_optimization_level`` 0 and 1. The CPU seconds of one call (after compilation) are
+``xla_backend_optimization_level`` 0 and 1. The CPU seconds of one call (after compilation, least of 5) are
 printed beside them.
 
 ``--python PY [PY ...]`` runs the same script under other interpreters (stacks), one
@@ -80,9 +80,12 @@ c2 = time.process_time()
 compiled = lowered.compile(compiler_options=opts) if opts else lowered.compile()
 c3 = time.process_time()
 jax.block_until_ready(compiled(*args))
-t = time.process_time()
-jax.block_until_ready(compiled(*args))
-run = time.process_time() - t
+runs = []
+for _ in range(5):
+    t = time.process_time()
+    jax.block_until_ready(compiled(*args))
+    runs.append(time.process_time() - t)
+run = min(runs)
 print(json.dumps({"jax": jax.__version__, "diffrax": diffrax.__version__,
                   "row": [c1 - c0, c2 - c1, c3 - c2, run]}))
 """

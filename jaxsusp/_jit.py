@@ -40,9 +40,21 @@ any other trace, so only programs that are never traced (they take and return Nu
 use them. Other backends keep their defaults."""
 
 
-def _options(quick: bool):
-    """`QUICK_COMPILE` for a quick program on a CPU, else None (XLA's defaults)."""
-    return QUICK_COMPILE if quick and jax.default_backend() == "cpu" else None
+LOOP_COMPILE = {"xla_backend_optimization_level": 1}
+"""XLA's CPU options for the periodic solves' programs (the advance steps of
+`jaxsusp.nonlinear.frequency_response`, called from its outer loop in NumPy, never
+traced): the same option as `QUICK_COMPILE` at level 1 instead of XLA's default.
+With jax 0.12.1 on a CPU the first call of the 12-case benchmark compiles in a
+quarter less CPU time (XLA 9.9 -> 7.4 CPU s, the whole call 14.3 -> 11.4;
+benchmarks/compile_breakdown.py) and runs as fast (benchmarks/first_call.py)."""
+
+
+def _options(quick):
+    """XLA's options on a CPU: `QUICK_COMPILE` for ``quick=True``, `LOOP_COMPILE` for
+    ``quick="loop"``, else None (XLA's defaults)."""
+    if not quick or jax.default_backend() != "cpu":
+        return None
+    return LOOP_COMPILE if quick == "loop" else QUICK_COMPILE
 
 
 class LazyJit:
@@ -65,15 +77,17 @@ class LazyJit:
 
     def _build(self):
         if self._jitted is None:
+            opts = _options(self._quick)
             if self._filter:
                 import equinox as eqx
 
-                self._jitted = eqx.filter_jit(self.__wrapped__)
+                kwargs = {} if opts is None else dict(compiler_options=opts)
+                self._jitted = eqx.filter_jit(self.__wrapped__, **kwargs)
             else:
                 self._jitted = jax.jit(
                     self.__wrapped__,
                     static_argnames=self._static,
-                    compiler_options=_options(self._quick),
+                    compiler_options=opts,
                 )
         return self._jitted
 
@@ -104,8 +118,9 @@ def lazy_jit(*, static_argnames=(), quick=False):
     return lambda fun: LazyJit(fun, static_argnames, quick=quick)
 
 
-def lazy_filter_jit():
-    """Decorator: `equinox.filter_jit` built at the first call.
+def lazy_filter_jit(*, quick=False):
+    """Decorator: `equinox.filter_jit` built at the first call (with `LOOP_COMPILE` on a
+    CPU for ``quick="loop"``: only for programs that are never traced).
 
     Examples
     --------
@@ -117,7 +132,7 @@ def lazy_filter_jit():
     >>> float(scale(jnp.asarray(1.5), 2.0))
     3.0
     """
-    return lambda fun: LazyJit(fun, filter=True)
+    return lambda fun: LazyJit(fun, filter=True, quick=quick)
 
 
 # --- batch padding --------------------------------------------------------------------------

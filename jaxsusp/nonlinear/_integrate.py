@@ -83,7 +83,7 @@ def _result(c, good=True):
 _all_in_one, _start_flat = _periodic_programs(_start, _periods)
 
 
-@lazy_filter_jit()
+@lazy_filter_jit(quick="loop")
 def _advance_flat(params, state, cfg):
     n = _PERIODS_PER_CALL
     return jax.vmap(lambda p, c: _periods(*p, c, n, cfg))(params, state)

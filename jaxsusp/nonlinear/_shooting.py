@@ -146,12 +146,12 @@ def _result(c, good=True):
 _all_in_one, _start_flat = _periodic_programs(_start, _newton)
 
 
-@lazy_filter_jit()
+@lazy_filter_jit(quick="loop")
 def _advance_newton(params, state, cfg):
     return jax.vmap(lambda p, c: _newton_step(*p, c, cfg))(params, state)
 
 
-@lazy_filter_jit()
+@lazy_filter_jit(quick="loop")
 def _advance_broyden(params, state, cfg):
     return jax.vmap(lambda p, c: _broyden_step(*p, c, cfg))(params, state)
 

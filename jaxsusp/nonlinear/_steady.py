@@ -38,7 +38,8 @@ def _periodic_programs(start, run):
     ``start(car, orifice, Z, f, cfg)`` is a case's first state, ``run(car, orifice,
     Z, f, state, n, cfg)`` up to ``n`` more iterations of it. Returns
     ``(_all_in_one, _start_flat)``: every case in one compiled while loop (the path
-    used under tracing), and the first states of a flat chunk of cases.
+    used under tracing), and the first states of a flat chunk of cases (never traced,
+    so compiled with `jaxsusp._jit.LOOP_COMPILE`, as the advance steps are).
     """
 
     def _all_in_one(car, orifice, Z, f, cfg):
@@ -50,7 +51,7 @@ def _periodic_programs(start, run):
     def _start_flat(params, cfg):
         return jax.vmap(lambda p: start(*p, cfg))(params)
 
-    return lazy_filter_jit()(_all_in_one), lazy_filter_jit()(_start_flat)
+    return lazy_filter_jit()(_all_in_one), lazy_filter_jit(quick="loop")(_start_flat)
 
 
 class FrequencyResponse(NamedTuple):
