@@ -13,6 +13,11 @@ key and XLA's compile, on every thread). Also printed: the size of each lowered 
 the jaxsusp each one imports (``PY=DIR`` for a tree per interpreter, e.g. an old
 stack on ``git archive main``), so both run in the same session, case by case.
 
+``--aot`` instead compiles the 16-lane shooting steps (`_advance_newton`,
+`_advance_broyden`) ahead of time in one process at XLA's default and at
+``xla_backend_optimization_level`` 1 and 0, and prints each compile's CPU seconds and
+the warm run: what `jaxsusp._jit.LOOP_COMPILE` buys.
+
 Run: python benchmarks/compile_breakdown.py --python python /work/venv313/bin/python
 """
 
@@ -86,6 +91,61 @@ print(json.dumps({"total": total, "programs": programs, "jax": jax.__version__,
                   "traces": n_traces, "warm": min(warm)}))
 """
 
+AOT = r"""
+import json, sys, time
+import equinox as eqx
+import jax
+jax.config.update("jax_enable_x64", True)
+import jax.numpy as jnp
+import numpy as np
+import jaxsusp
+from jaxsusp import nonlinear as nl
+from jaxsusp.nonlinear import _shooting
+from jaxsusp.nonlinear.field import _cfg, _runtime
+
+car = jaxsusp.QuarterCar.paper_table1()
+cfg = _cfg(None, 1e-9, 1e-9, 20_000)
+cfg.update(tol=1e-5, max_periods=12, start="describing")
+rc = _runtime(cfg)
+lanes = lambda t: jax.tree_util.tree_map(lambda x: jnp.broadcast_to(jnp.asarray(x, float), (16,)), t)
+params = (lanes(car), lanes(nl.Orifice(np.linspace(5e-9, 8e-8, 16))), jnp.full(16, 2e-3),
+          jnp.linspace(0.5, 8.0, 16))
+state = _shooting._start_flat.__wrapped__(params, rc)
+fn = getattr(_shooting, sys.argv[1]).__wrapped__
+dyn, static = eqx.partition((params, state, rc), eqx.is_array)
+lowered = jax.jit(lambda d: fn(*eqx.combine(d, static))).lower(dyn)
+rows = []
+for name, level in [("default", None), ("level 1", 1), ("level 0", 0)]:
+    opts = None if level is None else {"xla_backend_optimization_level": level}
+    c = time.process_time()
+    compiled = lowered.compile(compiler_options=opts) if opts else lowered.compile()
+    comp = time.process_time() - c
+    runs = []
+    for _ in range(7):
+        t, c = time.perf_counter(), time.process_time()
+        jax.block_until_ready(compiled(dyn))
+        runs.append((time.perf_counter() - t, time.process_time() - c))
+    rows.append([name, comp, min(r[0] for r in runs), min(r[1] for r in runs)])
+print(json.dumps({"jax": jax.__version__, "rows": rows}))
+"""
+
+
+def aot(python, tree):
+    """The 16-lane shooting steps compiled ahead of time at each XLA optimisation level."""
+    for prog in ("_advance_newton", "_advance_broyden"):
+        env = dict(os.environ, PYTHONPATH=tree)
+        res = subprocess.run(
+            [python, "-c", AOT, prog], env=env, capture_output=True, text=True, timeout=1800
+        )
+        if res.returncode != 0:
+            raise RuntimeError(res.stderr[-3000:])
+        r = json.loads(res.stdout.strip().splitlines()[-1])
+        for name, comp, wall, cpu in r["rows"]:
+            print(
+                f"  jax {r['jax']} {prog:17s} XLA {name:8s} compile {comp:5.2f} CPU s, "
+                f"run {wall * 1e3:6.1f} ms ({cpu * 1e3:5.1f} ms CPU, least of 7)"
+            )
+
 
 def run(python, tree, case, xla_flags=""):
     with tempfile.TemporaryDirectory(prefix="jaxsusp-cache-") as d:
@@ -117,9 +177,20 @@ def main():
         help="XLA options to try, each a run of its own: 'none', or NAME=VALUE[,NAME=VALUE] "
         "without the leading dashes (set as XLA_FLAGS), to measure what an option buys",
     )
+    ap.add_argument(
+        "--aot",
+        action="store_true",
+        help="instead: compile the 16-lane shooting steps ahead of time at XLA's default "
+        "and optimisation levels 1 and 0 in one process; compile CPU s and warm run",
+    )
     args = ap.parse_args()
     with open("/proc/loadavg") as f:
         print(f"load average at start: {f.read().split()[0]} on {os.cpu_count()} CPUs")
+    if args.aot:
+        for spec in args.python:
+            py, _, tree = spec.partition("=")
+            aot(py, tree or args.tree)
+        return
     for case in args.cases:
         flag_sets = [
             "" if x == "none" else " ".join("--" + f for f in x.split(",")) for x in args.xla_flags

@@ -41,12 +41,13 @@ use them. Other backends keep their defaults."""
 
 
 LOOP_COMPILE = {"xla_backend_optimization_level": 1}
-"""XLA's CPU options for the periodic solves' programs (the advance steps of
-`jaxsusp.nonlinear.frequency_response`, called from its outer loop in NumPy, never
-traced): the same option as `QUICK_COMPILE` at level 1 instead of XLA's default.
-With jax 0.12.1 on a CPU the first call of the 12-case benchmark compiles in a
-quarter less CPU time (XLA 9.9 -> 7.4 CPU s, the whole call 14.3 -> 11.4;
-benchmarks/compile_breakdown.py) and runs as fast (benchmarks/first_call.py)."""
+"""XLA's CPU options for the periodic solves' programs (the first states and the
+advance steps of `jaxsusp.nonlinear.frequency_response`, called from its outer loop
+in NumPy, never traced): the option of `QUICK_COMPILE` at level 1 instead of XLA's
+default. With jax 0.12.1 on a CPU a 16-lane Newton step compiles in 3.8 CPU s instead
+of 5.4 and runs in 86 ms of CPU instead of 81, a Broyden step in 2.5 instead of 3.2
+at the same run time (level 0 would compile in 2.3 and 1.7 but run 1.6 and 2.2 times
+longer; `benchmarks/compile_breakdown.py --aot`)."""
 
 
 def _options(quick):
