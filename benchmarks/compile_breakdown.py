@@ -6,8 +6,9 @@ own stage timings (``/jax/core/compile/jaxpr_trace_duration``,
 ``.../jaxpr_to_mlir_module_duration``, ``.../backend_compile_duration``) and the
 process CPU seconds at the end of each stage. The CPU column of the XLA compile is the
 process CPU time between the end of the lowering and the end of the compile (the cache
-key and XLA's compile, on every thread). Also printed: the size of each lowered module
-(StableHLO characters) and the whole call's wall and CPU seconds.
+key and XLA's compile, on every thread), that of the lowering the CPU time between the
+end of the trace and the end of the lowering. Wall seconds grow with the machine's
+load; CPU seconds much less. Also printed: the whole call's wall and CPU seconds.
 
 ``--python PY [PY ...]`` names the interpreters (stacks) to compare, ``--tree DIR``
 the jaxsusp each one imports (``PY=DIR`` for a tree per interpreter, e.g. an old
@@ -205,11 +206,12 @@ def main():
             )
             print(
                 f"  {'program':28s} {'trace s':>8s} {'lower s':>8s} {'XLA s':>8s} {'XLA cpu':>8s}"
+                f" {'lower cpu':>9s}"
             )
-            sums = [0.0, 0.0, 0.0, 0.0]
+            sums = [0.0] * 5
             for p in r["programs"]:
                 row = [p.get("trace", 0), p.get("lower", 0), p.get("compile", 0)]
-                row.append(p.get("compile_cpu", 0))
+                row += [p.get("compile_cpu", 0), p.get("lower_cpu", 0)]
                 sums = [a + b for a, b in zip(sums, row)]
                 if max(row) < 0.05:
                     continue
