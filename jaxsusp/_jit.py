@@ -2,7 +2,8 @@
 
 - `lazy_jit` / `lazy_filter_jit` (`LazyJit`): `jax.jit` or `equinox.filter_jit`, built
   at the first call, with XLA's default options; ``lazy_jit(quick=True)`` compiles
-  with `QUICK_COMPILE` on a CPU (the one XLA option the package sets, and where).
+  with `QUICK_COMPILE` on a CPU and ``lazy_filter_jit(quick="loop")`` with
+  `LOOP_COMPILE` (the one XLA option the package sets, its two values, and where).
 - One padding rule and one table: a concrete batch of n cases runs at
   `batch_width` (n, least, most), the first of `BATCH_WIDTHS` that holds it and is
   at least ``least``, at most ``most`` (a larger batch then runs in chunks), padded
@@ -64,7 +65,8 @@ class LazyJit:
     With ``filter=True`` it is `equinox.filter_jit` instead (every non-array argument
     static), for the diffrax programs, whose arguments hold solvers and settings. With
     ``quick=True`` it compiles with `QUICK_COMPILE` on a CPU (the backend is known at
-    the first call, not at import); such a program must not be called inside a trace.
+    the first call, not at import), with ``quick="loop"`` with `LOOP_COMPILE`; such a
+    program must not be called inside a trace.
     """
 
     def __init__(self, fun, static_argnames=(), filter=False, quick=False):
