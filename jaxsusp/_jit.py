@@ -265,6 +265,48 @@ def chunks(order, compiled=frozenset()):
     return out
 
 
+BLOCK_WIDTH = 2048
+"""Rows per block of `blocked_map`. Elementwise programs over a wide batch write every
+fused intermediate to memory; blocks of 2048 float64 rows (16 KiB an array) keep them
+in a CPU core's cache, where one pass over 65536 rows goes to memory and back a few
+hundred times (benchmarks/rms_throughput.py)."""
+
+
+def blocked_map(f, xs, width: int = BLOCK_WIDTH):
+    """``f(xs)`` computed block by block of at most ``width`` rows, one after another.
+
+    ``f`` maps a PyTree of arrays with a common leading (batch) axis to another such
+    PyTree, row by row (row i of the output depends only on row i of the input). For a
+    batch of more than ``width`` rows, the rows are cut into the fewest blocks of at
+    most ``width`` rows, all of one width (a multiple of 8, the last block padded by
+    repeating row 0), and `jax.lax.map` runs ``f`` on one block at a time; a batch of
+    ``width`` rows or fewer is one call. Works on traced arrays, under `jax.vmap` and
+    the autodiff transforms (it is a `jax.lax.scan`).
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp
+    >>> from jaxsusp._jit import blocked_map
+    >>> y = blocked_map(lambda x: 2.0 * x, jnp.arange(20.0), width=8)
+    >>> y.shape, float(y[-1])
+    ((20,), 38.0)
+    """
+    b = jax.tree_util.tree_leaves(xs)[0].shape[0]
+    if b <= width:
+        return f(xs)
+    blocks = -(-b // width)
+    rows = 8 * -(-b // (8 * blocks))
+    pad = blocks * rows - b
+
+    def cut(x):
+        if pad:
+            x = jax.numpy.concatenate([x, jax.numpy.broadcast_to(x[:1], (pad, *x.shape[1:]))])
+        return x.reshape(blocks, rows, *x.shape[1:])
+
+    out = jax.lax.map(f, jax.tree_util.tree_map(cut, xs))
+    return jax.tree_util.tree_map(lambda y: y.reshape(blocks * rows, *y.shape[2:])[:b], out)
+
+
 # --- the on-disk cache ----------------------------------------------------------------------
 
 

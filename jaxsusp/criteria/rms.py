@@ -36,7 +36,7 @@ import jax
 import jax.numpy as jnp
 
 from .._cache import first_call_notice
-from .._jit import lazy_jit
+from .._jit import blocked_map, lazy_jit
 from .._validate import check_range, is_traced
 from ..model.design import broadcast_design, check_design, padded_design, sanitise
 from ..model.polynomials import WIDE_BATCH, polyder, polynomials, polyval, traced_poly_roots
@@ -229,10 +229,20 @@ def _wide_form(rho, d, form, big_l, r1, r2):
 
 
 def _integrals_wide(design, r1, r2):
-    """`_integrals_one` for a flat batch (fields (B,)) in the wide layout, certified roots."""
+    """`_integrals_one` for a flat batch (fields (B,)) in the wide layout, certified roots.
+
+    The roots of the whole batch first (so that the eigenvalue fallback is one call),
+    then the sums block by block (`blocked_map`), so that their intermediates stay in
+    cache."""
+    q = _checked(design, r1, r2)[3]
+    z = traced_poly_roots(q.T, "iterate")
+    return blocked_map(lambda dz: _wide_from_roots(*dz, r1, r2), (design, z))
+
+
+def _wide_from_roots(design, z, r1, r2):
+    """The sums of `_integrals_wide` for a flat batch and its roots z (B, n)."""
     ok, r1, r2, q, nums = _checked(design, r1, r2)  # q: (m + 1, B), coefficients first
-    z = traced_poly_roots(q.T, "iterate").T
-    z = (z.real, z.imag)
+    z = (z.real.T, z.imag.T)
     powers = jnp.arange(1.0, q.shape[0])[:, None]
     dr, di = _horner_at(q[1:] * powers, z)
     inv_dq = (dr / (dr * dr + di * di), -di / (dr * dr + di * di))

@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 from jax.custom_batching import custom_vmap
 
-from .._jit import LazyJit
+from .._jit import LazyJit, blocked_map
 
 
 def polyder(c: jax.Array) -> jax.Array:
@@ -230,7 +230,13 @@ def _batched(method, iterations):
         if use == "eig" or n not in (4, 5):
             return _eig_roots(c), jnp.zeros(c.shape[:1], dtype=bool)
         factor = _factor_quintic if n == 5 else _factor_quartic
-        z, ok = _certify(c, jnp.stack(factor(c, iterations), axis=-1), _TOL)
+
+        def certified(c):
+            return _certify(c, jnp.stack(factor(c, iterations), axis=-1), _TOL)
+
+        # Block by block: the factorisation's intermediates stay in cache. The fallback
+        # sees the whole batch, so a few uncertified designs cost one compacted call.
+        z, ok = blocked_map(certified, c)
         return _with_fallback(c, z, ok), ok
 
     @roots.def_vmap
