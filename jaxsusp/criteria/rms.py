@@ -219,13 +219,15 @@ def _hermitian_form(z, big_l):
 
 def _wide_form(rho, d, form, big_l, r1, r2):
     """`_compact_form` in the wide layout: the double sum as the Hermitian form
-    sum_kj rho_k conj(rho_j) M_kj (`_hermitian_form`, shared by the three criteria)."""
+    sum_kj rho_k conj(rho_j) M_kj (`_hermitian_form`, shared by the three criteria).
+    ``d=None`` for a strictly proper F (d = 0): its terms are then left out, not
+    computed and multiplied by zero."""
     pr, pi = rho
-    total = 2.0 * d * jnp.sum(pr * big_l[0] - pi * big_l[1], axis=0)
+    total = 0.0 if d is None else 2.0 * d * jnp.sum(pr * big_l[0] - pi * big_l[1], axis=0)
     for (k, j), (mr, mi) in form.items():
         p_re, p_im = pr[k] * pr[j] + pi[k] * pi[j], pi[k] * pr[j] - pr[k] * pi[j]
         total = total + (p_re * mr - p_im * mi)
-    return total + _constant_part(d, r1, r2)
+    return total if d is None else total + _constant_part(d, r1, r2)
 
 
 def _integrals_wide(design, r1, r2):
@@ -236,13 +238,18 @@ def _integrals_wide(design, r1, r2):
     cache."""
     q = _checked(design, r1, r2)[3]
     z = traced_poly_roots(q.T, "iterate")
+    z = (
+        tuple(z[:, k].real for k in range(z.shape[1])),
+        tuple(z[:, k].imag for k in range(z.shape[1])),
+    )
     return blocked_map(lambda dz: _wide_from_roots(*dz, r1, r2), (design, z))
 
 
 def _wide_from_roots(design, z, r1, r2):
-    """The sums of `_integrals_wide` for a flat batch and its roots z (B, n)."""
+    """The sums of `_integrals_wide` for a flat batch and its roots, z = (real parts,
+    imaginary parts), each a tuple of (B,) arrays, one per root."""
     ok, r1, r2, q, nums = _checked(design, r1, r2)  # q: (m + 1, B), coefficients first
-    z = (z.real.T, z.imag.T)
+    z = (jnp.stack(z[0]), jnp.stack(z[1]))
     powers = jnp.arange(1.0, q.shape[0])[:, None]
     dr, di = _horner_at(q[1:] * powers, z)
     inv_dq = (dr / (dr * dr + di * di), -di / (dr * dr + di * di))
@@ -251,7 +258,8 @@ def _wide_from_roots(design, z, r1, r2):
     out = []
     for name in ("u", "eta", "tau"):
         rho = _cmul(_horner_at(nums[name], z), inv_dq)
-        val = _wide_form(rho, _direct_term(nums[name], q), form, big_l, r1, r2)
+        d = _direct_term(nums[name], q) if nums[name].shape[0] == q.shape[0] else None
+        val = _wide_form(rho, d, form, big_l, r1, r2)
         out.append(jnp.where(ok, val, jnp.nan))
     return SquaredIntegrals(*out)
 

@@ -231,12 +231,14 @@ def _batched(method, iterations):
             return _eig_roots(c), jnp.zeros(c.shape[:1], dtype=bool)
         factor = _factor_quintic if n == 5 else _factor_quartic
 
-        def certified(c):
+        def certified(columns):
+            c = jnp.stack(columns, axis=-1)
             return _certify(c, jnp.stack(factor(c, iterations), axis=-1), _TOL)
 
-        # Block by block: the factorisation's intermediates stay in cache. The fallback
-        # sees the whole batch, so a few uncertified designs cost one compacted call.
-        z, ok = blocked_map(certified, c)
+        # Block by block, one array per coefficient: the factorisation's intermediates
+        # stay in cache. The fallback sees the whole batch, so a few uncertified designs
+        # cost one compacted call.
+        z, ok = blocked_map(certified, tuple(c[:, i] for i in range(n + 1)))
         return _with_fallback(c, z, ok), ok
 
     @roots.def_vmap
