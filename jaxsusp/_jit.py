@@ -10,6 +10,9 @@
   (the widths `CHUNK_WIDTHS`), `piece_width` for a sweep's per-device pieces. A new
   batch shape then reuses a program already compiled, and each case's result is the
   same at every width (the programs are vmaps of one case).
+- `blocked_map`: a wide elementwise computation run block by block of `BLOCK_WIDTH`
+  rows inside one program, so that its intermediates stay in cache (the wide layout
+  of `jaxsusp.rms` and its root finder).
 - `enable_compilation_cache`: JAX's persistent compilation cache, the only cache of
   compiled programs. From jax 0.11 it also keeps programs that hold host callbacks
   (the runtime checks of diffrax and ``equinox.error_if``); an older jax compiles those
@@ -265,23 +268,29 @@ def chunks(order, compiled=frozenset()):
     return out
 
 
-BLOCK_WIDTH = 2048
-"""Rows per block of `blocked_map`. Elementwise programs over a wide batch write every
-fused intermediate to memory; blocks of 2048 float64 rows (16 KiB an array) keep them
-in a CPU core's cache, where one pass over 65536 rows goes to memory and back a few
-hundred times (benchmarks/rms_throughput.py)."""
+BLOCK_WIDTH = 512
+"""Rows per block of `blocked_map`. An elementwise program over a wide batch writes
+each fused intermediate to memory and reads it back: for `jaxsusp.rms` on 65536
+designs a few hundred arrays of 512 KiB, more than the caches hold. Blocks of 512
+float64 rows (4 KiB an array) keep them in a core's cache; with jax 0.12.1 on this
+2-core CPU the wide `rms` then takes about a third of the CPU time (512 did better
+than 256, 1024 and 2048 rows; benchmarks/rms_throughput.py). No XLA option is
+involved."""
 
 
 def blocked_map(f, xs, width: int = BLOCK_WIDTH):
     """``f(xs)`` computed block by block of at most ``width`` rows, one after another.
 
     ``f`` maps a PyTree of arrays with a common leading (batch) axis to another such
-    PyTree, row by row (row i of the output depends only on row i of the input). For a
-    batch of more than ``width`` rows, the rows are cut into the fewest blocks of at
-    most ``width`` rows, all of one width (a multiple of 8, the last block padded by
-    repeating row 0), and `jax.lax.map` runs ``f`` on one block at a time; a batch of
-    ``width`` rows or fewer is one call. Works on traced arrays, under `jax.vmap` and
-    the autodiff transforms (it is a `jax.lax.scan`).
+    PyTree, row by row (row i of the output depends only on row i of the input). A
+    batch of more than ``width`` rows is cut into the fewest blocks of at most
+    ``width`` rows (rounded up to a multiple of 8), all of one size, the last padded
+    by repeating row 0, and `jax.lax.map` runs ``f`` on one block after another
+    (XLA's CPU runtime still spreads each block's work over the cores); a batch of
+    ``width`` rows or fewer is one call of ``f``. This is cache blocking, not batch
+    padding for program reuse (`pad_batch`): the caller's program has one shape
+    either way. Works on traced arrays, under `jax.vmap` and the autodiff transforms
+    (it is a `jax.lax.scan`).
 
     Examples
     --------

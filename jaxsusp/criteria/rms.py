@@ -20,7 +20,10 @@ Two layouts compute the same sums. A batch of ``WIDE_BATCH`` (4096) designs or m
 takes the wide one (`_integrals_wide`): roots certified to 1e-10 abs(Re s_k) by
 `poly_roots`' Bairstow factorisation (companion-matrix eigenvalues only for the
 designs it cannot certify), then real arithmetic on one array per pole, which the
-CPU compiler vectorises over the batch. A single design or a smaller batch, and the
+CPU compiler vectorises over the batch. Both steps run block by block of
+`jaxsusp._jit.BLOCK_WIDTH` designs (`blocked_map`), so that their few hundred
+intermediate arrays stay in cache instead of going to memory and back; the fallback
+sees the whole batch. A single design or a smaller batch, and the
 optimisers' kernels, take the compact one (`_integrals_one`, complex arrays over
 the poles, eigenvalue roots polished by Newton steps): far less to trace and
 compile, for work that takes microseconds either way. Logs and arguments are taken
