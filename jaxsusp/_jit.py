@@ -283,14 +283,14 @@ def blocked_map(f, xs, width: int = BLOCK_WIDTH):
 
     ``f`` maps a PyTree of arrays with a common leading (batch) axis to another such
     PyTree, row by row (row i of the output depends only on row i of the input). A
-    batch of more than ``width`` rows is cut into the fewest blocks of at most
-    ``width`` rows (rounded up to a multiple of 8), all of one size, the last padded
-    by repeating row 0, and `jax.lax.map` runs ``f`` on one block after another
-    (XLA's CPU runtime still spreads each block's work over the cores); a batch of
-    ``width`` rows or fewer is one call of ``f``. This is cache blocking, not batch
-    padding for program reuse (`pad_batch`): the caller's program has one shape
-    either way. Works on traced arrays, under `jax.vmap` and the autodiff transforms
-    (it is a `jax.lax.scan`).
+    batch of more than ``width`` rows is cut into blocks of ``width`` rows, the last
+    padded by repeating row 0, and `jax.lax.map` runs ``f`` on one block after
+    another (XLA's CPU runtime still spreads each block's work over the cores); a
+    batch of ``width`` rows or fewer is one call of ``f``. Every row of a batch wider
+    than ``width`` is thus computed by the same program of ``width`` rows, whatever
+    the batch size. This is cache blocking, not batch padding for program reuse
+    (`pad_batch`): the caller's program has one shape either way. Works on traced
+    arrays, under `jax.vmap` and the autodiff transforms (it is a `jax.lax.scan`).
 
     Examples
     --------
@@ -304,16 +304,15 @@ def blocked_map(f, xs, width: int = BLOCK_WIDTH):
     if b <= width:
         return f(xs)
     blocks = -(-b // width)
-    rows = 8 * -(-b // (8 * blocks))
-    pad = blocks * rows - b
+    pad = blocks * width - b
 
     def cut(x):
         if pad:
             x = jax.numpy.concatenate([x, jax.numpy.broadcast_to(x[:1], (pad, *x.shape[1:]))])
-        return x.reshape(blocks, rows, *x.shape[1:])
+        return x.reshape(blocks, width, *x.shape[1:])
 
     out = jax.lax.map(f, jax.tree_util.tree_map(cut, xs))
-    return jax.tree_util.tree_map(lambda y: y.reshape(blocks * rows, *y.shape[2:])[:b], out)
+    return jax.tree_util.tree_map(lambda y: y.reshape(blocks * width, *y.shape[2:])[:b], out)
 
 
 # --- the on-disk cache ----------------------------------------------------------------------
