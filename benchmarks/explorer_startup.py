@@ -102,11 +102,14 @@ def one_run(browser, pythonpath, cache_dir):
             if proc.poll() is not None:
                 with open(log.name, errors="replace") as f:
                     raise RuntimeError(f"server exited {proc.returncode}: {f.read()[-2000:]}")
+            # Connect first: a page.goto refused by a port not yet listening leaves a
+            # navigation to Chromium's error page that interrupts every later goto.
             try:
-                page.goto(f"http://localhost:{port}/", timeout=LIMIT_S * 1e3)
-                return time.perf_counter() - t0
-            except Exception:  # connection refused: not listening yet
+                socket.create_connection(("localhost", port), timeout=1.0).close()
+            except OSError:  # connection refused: not listening yet
                 return None
+            page.goto(f"http://localhost:{port}/", timeout=LIMIT_S * 1e3)
+            return time.perf_counter() - t0
 
         http = _wait(answered, "answer", t0)
         u = _wait(lambda: _number(page, "U"), "numbers", t0)
