@@ -15,6 +15,9 @@
   already compiled, and each case's result is the same at every width of its
   range (the programs are vmaps of one case; `PERIODIC_LEAST` says why the
   periodic solves start at 16 lanes).
+- `blocked_map`: a wide elementwise computation run block by block of `BLOCK_WIDTH`
+  rows inside one program, so that its intermediates stay in cache (the wide layout
+  of `jaxsusp.rms` and its root finder).
 - `enable_compilation_cache`: JAX's persistent compilation cache, the only cache of
   compiled programs. From jax 0.11 it also keeps programs that hold host callbacks
   (the runtime checks of diffrax and ``equinox.error_if``); an older jax compiles those
@@ -327,6 +330,53 @@ def chunked(kernel, width: int, batched, *rest, **static):
         out = kernel(*(x[k : k + width] for x in full), *rest, **static)
         outs.append(jax.tree_util.tree_map(np.asarray, out))
     return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:n], *outs)
+
+
+BLOCK_WIDTH = 512
+"""Rows per block of `blocked_map`. An elementwise program over a wide batch writes
+each fused intermediate to memory and reads it back: for `jaxsusp.rms` on 65536
+designs a few hundred arrays of 512 KiB, more than the caches hold. Blocks of 512
+float64 rows (4 KiB an array) keep them in a core's cache; with jax 0.12.1 on this
+2-core CPU the wide `rms` then takes about a third of the CPU time (512 did better
+than 256, 1024 and 2048 rows; benchmarks/rms_throughput.py). No XLA option is
+involved."""
+
+
+def blocked_map(f, xs, width: int = BLOCK_WIDTH):
+    """``f(xs)`` computed block by block of at most ``width`` rows, one after another.
+
+    ``f`` maps a PyTree of arrays with a common leading (batch) axis to another such
+    PyTree, row by row (row i of the output depends only on row i of the input). A
+    batch of more than ``width`` rows is cut into blocks of ``width`` rows, the last
+    padded by repeating row 0, and `jax.lax.map` runs ``f`` on one block after
+    another (XLA's CPU runtime still spreads each block's work over the cores); a
+    batch of ``width`` rows or fewer is one call of ``f``. Every row of a batch wider
+    than ``width`` is thus computed by the same program of ``width`` rows, whatever
+    the batch size. This is cache blocking, not batch padding for program reuse
+    (`pad_batch`): the caller's program has one shape either way. Works on traced
+    arrays, under `jax.vmap` and the autodiff transforms (it is a `jax.lax.scan`).
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp
+    >>> from jaxsusp._jit import blocked_map
+    >>> y = blocked_map(lambda x: 2.0 * x, jnp.arange(20.0), width=8)
+    >>> y.shape, float(y[-1])
+    ((20,), 38.0)
+    """
+    b = jax.tree_util.tree_leaves(xs)[0].shape[0]
+    if b <= width:
+        return f(xs)
+    blocks = -(-b // width)
+    pad = blocks * width - b
+
+    def cut(x):
+        if pad:
+            x = jax.numpy.concatenate([x, jax.numpy.broadcast_to(x[:1], (pad, *x.shape[1:]))])
+        return x.reshape(blocks, width, *x.shape[1:])
+
+    out = jax.lax.map(f, jax.tree_util.tree_map(cut, xs))
+    return jax.tree_util.tree_map(lambda y: y.reshape(blocks * width, *y.shape[2:])[:b], out)
 
 
 # --- the on-disk cache ----------------------------------------------------------------------

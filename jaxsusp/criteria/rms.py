@@ -20,7 +20,10 @@ Two layouts compute the same sums. A batch of ``WIDE_BATCH`` (4096) designs or m
 takes the wide one (`_integrals_wide`): roots certified to 1e-10 abs(Re s_k) by
 `poly_roots`' Bairstow factorisation (companion-matrix eigenvalues only for the
 designs it cannot certify), then real arithmetic on one array per pole, which the
-CPU compiler vectorises over the batch. A single design or a smaller batch, and the
+CPU compiler vectorises over the batch. Both steps run block by block of
+`jaxsusp._jit.BLOCK_WIDTH` designs (`blocked_map`), so that their few hundred
+intermediate arrays stay in cache instead of going to memory and back; the fallback
+sees the whole batch. A single design or a smaller batch, and the
 optimisers' kernels, take the compact one (`_integrals_one`, complex arrays over
 the poles, eigenvalue roots polished by Newton steps): far less to trace and
 compile, for work that takes microseconds either way. Logs and arguments are taken
@@ -36,7 +39,7 @@ import jax
 import jax.numpy as jnp
 
 from .._cache import first_call_notice
-from .._jit import lazy_jit
+from .._jit import blocked_map, lazy_jit
 from .._validate import check_range, is_traced
 from ..model.design import broadcast_design, check_design, padded_design, sanitise
 from ..model.polynomials import WIDE_BATCH, polyder, polynomials, polyval, traced_poly_roots
@@ -219,20 +222,37 @@ def _hermitian_form(z, big_l):
 
 def _wide_form(rho, d, form, big_l, r1, r2):
     """`_compact_form` in the wide layout: the double sum as the Hermitian form
-    sum_kj rho_k conj(rho_j) M_kj (`_hermitian_form`, shared by the three criteria)."""
+    sum_kj rho_k conj(rho_j) M_kj (`_hermitian_form`, shared by the three criteria).
+    ``d=None`` for a strictly proper F (d = 0): its terms are then left out, not
+    computed and multiplied by zero."""
     pr, pi = rho
-    total = 2.0 * d * jnp.sum(pr * big_l[0] - pi * big_l[1], axis=0)
+    total = 0.0 if d is None else 2.0 * d * jnp.sum(pr * big_l[0] - pi * big_l[1], axis=0)
     for (k, j), (mr, mi) in form.items():
         p_re, p_im = pr[k] * pr[j] + pi[k] * pi[j], pi[k] * pr[j] - pr[k] * pi[j]
         total = total + (p_re * mr - p_im * mi)
-    return total + _constant_part(d, r1, r2)
+    return total if d is None else total + _constant_part(d, r1, r2)
 
 
 def _integrals_wide(design, r1, r2):
-    """`_integrals_one` for a flat batch (fields (B,)) in the wide layout, certified roots."""
+    """`_integrals_one` for a flat batch (fields (B,)) in the wide layout, certified roots.
+
+    The roots of the whole batch first (so that the eigenvalue fallback is one call),
+    then the sums block by block (`blocked_map`), so that their intermediates stay in
+    cache."""
+    q = _checked(design, r1, r2)[3]
+    z = traced_poly_roots(q.T, "iterate")
+    z = (
+        tuple(z[:, k].real for k in range(z.shape[1])),
+        tuple(z[:, k].imag for k in range(z.shape[1])),
+    )
+    return blocked_map(lambda dz: _wide_from_roots(*dz, r1, r2), (design, z))
+
+
+def _wide_from_roots(design, z, r1, r2):
+    """The sums of `_integrals_wide` for a flat batch and its roots, z = (real parts,
+    imaginary parts), each a tuple of (B,) arrays, one per root."""
     ok, r1, r2, q, nums = _checked(design, r1, r2)  # q: (m + 1, B), coefficients first
-    z = traced_poly_roots(q.T, "iterate").T
-    z = (z.real, z.imag)
+    z = (jnp.stack(z[0]), jnp.stack(z[1]))
     powers = jnp.arange(1.0, q.shape[0])[:, None]
     dr, di = _horner_at(q[1:] * powers, z)
     inv_dq = (dr / (dr * dr + di * di), -di / (dr * dr + di * di))
@@ -241,7 +261,8 @@ def _integrals_wide(design, r1, r2):
     out = []
     for name in ("u", "eta", "tau"):
         rho = _cmul(_horner_at(nums[name], z), inv_dq)
-        val = _wide_form(rho, _direct_term(nums[name], q), form, big_l, r1, r2)
+        d = _direct_term(nums[name], q) if nums[name].shape[0] == q.shape[0] else None
+        val = _wide_form(rho, d, form, big_l, r1, r2)
         out.append(jnp.where(ok, val, jnp.nan))
     return SquaredIntegrals(*out)
 
