@@ -16,7 +16,8 @@ errors of the new result are reported against 1 % of each limit, with its verdic
 Targets (issue 26): fresh <= 60 s, warm <= 15 s, SE <= 1 % of each limit.
 
 Each result also counts the calls of the design's compiled model program (5 points a
-call: the Python-level round trips) and the seconds spent in the SDE verification.
+call: the Python-level round trips; `HardwareDesign.evaluations`) and the seconds spent
+in the SDE verification (its `jaxsusp.nonlinear.simulate_road` calls).
 ``--tree DIR`` runs another checkout's jaxsusp (say the main branch, for before and
 after in one run); ``--no-cold`` skips the empty-cache process; ``--cache DIR`` keeps
 the filled cache between runs.
@@ -43,38 +44,24 @@ import jaxsusp
 from jaxsusp.model.spring import AirSpring
 from jaxsusp.optimise.hardware_design import design_hardware
 
-import jaxsusp.optimise.hardware_design as hd
+import jaxsusp.nonlinear as nl_api
 
 cfg = json.loads(sys.argv[1])
 if cfg["cache"]:
     jaxsusp.enable_compilation_cache(cfg["cache"])
 counts = dict(kernel_calls=0, sde_s=0.0)
-_kernel = hd._kernel
-
-
-def counted(*a, **k):
-    jitted = _kernel(*a, **k)
-
-    def call(*args, **kwargs):
-        counts["kernel_calls"] += 1
-        return jitted(*args, **kwargs)
-
-    return call
-
-
-hd._kernel = counted
-_simulate = hd._simulate
+_simulate_road = nl_api.simulate_road
 
 
 def timed(*a, **k):
     t = time.perf_counter()
     try:
-        return _simulate(*a, **k)
+        return _simulate_road(*a, **k)
     finally:
         counts["sde_s"] += time.perf_counter() - t
 
 
-hd._simulate = timed
+nl_api.simulate_road = timed  # design_hardware's verification calls it through the module
 height = np.linspace(0.10, 0.22, 13)
 gauge = np.array([3e5, 5e5, 7e5])
 d = height - 0.16
@@ -92,6 +79,7 @@ for i in range(cfg["calls"]):
     t = time.perf_counter()
     r = design_hardware(car, [350.0, 650.0], **kw)
     times.append(time.perf_counter() - t)
+    counts["kernel_calls"] = getattr(r, "evaluations", None)  # None: a tree before it
     per_call.append(dict(counts))
     if i == 0:
         first = time.perf_counter() - t0

@@ -329,14 +329,27 @@ def _two_bowls():
     return SimpleNamespace(n_pieces=2, labels=labels), ev
 
 
+def _core(ev, u0, **kw):
+    """The Newton-KKT core as `design_hardware` calls it: one lane from u0, the unit box,
+    tol 1e-11 (its refinement's setting)."""
+    from jaxsusp.optimise.newton_kkt import solve
+
+    def evaluate(x, lanes):
+        return tuple(np.stack(v) for v in zip(*[ev(u) for u in x]))
+
+    n_rows = len(ev(np.asarray(u0, float), hess=False)[0])
+    piece = np.arange(n_rows) < kw.pop("n_pieces")
+    return solve(evaluate, np.asarray(u0, float)[None], piece, lo=0.0, hi=1.0, tol=1e-11, **kw)
+
+
 def test_hardware_kkt_is_a_kkt_point_of_the_whole_problem():
-    from jaxsusp.optimise._hardware_refine import refine
-    from jaxsusp.optimise._newton_kkt import kkt_residual
+    from jaxsusp.optimise.newton_kkt import kkt_residual
 
     prob, ev = _two_bowls()
     u0 = np.array([0.9, 0.5])  # f2 = 0.01 there, f1 = 0.49 the top
     # Starved: no evaluation past the start, which is no KKT point.
-    assert refine(prob, ev, u0, iters=0) is None
+    starved = _core(ev, u0, n_pieces=prob.n_pieces, iters=0)
+    assert not bool(starved.converged[0]) and int(starved.status[0]) == Status.MAX_ITERATIONS
     # The KKT point of {f1} alone, (0.2, 0.5) with lam = (1, 0), fails the test of the
     # whole problem: f2 = 0.36 is the max there, so lam_1 (t - f1) = 0.36.
     f, g, _ = ev(np.array([0.2, 0.5]))
@@ -345,16 +358,16 @@ def test_hardware_kkt_is_a_kkt_point_of_the_whole_problem():
     assert r[0] >= 0.36 - 1e-12
     # From either side, the true optimum with both pieces active.
     for start in (u0, np.array([0.45, 0.55])):
-        best = refine(prob, ev, start)
-        assert best is not None
-        assert_close(best[0], [0.5, 0.5], rtol=0.0, atol=1e-9, what="u*")
-        assert_close(best[1], 0.09, rtol=1e-9, what="t*")
+        best = _core(ev, start, n_pieces=prob.n_pieces)
+        assert bool(best.converged[0])
+        assert_close(best.x[0], [0.5, 0.5], rtol=0.0, atol=1e-9, what="u*")
+        assert_close(best.t[0], 0.09, rtol=1e-9, what="t*")
 
 
 def test_design_hardware_starved_is_not_certified(monkeypatch):
     """With the Newton-KKT refinement capped at 0 steps no KKT point is certified:
     converged is False, the status says why, and the best grid point is still returned."""
-    from jaxsusp.optimise import _hardware_refine
+    from jaxsusp.optimise import newton_kkt
 
     kw = dict(
         objective="acc_rms", travel_limit=0.014, V_20_bounds=(2e-3, 1.5e-2),
@@ -362,9 +375,8 @@ def test_design_hardware_starved_is_not_certified(monkeypatch):
     )  # fmt: skip
     full = jaxsusp.design_hardware(CAR, [285.0, 400.0], "C", 20.0, **kw)
     assert bool(full.converged) and int(full.status) == Status.OK
-    defaults = list(_hardware_refine.refine.__defaults__)
-    defaults[0] = 0  # iters
-    monkeypatch.setattr(_hardware_refine.refine, "__defaults__", tuple(defaults))
+    solve = newton_kkt.solve
+    monkeypatch.setattr(newton_kkt, "solve", lambda *a, **k: solve(*a, **{**k, "iters": 0}))
     starved = jaxsusp.design_hardware(CAR, [285.0, 400.0], "C", 20.0, **kw)
     assert not bool(starved.converged)
     assert int(starved.status) in (Status.MAX_ITERATIONS, Status.STALLED)
@@ -374,13 +386,12 @@ def test_design_hardware_starved_is_not_certified(monkeypatch):
 
 def test_newton_kkt_gives_up_on_a_failed_evaluation():
     """A NaN in the pieces or their derivatives (a failed model evaluation) is no KKT
-    point: no point is returned, and nothing raises (LinAlgError)."""
-    from jaxsusp.optimise._hardware_refine import refine
+    point: no point is certified, and nothing raises (LinAlgError)."""
 
     def ev(u, hess=True):
         f = np.array([np.nan, -0.5])
         g = np.full((2, 2), np.nan)
         return f, g, np.full((2, 2, 2), np.nan)
 
-    prob = SimpleNamespace(n_pieces=1, labels=("objective", "V_20 lower"))
-    assert refine(prob, ev, np.array([0.5, 0.5])) is None
+    out = _core(ev, np.array([0.5, 0.5]), n_pieces=1)
+    assert not bool(out.converged[0]) and int(out.status[0]) == Status.FAILED

@@ -117,6 +117,15 @@ def test_two_loads_on_30x30_grid_under_10_s(optimum):
     assert_close([again.V_20, again.C], [d.V_20, d.C], rtol=1e-12)
 
 
+def test_evaluations_count_the_program_calls_of_one_design(optimum):
+    # The 30 x 30 grid alone is 900 points, 5 a call; then at least one refinement step
+    # and the responses at the result. Counted per call, not over the process.
+    TRAVEL, d = optimum
+    assert d.evaluations >= 900 // 5 + 2, d.evaluations
+    assert design(TRAVEL).evaluations == d.evaluations
+    assert design(TRAVEL, grid=10).evaluations < d.evaluations - (900 - 100) // 5 + 50
+
+
 def test_weighted_mean_is_not_above_worst_case(optimum):
     TRAVEL, worst_case = optimum
     d = design(TRAVEL, weights=[3.0, 1.0])

@@ -1,4 +1,4 @@
-"""The Newton-KKT core (`jaxsusp.optimise._newton_kkt`): small epigraph problems against
+"""The Newton-KKT core (`jaxsusp.optimise.newton_kkt`): small epigraph problems against
 SciPy's SLSQP and closed forms; its ``converged`` is the KKT test at the point returned.
 
 The problems are written here in NumPy (values, gradients, Hessians): worst cases of
@@ -11,7 +11,7 @@ from scipy.optimize import minimize
 from tolerance import assert_close
 
 from jaxsusp import Status
-from jaxsusp.optimise._newton_kkt import kkt_residual, solve
+from jaxsusp.optimise.newton_kkt import kkt_residual, solve
 
 
 def quadratics(rng, k):

@@ -52,7 +52,7 @@ ALLOWED = {
 
 # file -> private paths it still uses, each a kernel tested one by one against a reference,
 # in a module that another piece of work owns this round (model/_roots.py, nonlinear/*,
-# optimise/_kkt, _common, _solve, _hardware_refine, minima, criteria/rms.py; _secant's
+# optimise/_kkt, _common, _solve, minima, criteria/rms.py; _secant's
 # users are minima and conventional). Make the name public there, or test it through the
 # public entry point, then drop it here.
 PENDING = {
@@ -90,7 +90,6 @@ PENDING = {
         "jaxsusp.optimise._common",
         "jaxsusp.optimise._kkt",
         "jaxsusp.optimise._solve",
-        "jaxsusp.optimise._hardware_refine",
     ),
     "tests/test_optimise_minima_line.py": ("jaxsusp.optimise._secant",),
     "tests/test_optimise_pareto_alternatives.py": (

@@ -163,6 +163,7 @@ PUBLIC = {
         "ride_eps4_limit",
         "ride_handling_optimum",
     ],
+    "jaxsusp.optimise.newton_kkt": ["KKTSolution", "kkt_residual", "qp_step", "solve"],
     "jaxsusp.sweeps": [
         "AXIS_KINDS",
         "DEFAULT_CHUNK_SIZE",

@@ -12,11 +12,11 @@ import itertools
 
 import numpy as np
 
-from ._newton_kkt import solve
+from . import newton_kkt
 
 
 def refine(prob, ev, u0, iters=40, tol=1e-11):
-    """The KKT point that the Newton-KKT core (`_newton_kkt.solve`) reaches from u0:
+    """The KKT point that the Newton-KKT core (`newton_kkt.solve`) reaches from u0:
     (u, t, active), or None where its convergence test fails (the iteration cap, a
     stall, or a failed evaluation).
 
@@ -33,7 +33,9 @@ def refine(prob, ev, u0, iters=40, tol=1e-11):
         out = [ev(u) for u in x]
         return tuple(np.stack(v) for v in zip(*out))
 
-    s = solve(evaluate, np.asarray(u0, float)[None], piece, lo=0.0, hi=1.0, iters=iters, tol=tol)
+    s = newton_kkt.solve(
+        evaluate, np.asarray(u0, float)[None], piece, lo=0.0, hi=1.0, iters=iters, tol=tol
+    )
     if not bool(s.converged[0]):
         return None
     u, t, lam = s.x[0], float(s.t[0]), s.lam[0]

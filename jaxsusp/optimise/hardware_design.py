@@ -18,7 +18,7 @@ The responses come from one of two models (``model=``):
 
 A coarse grid finds the region (``grid`` points per axis: by default 30 on the
 tangent model and 12 on the equivalent one, where each point is a fixed-point solve);
-the Newton-KKT core (`jaxsusp.optimise._newton_kkt`: trust-region SQP, which near the
+the Newton-KKT core (`jaxsusp.optimise.newton_kkt`: trust-region SQP, which near the
 solution is Newton's method on the KKT conditions of the active set its local model
 picks) refines the epigraph problem
 
@@ -204,6 +204,9 @@ class HardwareDesign(NamedTuple):
     """The binding load, road case and limit, in words (infeasible or failed verification)."""
     rounds: int = 0
     """Re-solves with limits tightened from the simulated excess."""
+    evaluations: int = 0
+    """Calls of the design's compiled model program (values and gradients at 5 points a
+    call), over the grid, every refinement and every round: the Python-level round trips."""
 
     def __repr__(self) -> str:
         C = "nan" if not np.isfinite(self.C) else _c_text(self.C)
@@ -731,7 +734,14 @@ class _Solver:
         contacts = _nonlinear().Contacts() if s.contacts is None else s.contacts
         self.args = (s.car, jnp.asarray(s.loads), jnp.asarray(s.v_eff), jnp.asarray(self.lo),
                      jnp.asarray(self.width), contacts)  # fmt: skip
-        self.jac = _kernel(s.levelled, s.model)
+        kernel = _kernel(s.levelled, s.model)
+        self.calls = 0
+
+        def jac(*args):
+            self.calls += 1
+            return kernel(*args)
+
+        self.jac = jac
         self.U = _grid_points(s.grid)
         self.R = _grid_values(self.jac, self.args, self.U)
         o = self.objective * self.P
@@ -978,7 +988,7 @@ def _result(s, sol, check, rounds, outcome, excess=None, tight=None):
         verified=bool(verified), nonlinear=check, model=s.model,
         loads=tuple(float(m) for m in s.loads), roads=s.cases,
         R_model=R_model.reshape(s.shape), body_frequency=f_body.reshape(s.shape),
-        binding=binding, rounds=int(rounds),
+        binding=binding, rounds=int(rounds), evaluations=int(s.solver.calls),
     )  # fmt: skip
 
 

@@ -1,4 +1,10 @@
-"""The Newton-KKT core of `jaxsusp.optimise` (private): small problems in the epigraph form.
+"""The Newton-KKT core of `jaxsusp.optimise`: small problems in the epigraph form.
+
+`design_hardware` refines its hardware with it; `solve` is public so that the core can be
+checked on its own (against SciPy SLSQP in ``tests/test_optimise_newton_kkt.py``) and its
+certificate, `kkt_residual`, recomputed at any returned point. Every quantity is in the
+caller's units: the rows are expected scaled to order one (dimensionless), so that ``tol``
+is an absolute tolerance on them.
 
 A problem has d variables x (d = 2 here: log-coordinates of two design parameters) and m
 rows f_r(x), each a *piece* or a *constraint*:
@@ -44,12 +50,24 @@ import numpy as np
 
 from .._status import Status
 
+__all__ = ["KKTSolution", "kkt_residual", "qp_step", "solve"]
+
 _ACCEPT = 0.1
 _MIN_RADIUS = 1e-13
 
 
 class KKTSolution(NamedTuple):
-    """The result of `solve` for each lane (leading axis n)."""
+    """The result of `solve` for each lane (leading axis n); units those of the rows.
+
+    Fields are NumPy arrays with the leading axis n (one per problem); ``converged`` is
+    ``status == Status.OK``: the convergence test held at ``x`` itself.
+
+    Examples
+    --------
+    >>> sol = solve(_example, [[0.0]], piece=[True, False])
+    >>> sol.x.round(6).tolist(), bool(sol.converged[0])
+    ([[0.5]], True)
+    """
 
     x: np.ndarray
     """The point returned, (n, d): the certified one, or the best iterate (least penalty)."""
@@ -72,11 +90,46 @@ class KKTSolution(NamedTuple):
         return self.status == int(Status.OK)
 
 
-def kkt_residual(f, g, lam, piece, use):
-    """The KKT residual (max norm) of each lane at its evaluated point.
+def _example(x, lanes):
+    """min (x - 1)^2 s.t. x - 0.5 <= 0, one variable: (f, g, H) for the doctests."""
+    f = np.stack([(x[:, 0] - 1.0) ** 2, x[:, 0] - 0.5], axis=-1)
+    g = np.stack([2.0 * (x[:, 0] - 1.0), np.ones(len(x))], axis=-1)[..., None]
+    H = np.zeros((len(x), 2, 1, 1))
+    H[:, 0] = 2.0
+    return f, g, H
 
-    f (n, m), g (n, m, d), lam (n, m), piece (m,) bool, use (n, m) bool (unused rows count
-    with lam = 0). Non-finite values give inf.
+
+def kkt_residual(f, g, lam, piece, use):
+    """The KKT residual (max norm) of each lane at its evaluated point: the certificate.
+
+    The largest of the violations listed in the module doc (stationarity, the pieces'
+    multipliers summing to one, complementarity, feasibility, signs), in the units of the
+    rows (dimensionless when they are scaled to order one).
+
+    Parameters
+    ----------
+    f : array (n, m)
+        Values of the rows at each lane's point.
+    g : array (n, m, d)
+        Their gradients.
+    lam : array (n, m)
+        Multipliers of the rows.
+    piece : bool array (m,)
+        True for the pieces of the maximum, False for the constraints ``f_c <= 0``.
+    use : bool array (n, m)
+        The rows each lane uses (unused rows count with lam = 0).
+
+    Returns
+    -------
+    array (n,)
+        The residual; inf where a used value or gradient is not finite.
+
+    Examples
+    --------
+    >>> f, g, _ = _example(np.array([[0.5]]), None)  # min (x-1)^2 s.t. x <= 0.5
+    >>> use = np.ones((1, 2), bool)
+    >>> kkt_residual(f, g, np.array([[1.0, 1.0]]), np.array([True, False]), use).tolist()
+    [0.0]
     """
     lam = np.where(use, lam, 0.0)
     t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
@@ -101,14 +154,43 @@ def _sets(m_rows, d):
 
 
 def qp_step(f, g, B, piece, use, radius):
-    """The exact solution of the local model of every lane: (dx (n, d), lam (n, m), ok (n,)).
+    """The exact solution of the local model (module doc) of every lane.
 
-    Rows (n, m): f values, g gradients; B (n, d, d); radius (n,). The model's rows are the
-    problem's m rows, then the 2d trust-region rows +-dx_k <= radius. Every active set of
-    1 to d + 1 rows with at least one piece is solved as a linear KKT system (by the
-    pseudo-inverse); a candidate counts when it solves its system, is feasible for every
-    row, and its multipliers are >= 0; the least model value wins. ``ok`` is False where
-    no candidate counts (the linearised constraints are infeasible in the trust region).
+    The model's rows are the problem's m rows, then the 2d trust-region rows
+    +-dx_k <= radius. Every active set of 1 to d + 1 rows with at least one piece is solved
+    as a linear KKT system (by the pseudo-inverse); a candidate counts when it solves its
+    system, is feasible for every row, and its multipliers are >= 0; the least model
+    value wins.
+
+    Parameters
+    ----------
+    f, g : arrays (n, m), (n, m, d)
+        Values and gradients of the rows at each lane's point (the rows' units).
+    B : array (n, d, d)
+        The model's Hessian (of the Lagrangian).
+    piece, use : bool arrays (m,), (n, m)
+        As in `kkt_residual`.
+    radius : array (n,)
+        Trust radius, in the units of x (max norm).
+
+    Returns
+    -------
+    dx : array (n, d)
+        The step.
+    lam : array (n, m)
+        The model's multipliers of the problem's rows.
+    ok : bool array (n,)
+        False where no candidate counts (the linearised constraints cannot be met in the
+        trust region); dx is then 0.
+
+    Examples
+    --------
+    >>> f, g, _ = _example(np.array([[0.5]]), None)
+    >>> use = np.ones((1, 2), bool)
+    >>> dx, lam, ok = qp_step(f, g, np.full((1, 1, 1), 2.0), np.array([True, False]), use,
+    ...                       np.array([0.2]))
+    >>> bool(np.abs(dx).max() < 1e-12), lam.round(9).tolist(), ok.tolist()
+    (True, [[1.0, 1.0]], [True])
     """
     n, m, d = g.shape
     t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
@@ -221,15 +303,51 @@ def _put(store, rows, aux, take=None):
 
 
 def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-10, radius=0.2):
-    """Solve a batch of epigraph problems (module doc) from x0 (n, d): a `KKTSolution`.
+    """Solve a batch of epigraph problems (module doc) from x0 (n, d).
 
-    ``evaluate(x, lanes)`` for points x (k, d) of the lanes ``lanes`` (k,) returns values
-    (k, m), gradients (k, m, d) and Hessians (k, m, d, d) of every row, and optionally an
-    aux (arrays with the leading axis k, kept for the point returned); it is called once
-    per iteration with every lane still running (twice after a second-order correction). ``piece`` (m,) marks the pieces, ``use`` (n, m) the rows of each lane
-    (default all). ``lo``, ``hi`` (d,): a box the iterates are clipped to (its rows
-    must also be rows of the problem for the multipliers to account for it). ``iters``
-    evaluations at most per lane; ``tol``: of the convergence test (module doc).
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(x, lanes)`` for points x (k, d) of the lanes ``lanes`` (k,) returns
+        values (k, m), gradients (k, m, d) and Hessians (k, m, d, d) of every row, and
+        optionally an aux (arrays with the leading axis k, kept for the point returned).
+        It is called once per iteration with every lane still running (twice after a
+        second-order correction).
+    x0 : array (n, d)
+        Starting points, in the units of x (any; the trust radius is in the same units).
+    piece : bool array (m,)
+        True for the pieces of the maximum, False for the constraints ``f_c <= 0``.
+    use : bool array (n, m), optional
+        The rows of each lane (default all).
+    lo, hi : arrays (d,), optional
+        A box the iterates are clipped to (its rows must also be rows of the problem for
+        the multipliers to account for it).
+    iters : int
+        Evaluations at most per lane.
+    tol : float
+        Of the convergence test, on `kkt_residual` (rows scaled to order one).
+    radius : float
+        The first trust radius (max norm, units of x).
+
+    Returns
+    -------
+    KKTSolution
+        Status OK only where `kkt_residual` <= tol at the returned x; otherwise the best
+        iterate and MAX_ITERATIONS, STALLED or FAILED.
+
+    Examples
+    --------
+    One lane, one variable: min (x - 1)^2 subject to x - 0.5 <= 0.
+
+    >>> def evaluate(x, lanes):
+    ...     f = np.stack([(x[:, 0] - 1.0) ** 2, x[:, 0] - 0.5], axis=-1)
+    ...     g = np.stack([2.0 * (x[:, 0] - 1.0), np.ones(len(x))], axis=-1)[..., None]
+    ...     H = np.zeros((len(x), 2, 1, 1))
+    ...     H[:, 0] = 2.0
+    ...     return f, g, H
+    >>> sol = solve(evaluate, [[0.0]], piece=[True, False])
+    >>> sol.x.round(6).tolist(), sol.lam.round(6).tolist(), sol.status.tolist()
+    ([[0.5]], [[1.0, 1.0]], [0])
     """
     x = np.array(x0, dtype=float, ndmin=2)
     n = x.shape[0]
