@@ -67,15 +67,15 @@ def check_line_point(e1, e2, e3, lo, hi, criterion, line, k):
 
 
 def test_secant_starved_reports_max_iterations():
-    from jaxsusp.optimise._secant import _secant_1d
+    from jaxsusp.optimise import minimise_1d  # the secant line solver
 
     def fun(t, i):
         return jnp.cosh(t - 0.3) + 0.0 * i, jnp.zeros(())
 
     for steps, status in ((1, Status.MAX_ITERATIONS), (12, Status.OK)):
-        out = jax.jit(lambda t0, s=steps: _secant_1d(fun, -4.0, 4.0, 4, t0, jnp.zeros(1), s))(
-            jnp.array([2.0])
-        )
+        out = jax.jit(
+            lambda t0, s=steps: minimise_1d(fun, -4.0, 4.0, t0, jnp.zeros(1), n_grid=4, n_steps=s)
+        )(jnp.array([2.0]))
         t, f, g, h, _, code, on_bound, ok = (np.asarray(x)[0] for x in out)
         assert int(code) == status and bool(ok) is (status == Status.OK)
         assert np.isfinite(t) and np.isfinite(f) and np.isfinite(g) and not on_bound

@@ -111,15 +111,15 @@ def test_secant_cut_short_is_not_converged():
     import jax
     import jax.numpy as jnp
 
-    from jaxsusp.optimise._secant import _secant_1d  # the secant line solver
+    from jaxsusp.optimise import minimise_1d  # the secant line solver
 
     def fun(t, i):
         return jnp.cosh(t - 0.3) + 0.0 * i, jnp.zeros(())
 
     for steps, expected in ((1, False), (12, True)):
-        out = jax.jit(lambda t0, s=steps: _secant_1d(fun, -4.0, 4.0, 4, t0, jnp.zeros(1), s))(
-            jnp.array([2.0])
-        )
+        out = jax.jit(
+            lambda t0, s=steps: minimise_1d(fun, -4.0, 4.0, t0, jnp.zeros(1), n_grid=4, n_steps=s)
+        )(jnp.array([2.0]))
         t, converged = float(out[0][0]), bool(out[-1][0])
         assert converged is expected, (steps, t)
     assert abs(t - 0.3) < 1e-10

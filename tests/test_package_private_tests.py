@@ -52,8 +52,7 @@ ALLOWED = {
 
 # file -> private paths it still uses, each a kernel tested one by one against a reference,
 # in a module that another piece of work owns this round (model/_roots.py, nonlinear/*,
-# optimise/_kkt, _common, _solve, minima, criteria/rms.py; _secant's
-# users are minima and conventional). Make the name public there, or test it through the
+# optimise/_kkt, _common, _solve, minima, criteria/rms.py). Make the name public there, or test it through the
 # public entry point, then drop it here.
 PENDING = {
     "tests/test_model_polynomials.py": ("jaxsusp.model._roots",),
@@ -86,12 +85,10 @@ PENDING = {
     "tests/test_package_properties.py": ("jaxsusp.criteria.rms._log_ratio_integrals",),
     "tests/test_optimise_studies.py": ("jaxsusp.optimise.minima._line_kernel",),
     "tests/test_optimise_certificates.py": (
-        "jaxsusp.optimise._secant",
         "jaxsusp.optimise._common",
         "jaxsusp.optimise._kkt",
         "jaxsusp.optimise._solve",
     ),
-    "tests/test_optimise_minima_line.py": ("jaxsusp.optimise._secant",),
     "tests/test_optimise_pareto_alternatives.py": (
         "jaxsusp.optimise._common",
         "jaxsusp.optimise._kkt",

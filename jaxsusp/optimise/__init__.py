@@ -21,6 +21,11 @@ and the optimality condition of a line of minima is stated in log eps4:
 `Design`, which must be JAX traceable and differentiable (twice for
 ``refine="optax"`` lines; e.g. a road-comfort criterion).
 
+The one-dimensional solver of the lines of minima, the conventional optimum and the
+nonlinear orifice optimum is public as `minimise_1d` (safeguarded secant on the exact
+first derivative, with its certificate); the Newton-KKT core of `design_hardware` is
+`jaxsusp.optimise.newton_kkt`.
+
 On a car in SI units: the orifice that minimises a road criterion (`comfort_optimum`)
 and the reservoir and orifice for every load case of a car (`design_hardware`).
 """
@@ -28,6 +33,8 @@ and the reservoir and orifice for every load case of a car (`design_hardware`).
 from ._common import CON_TOL as CON_TOL
 from ._common import CRITERIA as CRITERIA
 from ._common import GRAD_TOL as GRAD_TOL
+from ._secant import Minimum1D as Minimum1D
+from ._secant import minimise_1d as minimise_1d
 from .alternatives import Alternatives as Alternatives
 from .alternatives import alternatives as alternatives
 from .comfort import ComfortOptimum as ComfortOptimum

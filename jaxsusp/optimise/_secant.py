@@ -17,6 +17,8 @@ long to trace and compile, which is most of a first call (benchmarks/first_call.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import jax
 import jax.numpy as jnp
 
@@ -121,3 +123,80 @@ def _secant_1d(fun, lo, hi, n_grid, t0, aux0, n_steps=_N_SECANT):
     h = s[4] / (2.0 * _DELTA * jnp.maximum(1.0, jnp.abs(t)))
     cert = certify_1d(t, f, g, h, lo, hi, gtol=GRAD_TOL * jnp.abs(f))
     return t, f, g, h, aux, cert.status, cert.on_bound, cert.converged
+
+
+class Minimum1D(NamedTuple):
+    """The result of `minimise_1d` for each lane (leading axis n); t in the units of the
+    caller's coordinate, f in the function's."""
+
+    t: jax.Array
+    """The point returned (the certified one, or the last best iterate), (n,)."""
+    f: jax.Array
+    """f at t, (n,)."""
+    df: jax.Array
+    """df/dt at t (exact: forward mode), (n,)."""
+    d2f: jax.Array
+    """d²f/dt² at t (central difference of the exact df/dt), (n,)."""
+    aux: object
+    """The function's aux at t (leading axis n)."""
+    status: jax.Array
+    """`jaxsusp.Status` per lane: OK, MAX_ITERATIONS (the secant steps ran out) or
+    FAILED (non-finite f)."""
+    on_bound: jax.Array
+    """t is on a bound with df/dt pointing out of the box (a KKT point), (n,)."""
+    converged: jax.Array
+    """status == OK: the convergence test held at t, (n,)."""
+
+
+def minimise_1d(fun, lo, hi, t0, aux0, *, n_grid=8, n_steps=_N_SECANT) -> Minimum1D:
+    """Minimise ``fun(t, i)`` over t in [lo, hi] for each lane i: the line-of-minima solver.
+
+    The safeguarded secant of the module doc (`minima_line`, `conventional_optimum` and
+    `optimum_orifice` use it): a coarse grid and a start point, then Illinois steps on the
+    exact f'(t) in the bracket where it changes sign, then f'' by a central difference.
+    JAX traceable (jit it for repeated use); one program, one evaluation of (f, f') a pass.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(t, i) -> (f, aux)`` for a scalar t and lane index i; f a scalar,
+        differentiable in t (forward mode); aux any pytree of arrays (shaped as aux0's
+        rows), returned at the final point.
+    lo, hi : float
+        The bounds of t (the caller's units, e.g. log eps4).
+    t0 : array (n,)
+        A start point per lane (clipped to the bounds), visited after the grid.
+    aux0 : pytree
+        An aux for every lane (leading axis n), the initial value of the one returned.
+    n_grid : int
+        Points of the coarse grid over [lo, hi], >= 2.
+    n_steps : int
+        Secant steps after the grid, >= 0.
+
+    Returns
+    -------
+    Minimum1D
+        Status OK only where, at t itself, |f'| <= GRAD_TOL |f| and f'' > 0 inside the
+        bounds, or f' points out of the box on a bound (``on_bound``).
+
+    Raises
+    ------
+    ValueError
+        If n_grid < 2, n_steps < 0 or not lo < hi.
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp
+    >>> m = minimise_1d(lambda t, i: (jnp.cosh(t - 0.3), jnp.zeros(())), -4.0, 4.0,
+    ...                 jnp.array([2.0]), jnp.zeros(1), n_grid=4)
+    >>> round(float(m.t[0]), 8), bool(m.converged[0])
+    (0.3, True)
+    """
+    if int(n_grid) < 2:
+        raise ValueError(f"n_grid must be an integer >= 2, got {n_grid}")
+    if int(n_steps) < 0:
+        raise ValueError(f"n_steps must be an integer >= 0, got {n_steps}")
+    if not float(lo) < float(hi):
+        raise ValueError(f"lo must be below hi, got lo={lo}, hi={hi}")
+    t0 = jnp.asarray(t0)
+    return Minimum1D(*_secant_1d(fun, lo, hi, int(n_grid), t0, aux0, int(n_steps)))
