@@ -29,7 +29,6 @@ jax.config.update("jax_enable_x64", True)
 
 import jaxsusp  # noqa: E402
 from jaxsusp import nonlinear as nl  # noqa: E402
-from jaxsusp.nonlinear.linearised import _describing_one, _linear_phasors  # noqa: E402
 
 CAR = jaxsusp.QuarterCar()
 RTOL = ATOL = 1e-10
@@ -115,8 +114,16 @@ def rhs(t, y, Z, omega, C, L, mc):
 
 def start(f, Z, C):
     omega = 2 * np.pi * f
-    R = _describing_one(CAR, nl.Orifice(C), Z, f)
-    X_s, X_u, _, p_2 = (complex(v) for v in _linear_phasors(CAR, R, omega))
+    R = float(nl.describing_resistance(CAR, nl.Orifice(C), Z, f))
+    lin = nl.linear_frequency_response(CAR, R, f)
+    X_s, X_u = (
+        complex(a * np.exp(1j * b)) for a, b in ((lin.z_s, lin.phase_z_s), (lin.z_u, lin.phase_z_u))
+    )
+    # The reservoir's pressure phasor of the same linear model (per m of road).
+    s, rho0 = 1j * omega, K["P_0"] / (K["R"] * K["T_0"])
+    C_1 = K["V_10"] / (K["n"] * K["R"] * K["T_0"])
+    p_1 = -rho0 * K["v"] * (X_s - X_u) / (C_1 + K["C_2"] / (1 + s * R * K["C_2"]))
+    p_2 = p_1 / (1 + s * R * K["C_2"])
     L, mc, w = Z, K["C_2"] * K["k_v1"] * Z / K["A_0"], K["w"]
     rho0 = K["P_0"] / (K["R"] * K["T_0"])
     dm2 = rho0 * K["V_20"] * ((1 + (p_2 * Z).imag / K["P_0"]) ** (1 / K["n"]) - 1)

@@ -94,10 +94,6 @@ PENDING = {
         "jaxsusp.optimise._kkt",
         "jaxsusp.optimise._solve",
     ),
-    "benchmarks/nonlinear_batch.py": (
-        "jaxsusp.nonlinear.linearised._describing_one",
-        "jaxsusp.nonlinear.linearised._linear_phasors",
-    ),
     "benchmarks/nonlinear_random_road.py": (
         "jaxsusp.nonlinear._sde",
         "jaxsusp.nonlinear.random_road._step_bias",
