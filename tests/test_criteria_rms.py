@@ -246,6 +246,7 @@ def test_wide_batch_against_quad(r_range):
         assert_close(a, b, rtol=1e-10, what="wide against compact layout")
 
 
+@pytest.mark.slow
 def test_wide_batch_gradients_against_differences():
     """Derivatives through the wide layout (implicit root JVP, real pairs), along a random
     direction for every design at once, against central differences of its values
@@ -263,6 +264,7 @@ def test_wide_batch_gradients_against_differences():
     assert_close(dv, fd, rtol=1e-6, atol=1e-9, what="wide directional derivative")
 
 
+@pytest.mark.slow
 def test_wide_batch_conventional_and_invalid_designs():
     """The wide layout on a batch of conventional designs (degree-4 Q, the tau
     numerator as long as Q) against the compact layout and the closed forms' quad

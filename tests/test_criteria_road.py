@@ -260,6 +260,7 @@ def test_bad_names_and_designs_raise():
 # ---------------------------------------------------------------- optimum
 
 
+@pytest.mark.slow
 def test_comfort_optimum_independent_of_speed_and_class():
     """The Wk-comfort optimum is one eps4 for every class and speed (w = 2), and is a true minimum."""
     speeds = np.array([5.0, 20.0, 40.0])

@@ -113,6 +113,7 @@ def test_double_root_is_flagged():
     assert_close(np.sort(np.abs(np.asarray(z) + 1.0))[:2], 0.0, rtol=0, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_fallback_in_large_batch():
     """A batch over _FALLBACK_SLOTS: a few bad rows (compacted) and all bad (whole batch)."""
     good = _q(_box(_roots._FALLBACK_SLOTS + 100, seed=5))
@@ -162,6 +163,7 @@ def test_jvp_is_the_implicit_one():
     assert_close(np.sort(np.asarray(ds)), np.sort(np.asarray(ds_eig)[order]), rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_second_derivatives_match_eig_path():
     """The optimisers' Newton steps need exact Hessians of the criteria through the roots."""
     from jaxsusp.criteria import traced_squared_integrals

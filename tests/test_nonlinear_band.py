@@ -27,6 +27,7 @@ def J_public(C, Z, name, f=F):
     return float(np.sqrt(np.mean(np.asarray(q) ** 2)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ride", "handling"])
 def test_gradient_matches_central_differences(name):
     theta, h, Z = np.log(15e-9), 3e-3, 2e-3

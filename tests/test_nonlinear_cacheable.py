@@ -105,6 +105,7 @@ def runs(tmp_path_factory):
     return first, _run(cache, names)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", _PROGRAMS)
 def test_a_second_process_loads_the_program_from_the_cache(runs, name):
     if name in _NEEDS_CALLBACKS and not _CALLBACKS_CACHED:

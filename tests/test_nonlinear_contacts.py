@@ -11,6 +11,7 @@ CAR = jaxsusp.QuarterCar()
 STATIC = (CAR.m_s + CAR.m_u) * CAR.g  # N
 
 
+@pytest.mark.slow
 def test_wheel_lifts_off_at_10mm_8Hz_and_runs_through():
     """Bilateral: the tyre pulls the wheel down and the spring collapses (physical False).
     Unilateral with no stops: the wheel hops and the spring over-extends past A(h) = 0

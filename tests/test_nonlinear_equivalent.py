@@ -367,6 +367,7 @@ def test_stops_and_lift_off_within_reach():
     assert not bool(one_sigma.stops_within_reach)  # 1 std of about 2.4 cm reaches neither
 
 
+@pytest.mark.slow
 def test_table_ends_of_a_tabulated_spring_count_as_stops():
     h = np.linspace(0.12, 0.21, 10)
     spring = jaxsusp.AirSpring.from_table(
@@ -433,6 +434,7 @@ def test_bad_types_raise():
 # ------------------------------------------------------------- batching and gradients
 
 
+@pytest.mark.slow
 def test_vmap_jit_and_broadcast_agree_with_single_cases():
     """Designs, loads and speeds batched by jit(vmap) and by broadcasting give each case's
     own answer; an invalid orifice (C < 0, only possible traced) fails alone, as NaN."""
@@ -466,6 +468,7 @@ def _gradient_case(theta):
 THETA = jnp.array([math.log(2e-8), 0.015, 320.0, 18.0])
 
 
+@pytest.mark.slow
 def test_gradient_matches_central_difference():
     """d/d(log C, V_20, m_s, V) of a_w, travel, R_eq and the mean travel, by the implicit
     function theorem on both fixed points, against central differences."""

@@ -11,6 +11,7 @@ import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -82,6 +83,7 @@ def test_frequency_response_status_rule(x, conv, res, good):
         )
 
 
+@pytest.mark.slow
 def test_frequency_response_failed_case_is_nan():
     # 30 mm at the body resonance stretches the Table 1 spring out of its physical range;
     # 10 mm does not.

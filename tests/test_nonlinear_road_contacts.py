@@ -95,6 +95,7 @@ def _through_simulate(ct, Z, f):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "Z, f, ct",
     [

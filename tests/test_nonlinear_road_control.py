@@ -57,6 +57,7 @@ def pair():
     return simulate_road(*args, key=key, **RUN), simulate_road(*args, key=key, control=4e6, **RUN)
 
 
+@pytest.mark.slow
 def test_control_variate_is_unbiased_and_tighter(pair):
     plain, cv = pair
     assert int(plain.status) == int(cv.status) == jaxsusp.Status.OK

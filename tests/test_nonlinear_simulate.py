@@ -201,6 +201,7 @@ def test_chunks_cover_every_case_once_in_bucket_sizes():
         assert all(set(idx[k:]) <= set(idx[:k]) for idx, k in chunks)  # padding repeats a case
 
 
+@pytest.mark.slow
 def test_frequency_response_independent_of_batching():
     """Dropping converged cases and chunking: each case's result as if it were solved alone.
 

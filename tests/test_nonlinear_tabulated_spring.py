@@ -2,6 +2,7 @@
 
 import jax.numpy as jnp
 import numpy as np
+import pytest
 from nonlinear_reference import assert_trajectory_matches, radau_trajectory, ref_rhs_table
 from scipy.interpolate import CubicSpline
 from tolerance import assert_close
@@ -31,6 +32,7 @@ def test_trajectory_on_tabulated_spring_matches_solve_ivp():
     assert_trajectory_matches(sim, ref, k["P_0"], rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_small_amplitude_on_tabulated_spring_is_the_tangent_linearisation():
     """10 µm: the nonlinear model equals the linearised one (tangent R_F) to 0.5 % over 0.5-8 Hz."""
     f = np.array([0.5, 1.0, 1.5, 2.2, 3.0, 4.0, 6.0, 8.0])

@@ -165,6 +165,7 @@ def test_an_optimum_on_a_bound_names_the_bound_to_widen(two_roads):
 # ---------------------------------------------------------------- body frequency
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", ["tangent", "equivalent"])
 def test_body_frequency_bounds_hold_against_eigenvalues(model):
     band = (1.30, 1.60)  # Hz: the unconstrained optimum's 400 kg body mode lies below 1.30
@@ -311,10 +312,12 @@ def planted_short():
     return _planted(paths=8, duration=12.0, burn_in=2.0, grid=12)
 
 
+@pytest.mark.slow
 def test_planted_failure_is_caught_and_the_design_verified(planted_short):
     _check_planted(*planted_short)
 
 
+@pytest.mark.slow
 def test_verify_and_tightening_rounds_report_honestly(planted_short):
     linear, designed = planted_short
     for d in (linear, designed):

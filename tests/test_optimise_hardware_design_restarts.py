@@ -103,6 +103,7 @@ def test_the_references_agree_with_the_standard_and_the_table1_reference():
         assert np.all(np.abs(mine - ref) <= 1e-12 * np.abs(ref)), (f, mine, ref)
 
 
+@pytest.mark.slow
 def test_a_coarse_grid_with_no_feasible_point_still_finds_the_optimum(datasheet):
     lin, d = datasheet
     assert d.feasible and d.converged, d.message
@@ -129,6 +130,7 @@ def _unlevelled(V_20, C):
     return np.array([road_rms(m, V_20, C, unlevelled_trim(m, V_20, 330.0)) for m in UN_LOADS])
 
 
+@pytest.mark.slow
 def test_a_wrong_first_kkt_root_is_left_for_a_restart():
     # the default grid (30): its best feasible point lies between the two roots
     d = design_hardware(

@@ -17,6 +17,7 @@ from jaxsusp import nonlinear as nl  # noqa: E402
 from jaxsusp.optimise import optimum_orifice  # noqa: E402
 
 
+@pytest.mark.slow
 def test_descent_lowers_the_criterion_and_maps_the_linear_optimum():
     band = jnp.linspace(0.5, 8.0, 16)
     o = optimum_orifice(CAR, 1e-3, band, "ride", max_iterations=3)

@@ -77,6 +77,7 @@ def check_against_lsoda(band, periods, xtol=1e-3):
     return o, offset
 
 
+@pytest.mark.slow
 def test_issue_case_within_xtol_of_lsoda():
     """Table 1 car, Z = 3 mm, ride over 0.8-3 Hz: within xtol = 1e-3 of LSODA (the
     Adam-only answer was 8 % low in C with dJ/dlog C = -0.097 and converged=True).

@@ -109,3 +109,13 @@ def test_nonlinear_optimum_orifice_warns_and_is_the_optimiser():
         from jaxsusp.nonlinear import OrificeOptimum
     assert OrificeOptimum is optimise.OrificeOptimum
     assert "optimum_orifice" not in nonlinear.__all__
+
+
+def test_nonlinear_random_road_response_warns_and_calls_simulate_road(monkeypatch):
+    from jaxsusp.nonlinear import random_road
+
+    seen = []
+    monkeypatch.setattr(random_road, "simulate_road", lambda *a, **k: seen.append((a, k)) or "r")
+    with pytest.warns(DeprecationWarning, match="simulate_road"):
+        out = random_road.random_road_response("car", "orifice", "A", 1.0, n_paths=3)
+    assert out == "r" and seen == [(("car", "orifice", "A", 1.0), {"n_paths": 3})]

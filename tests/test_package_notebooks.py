@@ -37,6 +37,7 @@ def _outputs(cell, kind):
     return [o for o in cell.outputs if o.output_type == kind]
 
 
+@pytest.mark.slow
 @pytest.mark.alone  # a kernel of its own per notebook: one xdist work unit each
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_runs_and_shows_its_plots(path, tmp_path):

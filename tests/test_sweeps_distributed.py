@@ -176,6 +176,7 @@ def _cli(spec, out, *extra):
     return [*cmd, *extra]
 
 
+@pytest.mark.slow
 def test_client_sigkill_then_resume_computes_only_missing_chunks(tmp_path, cluster):
     address, _ = cluster
     spec = _spec(tmp_path, n2=60, n4=50)  # 6000 designs, 60 chunks of 100

@@ -198,6 +198,7 @@ def test_a_linear_eps_spec_still_refuses_a_car():
         )
 
 
+@pytest.mark.slow
 def test_a_nonlinear_sweep_runs_on_the_tabulated_car(tmp_path):
     """The sweep's responses are those of `frequency_response` on a car built directly."""
     from jaxsusp.nonlinear import Orifice, frequency_response

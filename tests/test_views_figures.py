@@ -83,6 +83,7 @@ def test_figure_names_cover_the_paper():
     assert all(re.fullmatch(r"fig\d\d[a-z0-9]*_[a-zA-Z0-9_]+\.png", n) for n in names)
 
 
+@pytest.mark.slow
 def test_figures_command_writes_every_listed_file(tmp_path):
     from jaxsusp.cli import main
 

@@ -534,17 +534,8 @@ def simulate_road(
 def random_road_response(car, orifice, road_class, speed, **kwargs) -> RandomRoadResponse:
     """Deprecated: the old name of `simulate_road` (removed in the next release).
 
-    Examples
-    --------
-    >>> import warnings, jax, jaxsusp
-    >>> from jaxsusp.nonlinear import Orifice, random_road_response
-    >>> with warnings.catch_warnings(record=True) as caught:
-    ...     warnings.simplefilter("always")
-    ...     r = random_road_response(jaxsusp.QuarterCar.paper_table1(), Orifice(5e-9), "A",
-    ...                              1.0, duration=3.0, n_paths=3, key=jax.random.key(0),
-    ...                              burn_in=1.0)
-    >>> caught[0].category.__name__
-    'DeprecationWarning'
+    Same arguments and result as `simulate_road`; emits a `DeprecationWarning`
+    (checked in ``tests/test_package_deprecations.py``).
     """
     warnings.warn(
         "jaxsusp.nonlinear.random_road_response is deprecated: use "

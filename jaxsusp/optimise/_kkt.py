@@ -34,13 +34,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._jit import CHUNK, chunked
-from ._common import _SOLVE_CHUNK, CON_TOL, GRAD_TOL, _crit_and_rms, _kernel, _to_design
+from ._common import CON_TOL, GRAD_TOL, _crit_and_rms, _kernel, _to_design
 from ._secant import _DELTA
 
 _N_KKT = 10
 _N_KKT_EQ = 20
-_POINTS = 5 * _SOLVE_CHUNK
-"""Points per call of `_jac_kernel`: the stencils of one chunk of problems."""
 _RADIUS = 0.5
 _CURVATURE = 1e-2
 
