@@ -55,6 +55,12 @@ ALLOWED = {
 # optimise/_kkt, _common, _solve, minima, criteria/rms.py). Make the name public there, or test it through the
 # public entry point, then drop it here.
 PENDING = {
+    # --aot compiles the periodic solve's internal programs one by one (what LOOP_COMPILE buys)
+    "benchmarks/compile_breakdown.py": (
+        "jaxsusp.nonlinear._shooting",
+        "jaxsusp.nonlinear.field._cfg",
+        "jaxsusp.nonlinear.field._runtime",
+    ),
     "tests/test_model_polynomials.py": ("jaxsusp.model._roots",),
     "tests/test_model_roots.py": ("jaxsusp.model._roots",),
     "tests/test_nonlinear_failure_nan.py": ("jaxsusp.nonlinear._steady",),
