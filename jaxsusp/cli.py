@@ -22,6 +22,7 @@ import contextlib
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Callable
 
 
@@ -148,6 +149,13 @@ def _cmd_sweep(args) -> int:
         print(f"jaxsusp sweep: error: {err}", file=sys.stderr)
         return 2
     except SweepInterrupted as err:
+        # The interrupt can land inside Zarr's asyncio I/O: the coroutines it had created but
+        # not yet awaited are dropped with the traceback, and Python would say so on stderr
+        # ("coroutine ... was never awaited") when they are collected. The store is already
+        # consistent (only whole chunks are marked saved), so those lines are noise.
+        warnings.filterwarnings(
+            "ignore", message="coroutine .* was never awaited", category=RuntimeWarning
+        )
         print(
             f"jaxsusp sweep: interrupted ({err.signal}): {err.saved} of {err.n_chunks} chunks "
             f"are saved in {err.where}; resume with: {_resume_command(args)}",
@@ -155,6 +163,9 @@ def _cmd_sweep(args) -> int:
         )
         return 130
     except KeyboardInterrupt as err:
+        warnings.filterwarnings(  # as above
+            "ignore", message="coroutine .* was never awaited", category=RuntimeWarning
+        )
         print(
             f"jaxsusp sweep: interrupted ({err or 'SIGINT'}) before any chunk was computed",
             file=sys.stderr,
