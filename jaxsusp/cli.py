@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import signal
 import sys
 import threading
@@ -129,6 +130,21 @@ def _signals_interrupt():
             signal.signal(s, handler)
 
 
+def _quiet_dropped_io() -> None:
+    """Silence what an interrupt inside Zarr's asyncio I/O leaves behind.
+
+    The coroutines and tasks Zarr had started but not finished are dropped with the
+    traceback, and Python would report each on stderr when it is collected ("coroutine
+    ... was never awaited", asyncio's "Task was destroyed but it is pending!"). The store
+    is already consistent (only whole chunks are marked saved), so those lines are noise
+    beside the one line that says what was saved.
+    """
+    warnings.filterwarnings(
+        "ignore", message="coroutine .* was never awaited", category=RuntimeWarning
+    )
+    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
+
+
 def _cmd_sweep(args) -> int:
     from .sweeps import SweepInterrupted, load_spec, run_spec
 
@@ -149,13 +165,7 @@ def _cmd_sweep(args) -> int:
         print(f"jaxsusp sweep: error: {err}", file=sys.stderr)
         return 2
     except SweepInterrupted as err:
-        # The interrupt can land inside Zarr's asyncio I/O: the coroutines it had created but
-        # not yet awaited are dropped with the traceback, and Python would say so on stderr
-        # ("coroutine ... was never awaited") when they are collected. The store is already
-        # consistent (only whole chunks are marked saved), so those lines are noise.
-        warnings.filterwarnings(
-            "ignore", message="coroutine .* was never awaited", category=RuntimeWarning
-        )
+        _quiet_dropped_io()
         print(
             f"jaxsusp sweep: interrupted ({err.signal}): {err.saved} of {err.n_chunks} chunks "
             f"are saved in {err.where}; resume with: {_resume_command(args)}",
@@ -163,9 +173,7 @@ def _cmd_sweep(args) -> int:
         )
         return 130
     except KeyboardInterrupt as err:
-        warnings.filterwarnings(  # as above
-            "ignore", message="coroutine .* was never awaited", category=RuntimeWarning
-        )
+        _quiet_dropped_io()
         print(
             f"jaxsusp sweep: interrupted ({err or 'SIGINT'}) before any chunk was computed",
             file=sys.stderr,
