@@ -181,14 +181,19 @@ def _check(o, bounds, xtol, J_at, value_rtol):
     assert abs(o.value - Jk[2]) <= value_rtol * Jk[2], (o.value, Jk[2])
 
 
+def _check_against_public(p):
+    """Solve problem ``p`` and check its certificate on J from the public `frequency_response`."""
+    car, band, bounds, o = _solve(p)
+    J_at = lambda C: _J_public(car, C, p["amplitude"], band, p["criterion"])  # noqa: E731
+    _check(o, bounds, p["xtol"], J_at, value_rtol=1e-6)
+
+
 @_settings(_examples("1"))
 @given(PROBLEMS)
 def test_no_orifice_optimum_converges_above_its_tolerance(p):
     """One example in the default suite (7-28 s here, 95 s under a load of 13); the slow
     variants below run twelve and three (LSODA)."""
-    car, band, bounds, o = _solve(p)
-    J_at = lambda C: _J_public(car, C, p["amplitude"], band, p["criterion"])  # noqa: E731
-    _check(o, bounds, p["xtol"], J_at, value_rtol=1e-6)
+    _check_against_public(p)
 
 
 @pytest.mark.slow
@@ -196,9 +201,7 @@ def test_no_orifice_optimum_converges_above_its_tolerance(p):
 @_settings(_examples("12"))
 @given(PROBLEMS)
 def test_no_orifice_optimum_converges_above_its_tolerance_many(p):
-    car, band, bounds, o = _solve(p)
-    J_at = lambda C: _J_public(car, C, p["amplitude"], band, p["criterion"])  # noqa: E731
-    _check(o, bounds, p["xtol"], J_at, value_rtol=1e-6)
+    _check_against_public(p)
 
 
 @pytest.mark.slow
