@@ -151,14 +151,13 @@ def exact_at(phi, front):
     """The exact least U subject to Phi <= phi, solved for at each phi (one batch).
 
     Each level starts from the front's design at the greatest front level <= phi
-    (feasible, and near the solution) and takes the front's Newton-KKT steps (30). f*(L)
+    (feasible, and near the solution) and takes up to 30 of the front's Newton-KKT steps. f*(L)
     does not increase with L, so where a solve does not converge (levels within
     ~1e-7 of min Phi, where the constraint's gradient vanishes) the least converged
     value at a level <= phi (the front's own levels included) bounds it from above.
     """
     from jaxsusp.optimise._common import _box, _split_criterion
-    from jaxsusp.optimise._kkt import Mode
-    from jaxsusp.optimise._solve import _solve
+    from jaxsusp.optimise._solve import Mode, _solve
 
     lo, hi = _box((1.02, 20.0), (0.01, 50.0))
     fn, idx = _split_criterion("ride")

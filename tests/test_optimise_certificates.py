@@ -158,26 +158,25 @@ def test_crossing_lies_on_both_lines_by_quad():
 # --------------------------------------------------------------------------- 2-D KKT
 
 
-def test_kkt_starved_reports_max_iterations():
-    from jaxsusp.optimise._common import _box, _split_criterion
-    from jaxsusp.optimise._kkt import Mode, _grid
-    from jaxsusp.optimise._solve import _solve
+def test_kkt_starved_reports_max_iterations(monkeypatch):
+    # The ends of a Pareto front: the least Phi (a free problem) and the least U (its last
+    # level, where Phi <= level is inactive), from the grid starts of an 8 x 8 grid.
+    from jaxsusp.optimise import newton_kkt, pareto_front
 
-    lo, hi = _box((1.02, 20.0), (0.01, 50.0))
-    fn, idx = _split_criterion("ride")
-    xs, fg, pg = (np.asarray(a) for a in _grid(0.15, 0.2, idx, 0.0, 20.0, lo, hi, lo, fn, 8)[:3])
-    x0 = np.stack([xs[np.argmin(fg)], xs[np.argmin(pg)]])
-    kw = dict(e1=0.15, e3=0.2, idx=idx, r1=0.0, r2=20.0, fn=fn)
-    args = (np.zeros(2), x0, np.full(2, Mode.FREE), np.array([False, True]), lo, hi)
-    none = _solve(*args, **kw, n_steps=0)
+    lo = np.array([math.log(0.02), math.log(0.01)])
+    solve = newton_kkt.solve
+    with monkeypatch.context() as m:  # the Newton-KKT core allowed no evaluation past the start
+        m.setattr(newton_kkt, "solve", lambda *a, **k: solve(*a, **{**k, "iters": 0}))
+        none = pareto_front(0.15, 0.2, "ride", n=2, n_grid=8)
     assert not np.any(none.converged)
     assert np.all(none.status == Status.MAX_ITERATIONS) and np.all(np.isfinite(none.value))
-    full = _solve(*args, **kw)
+    full = pareto_front(0.15, 0.2, "ride", n=2, n_grid=8)
     assert np.all(full.converged) and np.all(full.status == Status.OK)
+    assert_close(full.multiplier[1], 0.0, rtol=0.0, atol=1e-12, what="inactive at the last level")
     # At a free minimum the gradient (quad, central differences) vanishes in each
     # coordinate that is off its bounds; on a bound it points out of the box.
-    for k, name in enumerate(("u", "eta")):
-        x = full.x[k]
+    for k, name in ((0, "eta"), (1, "u")):
+        x = np.array([math.log(float(full.eps2[k]) - 1.0), math.log(float(full.eps4[k]))])
         for j in range(2):
 
             def f(t, j=j, x=x, name=name):
@@ -187,7 +186,7 @@ def test_kkt_starved_reports_max_iterations():
 
             g = slope(f, x[j], h=1e-4)
             if bool(full.on_bound[k, j]):
-                assert (g > 0) if x[j] <= lo[j] else (g < 0), (k, j, g)
+                assert (g > 0) if x[j] <= lo[j] + 1e-12 else (g < 0), (k, j, g)
             else:
                 assert abs(g) <= (GRAD_TOL + 1e-7) * f(x[j]), (k, j, g / f(x[j]))
 

@@ -264,43 +264,60 @@ def test_unreachable_level_is_not_converged():
     assert bool(alt.converged[1]) and bool(alt.on_bound[1, 0])
 
 
-def test_no_newton_steps_is_not_converged(ride_front):
-    # The same problems from the same grid starts: without the KKT Newton steps no
-    # level may be reported as converged, and with them every one is.
-    from jaxsusp.optimise._common import _box, _split_criterion
-    from jaxsusp.optimise._kkt import Mode, _best, _grid
-    from jaxsusp.optimise._solve import _solve
+def _core_iterations(monkeypatch, scale):
+    """Every call of the Newton-KKT core (`newton_kkt.solve`) with ``scale`` times its
+    evaluations (0: none past the start)."""
+    from jaxsusp.optimise import newton_kkt
 
-    lo, hi = _box((1.02, 20.0), (0.01, 50.0))
-    fn, idx = _split_criterion("ride")
-    xs, fg, pg = (np.asarray(a) for a in _grid(0.15, 0.2, idx, 0.0, 20.0, lo, hi, lo, fn, 48)[:3])
-    levels = np.asarray(ride_front.level[1:])
-    starts = np.stack([_best(xs, fg, pg <= lv, xs[0]) for lv in levels])
-    args = (levels, starts, np.full(7, Mode.LE), np.zeros(7, bool), lo, hi)
-    kw = dict(e1=0.15, e3=0.2, idx=idx, r1=0.0, r2=20.0, fn=fn, refine="newton")
-    none = _solve(*args, **kw, n_steps=0)
-    assert not bool(np.any(none.converged))
-    full = _solve(*args, **kw)
-    assert bool(np.all(full.converged))
-    assert_close(full.value[:, 0], ride_front.value[1:], rtol=1e-12, what="same front")
-    # A level stops once it satisfies its KKT conditions and its step is below 1e-10:
-    # 30 steps allowed give the same points, multipliers and flags as the default 10.
-    more = _solve(*args, **kw, n_steps=30)
-    assert bool(np.all(more.converged)) and np.array_equal(more.on_bound, full.on_bound)
-    assert_close(more.x, full.x, rtol=0.0, atol=1e-9, what="points with 30 steps")
-    assert_close(more.multiplier, full.multiplier, rtol=1e-9, what="multipliers")
+    solve = newton_kkt.solve
+    monkeypatch.setattr(
+        newton_kkt, "solve", lambda *a, **k: solve(*a, **{**k, "iters": scale * k["iters"]})
+    )
+
+
+def test_no_newton_steps_is_not_converged(ride_front, monkeypatch):
+    # The same problems from the same grid starts: without the Newton-KKT steps no
+    # level may be reported as converged, and with them every one is.
+    assert bool(np.all(ride_front.converged))
+    with monkeypatch.context() as m:
+        _core_iterations(m, 0)
+        none = pareto_front(0.15, 0.2, "ride", n=8)
+    assert not bool(np.any(none.converged[:-1]))
+    assert np.all(np.asarray(none.status[:-1]) == jaxsusp.Status.MAX_ITERATIONS)
+    assert bool(np.all(np.isfinite(none.value)))
+    # The last level is Phi at the grid's least U, which is also that level's start: on
+    # eps2's upper bound with Phi = level, a vertex of its feasible set that can be a KKT
+    # point of its own problem as it stands. Where it is certified, SLSQP agrees.
+    if bool(none.converged[-1]):
+        lo, hi = BOX
+        x_pkg = _x(none.eps2[-1], none.eps4[-1])
+        x_ref, res = slsqp(Problem(0.15, 0.2, "ride"), _off(x_pkg, lo, hi), lo, hi, "crit", "le",
+                           float(none.level[-1]))  # fmt: skip
+        assert res.success, res.message
+        _assert_design(none.eps2[-1], none.eps4[-1], x_ref, "the last level, unrefined")
+    # A level stops once it passes its test: three times the evaluations allowed give the
+    # same points, multipliers and flags as the default.
+    with monkeypatch.context() as m:
+        _core_iterations(m, 3)
+        more = pareto_front(0.15, 0.2, "ride", n=8)
+    assert bool(np.all(more.converged)) and np.array_equal(more.on_bound, ride_front.on_bound)
+    x_more = [_x(a, b) for a, b in zip(more.eps2, more.eps4)]
+    x_ref = [_x(a, b) for a, b in zip(ride_front.eps2, ride_front.eps4)]
+    assert_close(np.array(x_more), np.array(x_ref), rtol=0.0, atol=1e-9, what="points, more steps")
+    assert_close(more.multiplier[1:], ride_front.multiplier[1:], rtol=1e-9, what="multipliers")
 
 
 def test_no_recompilation_of_the_2d_kernels(ride_front):
     # One program (the criterion, Phi and their gradients at a fixed batch of points)
-    # serves the grids and every Newton pass of every front and alternative.
-    from jaxsusp.optimise._kkt import _jac_kernel
+    # serves the grids and every Newton step of every front and alternative: the calls
+    # below compile no kernel (`optimise._common._kernel`, named ``*_kernel``), only the
+    # NumPy-to-JAX transfers of their new result shapes.
+    from compile_events import compiles
 
-    before = _jac_kernel._cache_size()
-    assert before >= 1
-    pareto_front(0.2, 0.15, "handling", n=5, eps2_bounds=(1.1, 9.0))
-    alternatives(jaxsusp.Design(0.175439, 2.1, 0.689525, 0.3), "ride")
-    assert _jac_kernel._cache_size() == before
+    with compiles() as names:
+        pareto_front(0.2, 0.15, "handling", n=5, eps2_bounds=(1.1, 9.0))
+        alternatives(jaxsusp.Design(0.175439, 2.1, 0.689525, 0.3), "ride")
+    assert not [n for n in names if "kernel" in n], names
 
 
 def test_line_curvature_matches_quad(ride_front):
@@ -322,19 +339,22 @@ def test_line_curvature_matches_quad(ride_front):
 
 
 def test_second_order_test_needs_curvature_above_the_difference_error():
-    # A free problem at a stationary interior point: converged only where the least
-    # curvature of the Hessian clears its difference error (_FD_CURVATURE of its scale),
-    # so a flat or saddle point the difference Hessian cannot resolve is never claimed.
-    from jaxsusp.optimise._kkt import _FD_CURVATURE, Mode, _pass
+    # A free problem at a stationary interior point: the core's test (with the margin the
+    # 2-D problems use, 1e-6 of the Hessian's scale: 100 times the error of a central
+    # difference of exact gradients) certifies only where the least curvature clears
+    # it, so a flat or saddle point a difference Hessian cannot resolve is never claimed.
+    from jaxsusp.optimise.newton_kkt import solve
 
-    low = np.array([-1e-3, -1e-9, 0.0, 1e-9, 0.1 * _FD_CURVATURE, 10.0 * _FD_CURVATURE, 0.5])
+    margin = 1e-6
+    low = np.array([-1e-3, -1e-9, 0.0, 1e-9, 0.1 * margin, 10.0 * margin, 0.5])
     n = low.size
-    h = np.zeros((n, 2, 2, 2))
-    h[:, 0] = np.array([[1.0, 0.0], [0.0, 0.0]]) + low[:, None, None] * np.diag([0.0, 1.0])
-    h[:, 1] = np.eye(2)
-    v = np.stack([np.full(n, 2.0), np.ones(n)], axis=-1)
-    j = np.zeros((n, 2, 2))
-    x, lo, hi = np.zeros((n, 2)), np.full((n, 2), -1.0), np.full((n, 2), 1.0)
-    batch = (np.zeros(n), lo, hi, np.full(n, Mode.FREE), np.zeros(n, bool))
-    ok = _pass(True, True, x, np.zeros(n), np.ones(n), (v, j, h), *batch)[3]
-    assert ok.tolist() == [False, False, False, False, False, True, True]
+
+    def evaluate(x, lanes):
+        h = np.zeros((len(x), 1, 2, 2))
+        h[:, 0] = np.array([[1.0, 0.0], [0.0, 0.0]]) + low[lanes, None, None] * np.diag([0, 1])
+        f = 2.0 + 0.5 * np.einsum("ni,nij,nj->n", x, h[:, 0], x)
+        return f[:, None], np.einsum("nij,nj->ni", h[:, 0], x)[:, None], h
+
+    sol = solve(evaluate, np.zeros((n, 2)), [True], lo=-1.0, hi=1.0, iters=0, curvature=margin)
+    assert sol.converged.tolist() == [False, False, False, False, False, True, True]
+    assert np.all(sol.residual <= 1e-14)  # first order holds everywhere: the test is the curvature

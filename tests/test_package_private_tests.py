@@ -90,23 +90,12 @@ PENDING = {
     "tests/test_package_xarray.py": ("jaxsusp.nonlinear._steady",),
     "tests/test_package_properties.py": ("jaxsusp.criteria.rms._log_ratio_integrals",),
     "tests/test_optimise_studies.py": ("jaxsusp.optimise.minima._line_kernel",),
-    "tests/test_optimise_certificates.py": (
-        "jaxsusp.optimise._common",
-        "jaxsusp.optimise._kkt",
-        "jaxsusp.optimise._solve",
-    ),
-    "tests/test_optimise_pareto_alternatives.py": (
-        "jaxsusp.optimise._common",
-        "jaxsusp.optimise._kkt",
-        "jaxsusp.optimise._solve",
-    ),
     "benchmarks/nonlinear_random_road.py": (
         "jaxsusp.nonlinear._sde",
         "jaxsusp.nonlinear.random_road._step_bias",
     ),
     "benchmarks/optimise.py": (
         "jaxsusp.optimise._common",
-        "jaxsusp.optimise._kkt",
         "jaxsusp.optimise._solve",
     ),
 }

@@ -2,7 +2,7 @@
 
 The first version of the optimisers: a grid, optax L-BFGS with a zoom line search, then
 Newton (1-D lines of minima), or L-BFGS on an augmented Lagrangian as the start of the
-KKT Newton steps of `_kkt` (2-D problems). The same answers as the Newton path, from
+Newton-KKT core (2-D problems, `_solve`). The same answers as the Newton path, from
 a program several times larger to trace and compile (benchmarks/first_call.py).
 Coordinates: ``a = log(eps2 - 1)``, ``b = log(eps4)`` (or ``log xi``).
 """
@@ -15,7 +15,7 @@ import optax
 
 from .._optimality import certify_1d
 from ._common import GRAD_TOL, _clip, _crit_and_phi, _finite, _kernel, _to_design
-from ._kkt import Mode
+from ._problems import Mode
 
 _N_LBFGS = 12
 _N_NEWTON = 4
@@ -110,7 +110,7 @@ def _augmented_lagrangian(scaled, x0, lo, hi, mode, use_con):
 
 
 def _al_start(pair, level, x0, lo, hi, mode, swap):
-    """The augmented-Lagrangian point of one problem of `_kkt` (scaled as there)."""
+    """The augmented-Lagrangian point of one problem of `_problems` (scaled as `_solve` scales it)."""
     use_con = mode != int(Mode.FREE)
 
     def oc(x):
@@ -130,7 +130,7 @@ def _al_start(pair, level, x0, lo, hi, mode, swap):
 
 @_kernel(static_argnames=("fn",))
 def _al_kernel(level, x0, mode, swap, lo, hi, e1, e3, idx, r1, r2, fn):
-    """Starts for `_kkt._kkt_solve` by optax L-BFGS on an augmented Lagrangian."""
+    """Starts for `_solve._solve` by optax L-BFGS on an augmented Lagrangian."""
     pair = lambda x: _crit_and_phi(_to_design(e1, e3, x), fn, idx, r1, r2)  # noqa: E731
     one = lambda *a: _al_start(pair, *a)  # noqa: E731
     return jax.vmap(one)(level, x0, lo, hi, mode, swap)

@@ -24,7 +24,7 @@ from ._common import (
     _split_criterion,
     _to_jax,
 )
-from ._kkt import _N_KKT_EQ, Mode, _grid, _near_level
+from ._problems import _N_KKT_EQ, Mode, _grid, _near_level
 from ._solve import _solve
 
 

@@ -147,6 +147,41 @@ def kkt_residual(f, g, lam, piece, use):
     return np.where(finite & np.isfinite(r), r, np.inf)
 
 
+def _second_order(f, g, H, lam, piece, use, tol, curvature):
+    """True where the Lagrangian's curvature along the directions the active rows leave
+    free exceeds ``curvature`` times its scale (the second-order test of `solve`).
+
+    Active rows: those with lam > 0 and those within tol of holding with equality
+    (t - f_p for a piece, -f_c for a constraint). The free directions are the null space
+    in x of the active constraints' gradients and of the differences of the active
+    pieces' gradients (along them t moves with every active piece); the test is the
+    least eigenvalue of sum_r lam_r H_r on that space, against ``curvature`` times
+    sum_r |lam_r| max |H_r| (a relative margin: the error of a difference Hessian, say).
+    A lane with no free direction passes.
+    """
+    n, m, d = g.shape
+    lam = np.where(use, lam, 0.0)
+    t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
+    slack = np.where(piece, t[:, None] - f, -f)
+    active = use & ((lam > 0) | (slack <= tol))
+    first = np.argmax(active & piece, axis=-1)
+    ref = np.where(piece[:, None], g[np.arange(n), first][:, None, :], 0.0)
+    rows = np.where(active[..., None], g - ref, 0.0)
+    _, sv, vh = np.linalg.svd(rows, full_matrices=True)
+    rank = np.sum(sv > 1e-9 * np.maximum(1.0, sv[:, :1]), axis=-1)
+    free = np.arange(d)[None, :] >= rank[:, None]  # rows of vh spanning the null space
+    basis = np.where(free[..., None], vh, 0.0)
+    proj = np.einsum("nki,nkj->nij", basis, basis)
+    Hl = np.where(use[..., None, None], H, 0.0)
+    B = np.einsum("nm,nmij->nij", lam, Hl)
+    B = 0.5 * (B + np.swapaxes(B, -1, -2))
+    scale = np.einsum("nm,nm->n", np.abs(lam), np.max(np.abs(Hl), axis=(-1, -2)))
+    big = 1e6 * (1.0 + np.max(np.abs(B), axis=(-1, -2)))
+    low = np.linalg.eigvalsh(proj @ B @ proj + big[:, None, None] * (np.eye(d) - proj))[:, 0]
+    ok = np.where(rank >= d, True, low > curvature * scale)
+    return ok & np.all(np.isfinite(B), axis=(-1, -2))
+
+
 def _sets(m_rows, d):
     """Every set of 1 to d + 1 rows of m_rows, as index arrays grouped by size."""
     return [np.array(list(itertools.combinations(range(m_rows), k)), dtype=int)
@@ -265,6 +300,77 @@ def _restore(f, g, H, piece, use, radius, bad, dx, lq, lam):
     return dx, lq
 
 
+def _pairs(f, g, con):
+    """Equalities: (a, b) for rows a < b, both constraints of every lane, that are exact
+    negatives of each other (f_a = -f_b, grad f_a = -grad f_b), as an equality is posed."""
+    m = f.shape[1]
+    out = []
+    for a, b in itertools.combinations(range(m), 2):
+        if (con[:, a] & con[:, b] & (f[:, a] == -f[:, b])).all() and (g[:, a] == -g[:, b]).all():
+            out.append((a, b))
+    return out
+
+
+def _fritz_john(f, g, piece, use, tol):
+    """True where x is a Fritz-John point with no KKT multipliers of bounded size: x meets
+    every constraint to ``tol``, and the gradients of the constraints within ``100 tol``
+    of holding with equality are positively dependent to sqrt(tol): some sum_c mu_c grad
+    f_c, mu_c >= 0, sum_c mu_c = 1, has max norm <= sqrt(tol) (an equality, two rows that
+    are exact negatives, enters once with a multiplier of either sign).
+
+    There a constraint qualification fails (a constraint's gradient vanishes, or it is
+    parallel to an active bound's with the opposite sign) and the linear model of the
+    constraints misleads every step, so the iteration stops there, not certified.
+    """
+    n, m, d = g.shape
+    con = use & ~piece
+    feasible = np.all(np.where(con, f <= tol, True), axis=-1)
+    near = con & (f >= -100.0 * tol)
+    pairs = _pairs(f, g, con)
+    best = np.full(n, np.inf)
+    with np.errstate(all="ignore"):
+        rows = np.flatnonzero(np.any(near, axis=0))
+        for k in range(1, min(d + 1, rows.size) + 1):
+            for S in itertools.combinations(rows.tolist(), k):
+                if any(a in S and b in S for a, b in pairs):
+                    continue
+                S = list(S)
+                ok = np.all(near[:, S], axis=-1)
+                if not ok.any():
+                    continue
+                G = g[:, S]  # (n, k, d)
+                K = np.zeros((n, k + 1, k + 1))
+                K[:, :k, :k] = np.einsum("nid,njd->nij", G, G)
+                K[:, :k, k] = K[:, k, :k] = 1.0
+                rhs = np.zeros((n, k + 1))
+                rhs[:, k] = 1.0
+                mu = np.einsum("nij,nj->ni", np.linalg.pinv(K), rhs)[:, :k]
+                point = np.einsum("ni,nid->nd", mu, G)
+                dist = np.max(np.abs(point), axis=-1)
+                fits = ok & np.all(mu >= -1e-12, axis=-1) & (np.abs(mu.sum(-1) - 1) < 1e-9)
+                best = np.where(fits & (dist < best), dist, best)
+    return feasible & (best <= np.sqrt(tol))
+
+
+def _violation(f, piece, use):
+    """The worst constraint violation max(f_c, 0) of each lane."""
+    return np.max(np.where(use & ~piece, np.maximum(f, 0.0), 0.0), axis=-1, initial=0.0)
+
+
+def _certified(f, g, H, lam, piece, use, tol, curvature, first_order):
+    """The rest of the convergence test where the first-order test holds: no Fritz-John
+    point (`_fritz_john`: its KKT residual can be small only through a multiplier that
+    grows without bound) and, with ``curvature``, the second-order test."""
+    out = np.zeros(first_order.shape, bool)
+    k = np.flatnonzero(first_order)
+    if k.size:
+        ok = ~_fritz_john(f[k], g[k], piece, use[k], tol)
+        if curvature is not None:
+            ok &= _second_order(f[k], g[k], H[k], lam[k], piece, use[k], tol, curvature)
+        out[k] = ok
+    return out
+
+
 def _penalty(f, piece, use, rho):
     t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
     v = np.max(np.where(use & ~piece, f, 0.0), axis=-1, initial=0.0)
@@ -302,7 +408,10 @@ def _put(store, rows, aux, take=None):
     return jax.tree_util.tree_map(put, store, aux)
 
 
-def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-10, radius=0.2):
+def solve(
+    evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-10, radius=0.2,
+    curvature=None,
+):  # fmt: skip
     """Solve a batch of epigraph problems (module doc) from x0 (n, d).
 
     Parameters
@@ -354,8 +463,9 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
     piece = np.asarray(piece, bool)
     m = piece.size
     use = np.ones((n, m), bool) if use is None else np.asarray(use, bool)
-    lo = -np.inf if lo is None else np.asarray(lo, float)
-    hi = np.inf if hi is None else np.asarray(hi, float)
+    d = x.shape[1]
+    lo = np.broadcast_to(-np.inf if lo is None else np.asarray(lo, float), (n, d))
+    hi = np.broadcast_to(np.inf if hi is None else np.asarray(hi, float), (n, d))
     x = np.clip(x, lo, hi)
     f, g, H, aux0 = _call(evaluate, x, np.arange(n))
     f, g, H = f.copy(), g.copy(), H.copy()
@@ -385,6 +495,7 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
             lam_out[idx] = np.where(ok[:, None], lq, lam_out[idx])
             res[idx] = np.where(ok, r, res[idx])
             done = ok & (r <= tol)
+            done &= _certified(f[idx], g[idx], H[idx], lq, piece, use[idx], tol, curvature, done)
             status[idx[done]] = int(Status.OK)
             live[idx[done]] = False
             if not np.all(ok):  # the linearised constraints cannot be met in the radius
@@ -392,6 +503,19 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
                     f[idx], g[idx], H[idx], piece, use[idx], rad[idx], ~ok, dx, lq, lam[idx]
                 )
             go = ~done
+            if not np.all(ok):
+                # A least-violation point: the restoring step, inside the radius, reduces
+                # the linearised violation by nothing (an infeasible problem, as far as
+                # the model can see).
+                xr = np.clip(x[idx] + dx, lo[idx], hi[idx])
+                v0 = _violation(f[idx], piece, use[idx])
+                v1 = _violation(f[idx] + np.einsum("nmd,nd->nm", g[idx], xr - x[idx]), piece,
+                                use[idx])  # fmt: skip
+                inside = np.max(np.abs(dx), axis=-1) < 0.99 * rad[idx]
+                stuck = ~ok & ~done & (v0 > tol) & (v0 - v1 <= 1e-3 * tol) & inside
+                status[idx[stuck]] = int(Status.INFEASIBLE)
+                live[idx[stuck]] = False
+                go &= ~stuck
             stalled = rad[idx] < _MIN_RADIUS
             status[idx[stalled & ~done]] = int(Status.STALLED)
             live[idx[stalled & ~done]] = False
@@ -400,7 +524,7 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
             if idx.size == 0:
                 continue
             rho[idx] = np.maximum(rho[idx], 2.0 * np.sum(np.where(piece, 0.0, lq), -1) + 1.0)
-            xt = np.clip(x[idx] + dx, lo, hi)
+            xt = np.clip(x[idx] + dx, lo[idx], hi[idx])
             ft, gt, Ht, at = _call(evaluate, xt, idx)
             spent[idx] += 1
             before = _penalty(f[idx], piece, use[idx], rho[idx])
@@ -415,13 +539,20 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
                 k = np.flatnonzero(soc)
                 fc = ft[k] - np.einsum("nmd,nd->nm", g[idx[k]], xt[k] - x[idx[k]])
                 d2, _, ok2 = qp_step(fc, g[idx[k]], B[go][k], piece, use[idx[k]], rad[idx[k]])
-                x2 = np.clip(x[idx[k]] + d2, lo, hi)
+                x2 = np.clip(x[idx[k]] + d2, lo[idx[k]], hi[idx[k]])
                 f2, g2, H2, a2 = _call(evaluate, x2, idx[k])
                 spent[idx[k]] += 1
                 t2 = ok2 & _accept(before[k], f2, g2, pred[k], piece, use[idx[k]], rho[idx[k]])
                 kk = k[t2]
                 xt[kk], ft[kk], gt[kk], Ht[kk], take[kk] = x2[t2], f2[t2], g2[t2], H2[t2], True
                 store = _put(store, idx[kk], a2, t2)
+            # A rejected step at a Fritz-John point (a constraint qualification fails):
+            # the linear model misleads every step from here, so stop, not certified.
+            if not np.all(take):
+                k = np.flatnonzero(~take)
+                fj = _fritz_john(f[idx[k]], g[idx[k]], piece, use[idx[k]], tol)
+                status[idx[k[fj]]] = int(Status.STALLED)
+                live[idx[k[fj]]] = False
             j = idx[take]
             x[j], f[j], g[j], H[j] = xt[take], ft[take], gt[take], Ht[take]
             if at is not None:  # the SOC lanes' aux is already stored
@@ -440,6 +571,8 @@ def solve(evaluate, x0, piece, use=None, *, lo=None, hi=None, iters=40, tol=1e-1
             _, lq, ok = qp_step(f[idx], g[idx], B, piece, use[idx], rad[idx])
             r = np.where(ok, kkt_residual(f[idx], g[idx], lq, piece, use[idx]), np.inf)
             lam_out[idx], res[idx] = lq, r
-            status[idx[r <= tol]] = int(Status.OK)
+            done = r <= tol
+            done &= _certified(f[idx], g[idx], H[idx], lq, piece, use[idx], tol, curvature, done)
+            status[idx[done]] = int(Status.OK)
     t = np.max(np.where(use & piece, f, -np.inf), axis=-1)
     return KKTSolution(x, t, lam_out, res, status, spent, store)

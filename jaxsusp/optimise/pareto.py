@@ -23,7 +23,7 @@ from ._common import (
     _split_criterion,
     _to_jax,
 )
-from ._kkt import _FD_CURVATURE, Mode, _best, _grid
+from ._problems import _FD_CURVATURE, Mode, _best, _grid
 from ._solve import _solve
 from .minima import MinimaLine
 
@@ -156,10 +156,13 @@ def pareto_front(
     first = _solve(*_ends_and_line(xs, fg, pg, lo, hi, n, n_grid), **rest)
     line = _line_of(first, lo, hi)
     levels = np.linspace(first.value[0, 1], first.value[1, 1], n)
-    starts = np.stack([_best(xs, fg, pg <= lv, first.x[0]) for lv in levels])
-    out = _solve(levels, starts, np.full(n, Mode.LE), np.zeros(n, bool), lo, hi, **rest)
-    # The least level admits only the minimiser of Phi (a degenerate KKT point there).
-    out = jax.tree_util.tree_map(lambda o, f: np.concatenate([f[:1], o[1:]]), out, first)
+    # The least level admits only the minimiser of Phi, a Fritz-John point of its
+    # problem with no KKT multiplier (Phi's gradient vanishes along eps4 there): the
+    # front starts at the minimiser of Phi, a KKT point of its own (free) problem.
+    starts = np.stack([_best(xs, fg, pg <= lv, first.x[0]) for lv in levels[1:]])
+    m = n - 1
+    out = _solve(levels[1:], starts, np.full(m, Mode.LE), np.zeros(m, bool), lo, hi, **rest)
+    out = jax.tree_util.tree_map(lambda o, f: np.concatenate([f[:1], o]), out, first)
     x, c, lam = out.x, out.rms, out.multiplier.copy()
     lam[0] = np.inf
     e2, e4 = 1.0 + np.exp(x[:, 0]), np.exp(x[:, 1])
