@@ -34,8 +34,8 @@ _ROWS = 7
 """Objective; constraint <= level, >= level; lo0 - x0, x0 - hi0, lo1 - x1, x1 - hi1."""
 _PIECE = np.arange(_ROWS) == 0
 _CON_SCALE = GRAD_TOL / CON_TOL
-_EVALUATIONS = 3
-"""Evaluations of the core per Newton step of ``n_steps`` (a step, its second-order
+_ITERATIONS = 3
+"""Iterations of the core per Newton step of ``n_steps`` (a step, its second-order
 correction, and slack for a rejected trial)."""
 
 
@@ -91,7 +91,7 @@ def _solve(
     The per-problem arrays come first: level (n,), starts x0 (n, 2), `Mode` (n,), swap
     (n,), and the box lo, hi of each problem, shape (n, 2) or (2,); the design family
     (e1, e3), criterion (idx, fn) and range (r1, r2) are keywords. At most
-    `_EVALUATIONS` * n_steps evaluations after the start; ``converged`` is the core's
+    `_ITERATIONS` * n_steps iterations of the core; ``converged`` is the core's
     test (KKT residual <= GRAD_TOL, second order) at the point returned.
     """
     level, mode, swap = (np.asarray(a) for a in (level, mode, swap))
@@ -124,7 +124,7 @@ def _solve(
         return (*_rows(v, j, h, x, lanes, *box), (v, j, h, aux))
 
     sol = newton_kkt.solve(
-        evaluate, x0, _PIECE, use, lo=lo, hi=hi, iters=_EVALUATIONS * int(n_steps),
+        evaluate, x0, _PIECE, use, lo=lo, hi=hi, iters=_ITERATIONS * int(n_steps),
         tol=GRAD_TOL, radius=_RADIUS, curvature=_FD_CURVATURE,
     )  # fmt: skip
     x, lam = sol.x, sol.lam

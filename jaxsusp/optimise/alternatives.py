@@ -50,7 +50,8 @@ class Alternatives(NamedTuple):
     converged: jax.Array
     """(2,): points 2 and 3 satisfy their KKT conditions to tolerance."""
     status: jax.Array = 0
-    """(2,): `jaxsusp.Status` codes of points 2 and 3 (OK where converged)."""
+    """(2,): `jaxsusp.Status` codes of points 2 and 3 (OK where converged; otherwise
+    MAX_ITERATIONS, STALLED or INFEASIBLE, as in `pareto_front`)."""
 
     to_xarray = _xarray.to_xarray
 
@@ -82,9 +83,10 @@ def alternatives(
     (docs/model.md §6): point 2 (``same_objective``) minimises Phi subject to
     f = f(point 1), and point 3 (``same_Phi``) minimises f subject to
     Phi = Phi(point 1), where f is U ("ride"), gamma ("handling") or a callable.
-    Each is refined as in `pareto_front` (equality constraint, up to 20 Newton
-    steps), with the same convergence test at the point returned; ``status`` says
-    why a point is not converged. Improvements are in per cent.
+    Each is refined as in `pareto_front` (an equality constraint, at most 60
+    iterations), with the same convergence test at the point returned; ``status``
+    says why a point is not converged (INFEASIBLE where no design in the bounds has
+    the level: the least-violation point is returned). Improvements are in per cent.
 
     Parameters
     ----------

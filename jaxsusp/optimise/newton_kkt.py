@@ -1,6 +1,7 @@
 """The Newton-KKT core of `jaxsusp.optimise`: small problems in the epigraph form.
 
-`design_hardware` refines its hardware with it; `solve` is public so that the core can be
+`design_hardware` refines its hardware with it, and `pareto_front` and `alternatives`
+solve their 2-D problems with it; `solve` is public so that the core can be
 checked on its own (against SciPy SLSQP in ``tests/test_optimise_newton_kkt.py``) and its
 certificate, `kkt_residual`, recomputed at any returned point. Every quantity is in the
 caller's units: the rows are expected scaled to order one (dimensionless), so that ``tol``
@@ -24,7 +25,24 @@ axis n) is its own problem with the same row layout; rows may be unused per lane
 step): the largest of |sum_r lam_r grad f_r|, |1 - sum_p lam_p|, lam_p (t - f_p),
 max(f_c, 0), |lam_c f_c| and max(-lam_r, 0) is below ``tol``, the rows scaled to order
 one by the caller. The multipliers are those of the local model (`qp_step`) at that
-point; when its step there is zero they are the problem's own.
+point; when its step there is zero they are the problem's own. With ``curvature``, the
+Lagrangian's least curvature along the directions the active rows leave free must also
+exceed ``curvature`` times its scale (a second-order test, for Hessians known only to
+some relative error).
+
+**Where a constraint qualification fails** the KKT conditions have no solution with
+finite multipliers, however near the point is to the optimum: a constraint whose
+gradient vanishes where it holds with equality, or whose gradient opposes an active
+bound's (the feasible set pinches to a point). Such a point is a *Fritz-John point*:
+the gradients of the constraints within 100 ``tol`` of holding with equality are
+positively dependent, some sum_c mu_c grad f_c with mu_c >= 0, sum mu_c = 1, of max norm
+<= sqrt(tol) (an equality, two rows that are exact negatives, counts once, with a
+multiplier of either sign). A Fritz-John point is never certified (a residual below
+``tol`` there only reflects a multiplier that grows without bound), and a lane whose
+step is rejected at one stops there: STALLED, the point returned. A lane whose
+linearised constraints cannot be met is given the step of least linearised violation;
+where that step, inside the trust radius, reduces the violation by nothing, the lane
+stops at its least-violation point: INFEASIBLE.
 
 **The iteration** (`solve`): sequential quadratic programming, which near a solution is
 Newton's method on the KKT conditions of the active set the model picks. At x the
@@ -79,7 +97,10 @@ class KKTSolution(NamedTuple):
     """`kkt_residual` at x, (n,)."""
     status: np.ndarray
     """`jaxsusp.Status` per lane: OK (the test held at x), MAX_ITERATIONS, STALLED (the
-    trust radius collapsed) or FAILED (no finite evaluation at the start)."""
+    trust radius collapsed, or a step was rejected at a Fritz-John point, where no KKT
+    multipliers exist), INFEASIBLE (a least-violation point: the linearised constraints
+    cannot be met and no step reduces their violation) or FAILED (no finite evaluation
+    at the start)."""
     iterations: np.ndarray
     """Evaluations spent per lane, (n,)."""
     aux: object = None
@@ -188,6 +209,22 @@ def _sets(m_rows, d):
             for k in range(1, d + 2)]  # fmt: skip
 
 
+def _linear_solve(K, rhs):
+    """K \\ rhs for a stack of small square systems: LU where K is well conditioned
+    (|det K| above 1e-10 of Hadamard's bound), the pseudo-inverse's least-squares
+    solution where it is singular or nearly so (an unused or repeated row)."""
+    bound = np.prod(np.linalg.norm(K, axis=-1), axis=-1)
+    det = np.linalg.det(K)
+    good = np.isfinite(det) & (np.abs(det) > 1e-10 * bound)
+    sol = np.full(rhs.shape, np.nan)
+    if good.any():
+        sol[good] = np.linalg.solve(K[good], rhs[good][..., None])[..., 0]
+    bad = ~good & np.all(np.isfinite(K), axis=(-1, -2))
+    if bad.any():
+        sol[bad] = np.einsum("kij,kj->ki", np.linalg.pinv(K[bad]), rhs[bad])
+    return sol
+
+
 def qp_step(f, g, B, piece, use, radius):
     """The exact solution of the local model (module doc) of every lane.
 
@@ -239,6 +276,16 @@ def qp_step(f, g, B, piece, use, radius):
     a = np.concatenate([a, np.broadcast_to(tr, (n, 2 * d, d + 1))], axis=1)
     b = np.concatenate([b, np.repeat(radius[:, None], 2 * d, axis=1)], axis=1)
     is_piece = np.concatenate([piece, np.zeros(2 * d, bool)])
+    used = np.concatenate([np.any(use, axis=0), np.ones(2 * d, bool)])
+    # Rows whose gradients (in x and t) are parallel in every lane: an active set with
+    # two of them has a singular system, and its solution, where there is one, is
+    # that of a set with one of them (the multipliers of a cone need no dependent rows).
+    ga = a / np.maximum(np.linalg.norm(a, axis=-1, keepdims=True), 1e-300)
+    cos = np.einsum("nri,nsi->nrs", ga, ga)
+    norm = np.linalg.norm(a, axis=-1)
+    parallel = np.all((np.abs(np.abs(cos) - 1.0) <= 1e-14) & (norm[:, :, None] > 0)
+                      & (norm[:, None, :] > 0), axis=0)  # fmt: skip
+    np.fill_diagonal(parallel, False)
     Bz = np.zeros((n, d + 1, d + 1))
     Bz[:, :d, :d] = B
     c = np.zeros(d + 1)
@@ -249,7 +296,9 @@ def qp_step(f, g, B, piece, use, radius):
     scale = 1.0 + np.max(np.abs(b[:, :m]), axis=-1)
     with np.errstate(all="ignore"):
         for S in _sets(m + 2 * d, d):
-            S = S[np.any(is_piece[S], axis=1)]
+            S = S[np.any(is_piece[S], axis=1) & np.all(used[S], axis=1)]
+            if S.shape[1] > 1:  # no two rows parallel in every lane: K would be singular
+                S = S[~np.any(parallel[S[:, :, None], S[:, None, :]], axis=(1, 2))]
             if S.size == 0:
                 continue
             k = S.shape[1]
@@ -260,7 +309,7 @@ def qp_step(f, g, B, piece, use, radius):
             K[:, :, : d + 1, d + 1 :] = np.swapaxes(aS, -1, -2)
             K[:, :, d + 1 :, : d + 1] = aS
             rhs = np.concatenate([np.broadcast_to(-c, (n, len(S), d + 1)), bS], axis=-1)
-            sol = np.einsum("nsij,nsj->nsi", np.linalg.pinv(K), rhs)
+            sol = _linear_solve(K, rhs)
             consistent = np.max(np.abs(np.einsum("nsij,nsj->nsi", K, sol) - rhs), -1) <= 1e-9 * (
                 1.0 + np.max(np.abs(rhs), axis=-1)
             )
@@ -300,23 +349,25 @@ def _restore(f, g, H, piece, use, radius, bad, dx, lq, lam):
     return dx, lq
 
 
-def _pairs(f, g, con):
+def _pairs(f, g, H, con):
     """Equalities: (a, b) for rows a < b, both constraints of every lane, that are exact
-    negatives of each other (f_a = -f_b, grad f_a = -grad f_b), as an equality is posed."""
+    negatives of each other (value, gradient and Hessian), as an equality is posed."""
     m = f.shape[1]
     out = []
     for a, b in itertools.combinations(range(m), 2):
-        if (con[:, a] & con[:, b] & (f[:, a] == -f[:, b])).all() and (g[:, a] == -g[:, b]).all():
+        same = (con[:, a] & con[:, b] & (f[:, a] == -f[:, b])).all()
+        if same and (g[:, a] == -g[:, b]).all() and (H[:, a] == -H[:, b]).all():
             out.append((a, b))
     return out
 
 
-def _fritz_john(f, g, piece, use, tol):
+def _fritz_john(f, g, H, piece, use, tol):
     """True where x is a Fritz-John point with no KKT multipliers of bounded size: x meets
     every constraint to ``tol``, and the gradients of the constraints within ``100 tol``
     of holding with equality are positively dependent to sqrt(tol): some sum_c mu_c grad
     f_c, mu_c >= 0, sum_c mu_c = 1, has max norm <= sqrt(tol) (an equality, two rows that
-    are exact negatives, enters once with a multiplier of either sign).
+    are exact negatives in value, gradient and Hessian, enters once with a multiplier of
+    either sign).
 
     There a constraint qualification fails (a constraint's gradient vanishes, or it is
     parallel to an active bound's with the opposite sign) and the linear model of the
@@ -326,7 +377,7 @@ def _fritz_john(f, g, piece, use, tol):
     con = use & ~piece
     feasible = np.all(np.where(con, f <= tol, True), axis=-1)
     near = con & (f >= -100.0 * tol)
-    pairs = _pairs(f, g, con)
+    pairs = _pairs(f, g, H, con)
     best = np.full(n, np.inf)
     with np.errstate(all="ignore"):
         rows = np.flatnonzero(np.any(near, axis=0))
@@ -364,7 +415,7 @@ def _certified(f, g, H, lam, piece, use, tol, curvature, first_order):
     out = np.zeros(first_order.shape, bool)
     k = np.flatnonzero(first_order)
     if k.size:
-        ok = ~_fritz_john(f[k], g[k], piece, use[k], tol)
+        ok = ~_fritz_john(f[k], g[k], H[k], piece, use[k], tol)
         if curvature is not None:
             ok &= _second_order(f[k], g[k], H[k], lam[k], piece, use[k], tol, curvature)
         out[k] = ok
@@ -428,21 +479,27 @@ def solve(
         True for the pieces of the maximum, False for the constraints ``f_c <= 0``.
     use : bool array (n, m), optional
         The rows of each lane (default all).
-    lo, hi : arrays (d,), optional
-        A box the iterates are clipped to (its rows must also be rows of the problem for
-        the multipliers to account for it).
+    lo, hi : arrays (d,) or (n, d), optional
+        A box the iterates are clipped to, shared or one per lane (its rows must also be
+        rows of the problem for the multipliers to account for it).
     iters : int
         Evaluations at most per lane.
     tol : float
         Of the convergence test, on `kkt_residual` (rows scaled to order one).
     radius : float
         The first trust radius (max norm, units of x).
+    curvature : float, optional
+        If given, the convergence test also asks for the Lagrangian's curvature along
+        the free directions above ``curvature`` times sum_r |lam_r| max |H_r| (module
+        doc); None (default) tests first order only.
 
     Returns
     -------
     KKTSolution
-        Status OK only where `kkt_residual` <= tol at the returned x; otherwise the best
-        iterate and MAX_ITERATIONS, STALLED or FAILED.
+        Status OK only where `kkt_residual` <= tol at the returned x, which is no
+        Fritz-John point (module doc), and, with ``curvature``, the second-order test
+        holds; otherwise the best iterate and MAX_ITERATIONS, STALLED (the trust radius
+        collapsed, or a Fritz-John point), INFEASIBLE (a least-violation point) or FAILED.
 
     Examples
     --------
@@ -550,7 +607,7 @@ def solve(
             # the linear model misleads every step from here, so stop, not certified.
             if not np.all(take):
                 k = np.flatnonzero(~take)
-                fj = _fritz_john(f[idx[k]], g[idx[k]], piece, use[idx[k]], tol)
+                fj = _fritz_john(f[idx[k]], g[idx[k]], H[idx[k]], piece, use[idx[k]], tol)
                 status[idx[k[fj]]] = int(Status.STALLED)
                 live[idx[k[fj]]] = False
             j = idx[take]

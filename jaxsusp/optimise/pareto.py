@@ -54,12 +54,14 @@ class ParetoFront(NamedTuple):
     """(n, 2): eps2 and eps4 pressed against their bounds."""
     converged: jax.Array
     """KKT conditions hold to tolerance (stationarity 1e-8, constraint 1e-10, signs,
-    curvature along the free directions above the error of its difference Hessian)."""
+    complementarity, curvature along the free directions above the error of its
+    difference Hessian)."""
     line: MinimaLine
     """The line of minima over the same eps2 range (n points), for comparison."""
     status: jax.Array = 0
     """(n,) `jaxsusp.Status` codes: OK where converged (on a bound too: a KKT point, see
-    ``on_bound``), MAX_ITERATIONS where the Newton steps ran out first, FAILED (NaN)."""
+    ``on_bound``), MAX_ITERATIONS where the evaluations ran out first, STALLED (the
+    trust radius collapsed, or a Fritz-John point), FAILED (NaN)."""
 
     to_xarray = _xarray.to_xarray
 
@@ -82,22 +84,25 @@ def pareto_front(
     (docs/model.md §6) for ``n`` levels L spanning ``[min Phi, Phi at min f]``
     over the box (beyond that range the constraint is inactive and f* stays at its
     minimum). Each level starts from the best feasible point of an ``n_grid`` x
-    ``n_grid`` grid in (log(eps2 - 1), log eps4) and takes up to 10 Newton steps on
-    the KKT conditions with exact first derivatives and their central differences as
-    second derivatives (active bounds and constraint read off each iterate, steps
-    limited to 0.5 in the log coordinates; a level stops once its KKT conditions
-    hold and a step moves it by less than 1e-10), all levels in one batch.
-    Convergence test, at the point returned: the gradient of the Lagrangian (objective
-    scaled by its value at the start, constraint by its level) <= 1e-8 in every
-    coordinate off its bounds, the constraint within 1e-10 (relative) when active and
-    satisfied otherwise, a multiplier >= 0, bound multipliers of the sign of a
-    minimum (a point on a bound is a KKT point: ``converged`` and ``on_bound``), and
-    curvature along the free directions above the difference Hessian's error. Where
-    it fails after the steps, ``converged`` is False and ``status`` MAX_ITERATIONS.
+    ``n_grid`` grid in (log(eps2 - 1), log eps4) and is refined by the Newton-KKT
+    core (`jaxsusp.optimise.newton_kkt`: trust-region SQP, Newton on the KKT
+    conditions near the solution; at most 30 iterations, the first trust radius 0.5
+    in the log coordinates) with exact first derivatives and their central
+    differences as second derivatives, all levels in one batch; a level stops once its
+    test holds. Convergence test, at the point returned: the KKT residual of the
+    problem (objective scaled by its value at the start, Phi - level by the level):
+    the gradient of the Lagrangian, bounds included, <= 1e-8, the constraint within
+    1e-10 (relative), multipliers >= 0 and complementary (a point on a bound is a KKT
+    point: ``converged`` and ``on_bound``); no Fritz-John point (no KKT multipliers);
+    and curvature along the free directions above the difference Hessian's error.
+    Where it fails, ``converged`` is False and ``status`` says why. The least level
+    admits only the minimiser of Phi, where no multiplier exists: that point is the
+    minimiser of Phi over the box (a free problem, certified as such), with
+    ``multiplier`` inf.
     ``refine="optax"`` first refines each start by optax L-BFGS on an augmented
     Lagrangian. The front is not the line of minima in general; the line
-    over the same eps2 range (n points, each refined by the same Newton steps with
-    eps2 held) is returned too (field ``line``), so a plot can show both.
+    over the same eps2 range (n points, each refined by the same core with eps2
+    held) is returned too (field ``line``), so a plot can show both.
 
     Parameters
     ----------
