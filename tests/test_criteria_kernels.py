@@ -43,7 +43,7 @@ def test_atan2_upper_against_numpy():
 @pytest.mark.parametrize("r1, r2", [(0.0, 20.0), (0.7, 1.3), (2.0, np.inf)])
 def test_log_ratio_integrals_against_quad_and_the_complex_log(r1, r2):
     poles = np.array([-0.05 + 1.0j, -0.3 - 2.0j, -1.5 + 0.0j, -0.01 + 9.0j])
-    re, im = R._log_ratio_integrals(jnp.asarray(-poles.real), jnp.asarray(poles.imag), r1, r2)
+    re, im = R.log_ratio_integrals(jnp.asarray(-poles.real), jnp.asarray(poles.imag), r1, r2)
     got = np.asarray(re) + 1j * np.asarray(im)
     for s, g in zip(poles, got):
         if np.isfinite(r2):

@@ -123,15 +123,19 @@ def test_line_on_bound_is_flagged():
 
 
 def test_no_recompilation_across_designs():
-    from jaxsusp.optimise.minima import _line_kernel
+    # One line program serves every family, criterion and length (a dynamic criterion
+    # index, fixed chunks), and the crossing's lines too: after the first line, the
+    # calls below compile no kernel (`optimise._common._kernel`, named ``*_kernel``),
+    # only the transfers of their new result shapes.
+    from compile_events import compiles
 
     minima_line(0.15, 0.2, EPS2, "ride")
-    before = _line_kernel._cache_size()
-    for eps1, eps3 in PAIRS:
-        for criterion in ("ride", "handling", "travel"):
-            minima_line(eps1, eps3, EPS2[:10], criterion)
-    ride_handling_optimum(0.15, 0.2)
-    assert _line_kernel._cache_size() == before
+    with compiles() as names:
+        for eps1, eps3 in PAIRS:
+            for criterion in ("ride", "handling", "travel"):
+                minima_line(eps1, eps3, EPS2[:10], criterion)
+        ride_handling_optimum(0.15, 0.2)
+    assert not [n for n in names if "kernel" in n], names
 
 
 @pytest.mark.parametrize(

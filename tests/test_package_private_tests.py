@@ -88,8 +88,6 @@ PENDING = {
         "jaxsusp.nonlinear.field._cfg",
     ),
     "tests/test_package_xarray.py": ("jaxsusp.nonlinear._steady",),
-    "tests/test_package_properties.py": ("jaxsusp.criteria.rms._log_ratio_integrals",),
-    "tests/test_optimise_studies.py": ("jaxsusp.optimise.minima._line_kernel",),
     "benchmarks/nonlinear_random_road.py": (
         "jaxsusp.nonlinear._sde",
         "jaxsusp.nonlinear.random_road._step_bias",

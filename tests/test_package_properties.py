@@ -304,18 +304,18 @@ def test_lyapunov_block_solves_the_full_equation(seed):
     st.floats(1e-3, 30.0),
 )
 def test_log_ratio_integrals_against_numpy(t, w, r1, width):
-    """L_k = ∫ dr / (i r - s_k) (private helper of criteria/rms.py) vs NumPy's complex log.
+    """L_k = ∫ dr / (i r - s_k) (`criteria.log_ratio_integrals`) vs NumPy's complex log.
 
     The package evaluates it through its own vectorised arctan and log1p; an error of
     1e-10 there moves U, Phi, gamma by ~1e-10, below the quad tests' tolerance, so the
     helper is held to 1e-13 absolute here (NumPy's log of the ratio is good to ~1e-15).
     """
-    from jaxsusp.criteria.rms import _log_ratio_integrals
+    from jaxsusp.criteria import log_ratio_integrals
 
     poles = -np.asarray(t) + 1j * np.asarray(w)
     r2 = r1 + width
     want = -1j * np.log((1j * r2 - poles) / (1j * r1 - poles))
-    re, im = _log_ratio_integrals(jnp.asarray(t), jnp.asarray(w), jnp.asarray(r1), jnp.asarray(r2))
+    re, im = log_ratio_integrals(jnp.asarray(t), jnp.asarray(w), jnp.asarray(r1), jnp.asarray(r2))
     got = np.asarray(re) + 1j * np.asarray(im)
     assert_close(got.real, want.real, rtol=0, atol=1e-13, what="Re L (the argument)")
     assert_close(got.imag, want.imag, rtol=0, atol=1e-13, what="Im L (the log modulus)")

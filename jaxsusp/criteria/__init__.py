@@ -5,6 +5,7 @@ from .._deprecate import deprecated_attributes as _deprecated_attributes
 from .lyapunov import lyapunov_block as lyapunov_block
 from .rms import RMS as RMS
 from .rms import SquaredIntegrals as SquaredIntegrals
+from .rms import log_ratio_integrals as log_ratio_integrals
 from .rms import rms as rms
 from .rms import squared_integrals as squared_integrals
 from .rms import traced_rms as traced_rms

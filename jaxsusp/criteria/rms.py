@@ -104,15 +104,38 @@ def _atan2_upper(y, x):
     return jnp.where(steep, 0.5 * jnp.pi - a, jnp.where(x > 0, a, a + jnp.pi))
 
 
-def _log_ratio_integrals(t, w, r1, r2):
+def log_ratio_integrals(t, w, r1, r2):
     """(Re, Im) of L_k = ∫_{r1}^{r2} dr / (i r - s_k) = -i log((i r2 - s_k) / (i r1 - s_k)).
 
-    With s_k = -t + i w (t > 0) and d_j = r_j - w, i r - s_k = t + i (r - w) lies in the
-    right half-plane, so L_k = [arg(t + i d2) - arg(t + i d1)] - i log|(t + i d2)/(t + i d1)|
-    exactly: the argument difference is atan2(t (r2 - r1), t² + d1 d2) in (0, pi) and
-    the log is log1p((r2 - r1)(d1 + d2) / (t² + d1²)), both without cancellation. For
-    r2 = inf the divergent -i log(r2) is dropped: it cancels in every combination
-    L_k + conj(L_j) used below.
+    The band integral of one pole's partial fraction, from which the exact RMS
+    criteria are summed (module doc, docs/model.md §6). With s_k = -t + i w (t > 0) and
+    d_j = r_j - w, i r - s_k = t + i (r - w) lies in the right half-plane, so
+    L_k = [arg(t + i d2) - arg(t + i d1)] - i log|(t + i d2)/(t + i d1)| exactly: the
+    argument difference is atan2(t (r2 - r1), t² + d1 d2) in (0, pi) and the log is
+    log1p((r2 - r1)(d1 + d2) / (t² + d1²)), both without cancellation, in real
+    arithmetic (vectorised arctan and log1p). For r2 = inf the divergent -i log(r2) is
+    dropped: it cancels in every combination L_k + conj(L_j) of the RMS sums. Jittable;
+    no input checks (inside the criteria's programs).
+
+    Parameters
+    ----------
+    t, w : arrays
+        Minus the real part (> 0) and the imaginary part of the poles s_k = -t + i w, in
+        units of omega_s (dimensionless); broadcast together.
+    r1, r2 : arrays
+        The band, 0 <= r1 < r2 <= inf, in units of omega_s.
+
+    Returns
+    -------
+    (Re L_k, Im L_k)
+        Arrays of the broadcast shape (dimensionless).
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp
+    >>> re, im = log_ratio_integrals(jnp.array(1.0), jnp.array(0.0), 0.0, 1.0)
+    >>> round(float(re), 12), round(float(im), 12)  # -i log(1 + i): pi/4 - i log(2)/2
+    (0.785398163397, -0.34657359028)
     """
     finite = jnp.isfinite(r2)
     r2 = jnp.where(finite, r2, r1 + 1.0)
@@ -173,7 +196,7 @@ def _integrals_one(design, r1, r2, *, roots="auto"):
     ok, r1, r2, q, nums = _checked(design, r1, r2)
     z = traced_poly_roots(q, roots)
     dq = polyval(polyder(q.astype(z.dtype)), z)
-    big_l = jax.lax.complex(*_log_ratio_integrals(-z.real, z.imag, r1, r2))
+    big_l = jax.lax.complex(*log_ratio_integrals(-z.real, z.imag, r1, r2))
     gram = -1.0 / (z[:, None] + jnp.conj(z)[None, :])
     out = []
     for name in ("u", "eta", "tau"):
@@ -256,7 +279,7 @@ def _wide_from_roots(design, z, r1, r2):
     powers = jnp.arange(1.0, q.shape[0])[:, None]
     dr, di = _horner_at(q[1:] * powers, z)
     inv_dq = (dr / (dr * dr + di * di), -di / (dr * dr + di * di))
-    big_l = _log_ratio_integrals(-z[0], z[1], r1, r2)
+    big_l = log_ratio_integrals(-z[0], z[1], r1, r2)
     form = _hermitian_form(z, big_l)
     out = []
     for name in ("u", "eta", "tau"):
