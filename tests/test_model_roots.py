@@ -9,7 +9,6 @@ from tolerance import assert_close
 
 import jaxsusp
 from jaxsusp._jit import LazyJit
-from jaxsusp.model import _roots  # the root finder's kernels, tested one by one
 from jaxsusp.model import polynomials as P
 
 EDGES = [
@@ -63,7 +62,7 @@ def _numpy_roots(c):
 @pytest.fixture(scope="module")
 def box():
     c = _q(_box(600, seed=3))
-    z, ok = jax.jit(_roots._roots_with_status)(jnp.asarray(c))
+    z, ok = P.poly_roots_status(jnp.asarray(c))
     return c, np.asarray(z), np.asarray(ok)
 
 
@@ -93,8 +92,8 @@ def test_real_poles_stay_real(box):
 def test_unconverged_is_flagged_and_falls_back(iterations):
     """Too few Bairstow steps: every design is flagged and gets the eigenvalue roots."""
     c = _q(_box(20, seed=4))
-    z, ok = _roots._roots_with_status(jnp.asarray(c), iterations=iterations)
-    z_eig, _ = _roots._roots_with_status(jnp.asarray(c), method="eig")
+    z, ok = P.poly_roots_status(jnp.asarray(c), iterations=iterations)
+    z_eig, _ = P.poly_roots_status(jnp.asarray(c), method="eig")
     assert not np.any(np.asarray(ok))
     # the same eigenvalue roots; with jax 0.12 the gathered fallback and the direct call
     # are differently compiled programs, which can differ in the last bit
@@ -115,11 +114,11 @@ def test_double_root_is_flagged():
 
 @pytest.mark.slow
 def test_fallback_in_large_batch():
-    """A batch over _FALLBACK_SLOTS: a few bad rows (compacted) and all bad (whole batch)."""
-    good = _q(_box(_roots._FALLBACK_SLOTS + 100, seed=5))
+    """A batch over FALLBACK_SLOTS: a few bad rows (compacted) and all bad (whole batch)."""
+    good = _q(_box(P.FALLBACK_SLOTS + 100, seed=5))
     bad = np.tile(np.polynomial.polynomial.polyfromroots([-1, -1, -2, -3, -4]), (7, 1))
     c = np.concatenate([good[:300], bad, good[300:]])
-    f = jax.jit(_roots._roots_with_status, static_argnames="iterations")
+    f = P.poly_roots_status
     z, ok = f(jnp.asarray(c))
     ok = np.asarray(ok)
     assert not np.any(ok[300:307]) and ok.mean() > 0.98

@@ -62,7 +62,6 @@ PENDING = {
         "jaxsusp.nonlinear.field._runtime",
     ),
     "tests/test_model_polynomials.py": ("jaxsusp.model._roots",),
-    "tests/test_model_roots.py": ("jaxsusp.model._roots",),
     "tests/test_nonlinear_failure_nan.py": ("jaxsusp.nonlinear._steady",),
     "tests/test_nonlinear_periodic.py": (
         "jaxsusp.nonlinear._shooting",

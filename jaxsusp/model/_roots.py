@@ -27,7 +27,9 @@ def polyder(c: jax.Array) -> jax.Array:
 _ITERATIONS = 6  # Bairstow steps for the wheel-hop factor (5 suffice over the box)
 _TOL = 1e-10  # certified root error allowed, relative to abs(Re s_k), a resonance half-width
 _CUBIC_STEPS = 10  # Newton steps on the remaining cubic (overdamped starts are far)
-_FALLBACK_SLOTS = 512  # uncertified designs per batch handled by a compacted eigenvalue call
+FALLBACK_SLOTS = 512
+"""Uncertified polynomials per batch that the eigenvalue fallback takes as a compacted
+gather (`poly_roots_status`); a batch with more falls back on all of its rows."""
 WIDE_BATCH = 4096
 """Batch size from which ``method="auto"`` (`traced_poly_roots`) takes the certified
 factorisation; smaller batches take the eigenvalues (less to compile, fast enough)."""
@@ -200,9 +202,9 @@ def _certify(c, z, tol):
 
 def _with_fallback(c, z, ok):
     """Companion-matrix roots for the uncertified rows of z, computed only for those rows,
-    gathered in a batch of `_FALLBACK_SLOTS` or B / 32 rows (else all B), whichever fits."""
+    gathered in a batch of `FALLBACK_SLOTS` or B / 32 rows (else all B), whichever fits."""
     b = c.shape[0]
-    tiers = sorted({min(b, _FALLBACK_SLOTS), min(b, max(_FALLBACK_SLOTS, b // 32))})
+    tiers = sorted({min(b, FALLBACK_SLOTS), min(b, max(FALLBACK_SLOTS, b // 32))})
 
     def some(k):
         def gathered():
@@ -319,6 +321,7 @@ def _iterate_roots(c):
 # Eager calls run one compiled program per shape, not dozens of operations.
 _roots_jit = LazyJit(_iterate_roots)
 _status_jit = LazyJit(lambda c: _roots_with_status(jnp.asarray(c)))
+_status_options_jit = LazyJit(_roots_with_status, static_argnames=("method", "iterations"))
 
 
 def poly_roots(c: jax.Array) -> jax.Array:
@@ -352,13 +355,24 @@ def poly_roots(c: jax.Array) -> jax.Array:
     return _roots_jit(c)
 
 
-def poly_roots_status(c: jax.Array) -> tuple[jax.Array, jax.Array]:
+def poly_roots_status(
+    c: jax.Array, *, method: str = "iterate", iterations: int = _ITERATIONS
+) -> tuple[jax.Array, jax.Array]:
     """Roots as `poly_roots`, and whether the fast factorisation certified them.
 
     Parameters
     ----------
     c
         real coefficients, ascending powers, shape (..., n + 1).
+    method
+        ``"iterate"`` (default): the factorisation, certified, with the eigenvalue
+        fallback for the polynomials it cannot certify (at most `FALLBACK_SLOTS` of a
+        batch gathered, else the whole batch); ``"eig"``: companion-matrix eigenvalues
+        for every polynomial (the reference path, for tests and benchmarks).
+    iterations
+        Bairstow steps for the wheel-hop factor (static; default 6, 5 suffice over the
+        design box); fewer certify fewer polynomials (0: none, so every root comes
+        from the fallback).
 
     Returns
     -------
@@ -376,5 +390,16 @@ def poly_roots_status(c: jax.Array) -> tuple[jax.Array, jax.Array]:
     True
     >>> bool(P.poly_roots_status(jnp.array([1.0, 4.0, 6.0, 4.0, 1.0]))[1])  # (s + 1)^4
     False
+
+    Raises
+    ------
+    ValueError
+        For a method other than "iterate" or "eig", or iterations not an integer >= 0.
     """
-    return _status_jit(c)
+    if method not in ("iterate", "eig"):
+        raise ValueError(f"method must be 'iterate' or 'eig'; got {method!r}")
+    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 0:
+        raise ValueError(f"iterations must be an integer >= 0; got {iterations!r}")
+    if method == "iterate" and iterations == _ITERATIONS:
+        return _status_jit(c)
+    return _status_options_jit(c, method=method, iterations=iterations)

@@ -11,6 +11,7 @@ import jax
 import jax.numpy as jnp
 
 # The roots live in _roots.py; these names are public from here.
+from ._roots import FALLBACK_SLOTS as FALLBACK_SLOTS
 from ._roots import WIDE_BATCH as WIDE_BATCH
 from ._roots import poly_roots as poly_roots
 from ._roots import poly_roots_status as poly_roots_status
