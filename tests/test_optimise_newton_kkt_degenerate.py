@@ -124,3 +124,7 @@ def test_each_lane_its_own_box(pinned):
     assert_close(s.x, np.clip(target, lo, hi), rtol=0.0, atol=1e-12, what="x* per lane")
     f, g, _ = evaluate(s.x, np.arange(3))
     assert np.all(kkt_residual(f, g, s.lam, piece, np.ones_like(f, bool)) <= 1e-10)
+    # Started at their solutions, every lane is certified at once, each by its own rows
+    # (a pinned lane's two bound rows are an equality there, whatever the other lanes).
+    s = solve(evaluate, np.clip(target, lo, hi), piece, lo=lo, hi=hi, iters=0)
+    assert np.all(s.converged), s.status

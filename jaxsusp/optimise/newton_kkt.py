@@ -350,15 +350,14 @@ def _restore(f, g, H, piece, use, radius, bad, dx, lq, lam):
 
 
 def _pairs(f, g, H, con):
-    """Equalities: (a, b) for rows a < b, both constraints of every lane, that are exact
-    negatives of each other (value, gradient and Hessian), as an equality is posed."""
-    m = f.shape[1]
-    out = []
-    for a, b in itertools.combinations(range(m), 2):
-        same = (con[:, a] & con[:, b] & (f[:, a] == -f[:, b])).all()
-        if same and (g[:, a] == -g[:, b]).all() and (H[:, a] == -H[:, b]).all():
-            out.append((a, b))
-    return out
+    """Equalities, (n, m, m): rows a, b of a lane, both its constraints, that are exact
+    negatives of each other there (value, gradient and Hessian), as an equality is posed
+    (or a coordinate pinned by its two bounds)."""
+    neg = (f[:, :, None] == -f[:, None, :]) & (con[:, :, None] & con[:, None, :])
+    neg &= np.all(g[:, :, None] == -g[:, None, :], axis=-1)
+    neg &= np.all(H[:, :, None] == -H[:, None, :], axis=(-1, -2))
+    neg[:, np.arange(f.shape[1]), np.arange(f.shape[1])] = False
+    return neg
 
 
 def _fritz_john(f, g, H, piece, use, tol):
@@ -383,10 +382,8 @@ def _fritz_john(f, g, H, piece, use, tol):
         rows = np.flatnonzero(np.any(near, axis=0))
         for k in range(1, min(d + 1, rows.size) + 1):
             for S in itertools.combinations(rows.tolist(), k):
-                if any(a in S and b in S for a, b in pairs):
-                    continue
                 S = list(S)
-                ok = np.all(near[:, S], axis=-1)
+                ok = np.all(near[:, S], axis=-1) & ~np.any(pairs[:, S][:, :, S], axis=(1, 2))
                 if not ok.any():
                     continue
                 G = g[:, S]  # (n, k, d)
