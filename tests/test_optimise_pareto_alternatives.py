@@ -260,6 +260,12 @@ def test_unreachable_level_is_not_converged():
     alt = alternatives(design, "ride", eps2_bounds=(1.02, 2.0))
     assert not bool(alt.converged[0])
     assert abs(float(alt.value[1]) / float(alt.value[0]) - 1.0) > 1e-3
+    # It stops at its least-violation point, the least U of the box, and says so: on
+    # eps2's upper bound, where dU/d log eps4 (quad) vanishes.
+    assert int(alt.status[0]) == jaxsusp.Status.INFEASIBLE and bool(alt.on_bound[0, 0])
+    x = _x(alt.same_objective.eps2, alt.same_objective.eps4)
+    grad = Problem(0.15, 0.2, "ride").crit(x)[1]
+    assert abs(grad[1]) <= 1e-7 * float(alt.value[1]), grad
     # Point 3 (least U at the same Phi) does exist, on the eps2 bound.
     assert bool(alt.converged[1]) and bool(alt.on_bound[1, 0])
 

@@ -242,8 +242,9 @@ def qp_step(f, g, B, piece, use, radius):
         The model's Hessian (of the Lagrangian).
     piece, use : bool arrays (m,), (n, m)
         As in `kkt_residual`.
-    radius : array (n,)
-        Trust radius, in the units of x (max norm).
+    radius : array (n,) or (n, 2d)
+        Trust radius, in the units of x (max norm); or the bounds of each step's
+        coordinates, (dx_k <= radius[:, k], -dx_k <= radius[:, d + k]).
 
     Returns
     -------
@@ -274,7 +275,9 @@ def qp_step(f, g, B, piece, use, radius):
     eye = np.eye(d)
     tr = np.concatenate([np.concatenate([eye, -eye]), np.zeros((2 * d, 1))], axis=1)
     a = np.concatenate([a, np.broadcast_to(tr, (n, 2 * d, d + 1))], axis=1)
-    b = np.concatenate([b, np.repeat(radius[:, None], 2 * d, axis=1)], axis=1)
+    radius = np.asarray(radius, float)
+    step = np.repeat(radius[:, None], 2 * d, axis=1) if radius.ndim == 1 else radius
+    b = np.concatenate([b, step], axis=1)
     is_piece = np.concatenate([piece, np.zeros(2 * d, bool)])
     used = np.concatenate([np.any(use, axis=0), np.ones(2 * d, bool)])
     # Rows whose gradients (in x and t) are parallel in every lane: an active set with
@@ -332,17 +335,19 @@ def qp_step(f, g, B, piece, use, radius):
     return best_z[:, :d], best_lam[:, :m], ok
 
 
-def _restore(f, g, H, piece, use, radius, bad, dx, lq, lam):
+def _restore(f, g, H, piece, use, radius, bad, dx, lq, lam, room):
     """For the lanes ``bad``: the step of least linearised violation of the constraints in
-    the radius (the model with the violated constraints as its pieces; curvature of the
-    most violated one), keeping their multipliers. Returns (dx, lq)."""
+    the radius and the box (the model with the constraints as its pieces; curvature of
+    the most violated one), keeping their multipliers. ``room`` (n, 2d): the steps
+    hi - x and x - lo to the box. Returns (dx, lq)."""
     k = np.flatnonzero(bad)
     con = use[k] & ~piece
     worst = np.argmax(np.where(con, f[k], -np.inf), axis=-1)
     B = H[k, worst]
     B = np.where(np.isfinite(B), 0.5 * (B + np.swapaxes(B, -1, -2)), 0.0)
     pieces = np.broadcast_to(~piece, con.shape)
-    d, _, ok = qp_step(f[k], g[k], B, ~piece, con & pieces, radius[k])
+    limit = np.minimum(radius[k, None], room[k])
+    d, _, ok = qp_step(f[k], g[k], B, ~piece, con & pieces, limit)
     dx, lq = dx.copy(), lq.copy()
     dx[k] = np.where(ok[:, None], d, 0.0)
     lq[k] = lam[k]
@@ -553,9 +558,11 @@ def solve(
             status[idx[done]] = int(Status.OK)
             live[idx[done]] = False
             if not np.all(ok):  # the linearised constraints cannot be met in the radius
+                room = np.concatenate([hi[idx] - x[idx], x[idx] - lo[idx]], axis=-1)
                 dx, lq = _restore(
-                    f[idx], g[idx], H[idx], piece, use[idx], rad[idx], ~ok, dx, lq, lam[idx]
-                )
+                    f[idx], g[idx], H[idx], piece, use[idx], rad[idx], ~ok, dx, lq, lam[idx],
+                    np.where(np.isfinite(room), room, np.inf),
+                )  # fmt: skip
             go = ~done
             if not np.all(ok):
                 # A least-violation point: the restoring step, inside the radius, reduces
@@ -565,7 +572,7 @@ def solve(
                 v0 = _violation(f[idx], piece, use[idx])
                 v1 = _violation(f[idx] + np.einsum("nmd,nd->nm", g[idx], xr - x[idx]), piece,
                                 use[idx])  # fmt: skip
-                inside = np.max(np.abs(dx), axis=-1) < 0.99 * rad[idx]
+                inside = np.all(np.abs(dx) < 0.99 * rad[idx, None], axis=-1)  # not radius-bound
                 stuck = ~ok & ~done & (v0 > tol) & (v0 - v1 <= 1e-3 * tol) & inside
                 status[idx[stuck]] = int(Status.INFEASIBLE)
                 live[idx[stuck]] = False
@@ -574,6 +581,7 @@ def solve(
             status[idx[stalled & ~done]] = int(Status.STALLED)
             live[idx[stalled & ~done]] = False
             go &= ~stalled
+            restoring = ~ok[go]
             idx, dx, lq = idx[go], dx[go], lq[go]
             if idx.size == 0:
                 continue
@@ -585,6 +593,15 @@ def solve(
             lin = f[idx] + np.einsum("nmd,nd->nm", g[idx], xt - x[idx])
             pred = np.maximum(before - _penalty(lin, piece, use[idx], rho[idx]), 0.0)
             take = _accept(before, ft, gt, pred, piece, use[idx], rho[idx])
+            if np.any(restoring):
+                # A restoring step is taken on its own merit: the violation falls by a
+                # tenth of its linearised fall (the penalty may rise: the objective does).
+                r = np.flatnonzero(restoring)
+                vb = _violation(f[idx[r]], piece, use[idx[r]])
+                fall = vb - _violation(lin[r], piece, use[idx[r]])
+                va = _violation(ft[r], piece, use[idx[r]])
+                good = np.all(np.isfinite(ft[r]), -1) & np.all(np.isfinite(gt[r].reshape(len(r), -1)), -1)
+                take[r] = good & (vb - va >= _ACCEPT * np.maximum(fall, 0.0) - 1e-13 * (1.0 + vb))
             # Second-order correction where the step failed on the curvature of the rows
             # (the Maratos effect near a curved active constraint): the model again with
             # the rows' values at the trial point, one more evaluation.
