@@ -600,7 +600,9 @@ def solve(
                 vb = _violation(f[idx[r]], piece, use[idx[r]])
                 fall = vb - _violation(lin[r], piece, use[idx[r]])
                 va = _violation(ft[r], piece, use[idx[r]])
-                good = np.all(np.isfinite(ft[r]), -1) & np.all(np.isfinite(gt[r].reshape(len(r), -1)), -1)
+                good = np.all(np.isfinite(ft[r]), -1) & np.all(
+                    np.isfinite(gt[r].reshape(len(r), -1)), -1
+                )
                 take[r] = good & (vb - va >= _ACCEPT * np.maximum(fall, 0.0) - 1e-13 * (1.0 + vb))
             # Second-order correction where the step failed on the curvature of the rows
             # (the Maratos effect near a curved active constraint): the model again with
