@@ -17,7 +17,10 @@ The last step being small is never part of it. Where the test fails the point is
 still returned, with `jaxsusp.Status.MAX_ITERATIONS` (or ``STALLED`` where the caller
 says the iteration stalled); a non-finite f or f' is ``FAILED``.
 
-Every function takes and returns NumPy or JAX arrays alike (jittable).
+Every function takes NumPy or JAX arrays alike (jittable). `certify_1d` computes in
+NumPy where none of its arguments is a JAX array (a certificate of a result already
+in NumPy, as in `jaxsusp.optimise.pareto_front`): eager `jax.numpy` there would
+compile a small program for each of its dozen operations on the first call.
 
 Examples
 --------
@@ -34,7 +37,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ._status import Status
 
@@ -79,23 +84,26 @@ def certify_1d(t, f, g, h, lo, hi, *, gtol, xtol=None, curvature=0.0, stalled=No
     Certificate
         converged, on_bound, error and status.
     """
-    t, f, g, h = (jnp.asarray(x) for x in (t, f, g, h))
+    args = (t, f, g, h, lo, hi, gtol, xtol, curvature, stalled)
+    xp = jnp if any(isinstance(a, jax.Array) for a in args) else np
+    t, f, g, h = (xp.asarray(x) for x in (t, f, g, h))
     at_lo, at_hi = t <= lo, t >= hi
     on_bound = (at_lo & (g >= 0)) | (at_hi & (g <= 0))
-    finite = jnp.isfinite(f) & jnp.isfinite(g)
+    finite = xp.isfinite(f) & xp.isfinite(g)
     curved = h > curvature
-    error = jnp.where(
-        on_bound, 0.0, jnp.where(curved, jnp.abs(g) / jnp.where(curved, h, 1.0), jnp.inf)
-    )
-    interior = ~at_lo & ~at_hi & curved & (jnp.abs(g) <= gtol)
-    if xtol is not None:
-        interior = interior & (error <= xtol)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        error = xp.where(
+            on_bound, 0.0, xp.where(curved, xp.abs(g) / xp.where(curved, h, 1.0), xp.inf)
+        )
+        interior = ~at_lo & ~at_hi & curved & (xp.abs(g) <= gtol)
+        if xtol is not None:
+            interior = interior & (error <= xtol)
     ok = finite & (on_bound | interior)
-    code = jnp.where(ok, int(Status.OK), int(Status.MAX_ITERATIONS))
+    code = xp.where(ok, int(Status.OK), int(Status.MAX_ITERATIONS))
     if stalled is not None:
-        code = jnp.where(~ok & jnp.asarray(stalled, bool), int(Status.STALLED), code)
-    code = jnp.where(finite, code, int(Status.FAILED)).astype(jnp.int32)
-    return Certificate(ok, on_bound & finite, jnp.where(finite, error, jnp.nan), code)
+        code = xp.where(~ok & xp.asarray(stalled, bool), int(Status.STALLED), code)
+    code = xp.where(finite, code, int(Status.FAILED)).astype(xp.int32)
+    return Certificate(ok, on_bound & finite, xp.where(finite, error, xp.nan), code)
 
 
 def newton_step_1d(t, g, h, lo, hi, *, max_step, a=None, b=None):

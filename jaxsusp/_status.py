@@ -88,7 +88,7 @@ def _is_jax(x) -> bool:
 
 
 def status_code(ok, *, failed=None, max_iterations=None, stalled=None, infeasible=None):
-    """Combine boolean masks into `Status` codes (jittable; JAX arrays in and out).
+    """Combine boolean masks into `Status` codes (jittable; NumPy where no mask is a JAX array).
 
     ``failed`` wins over every other mask, then ``infeasible``, ``stalled`` and
     ``max_iterations``; where ``ok`` is False and no mask is set the case is
@@ -101,8 +101,10 @@ def status_code(ok, *, failed=None, max_iterations=None, stalled=None, infeasibl
     >>> status_code(jnp.array([True, False, False]), failed=jnp.array([False, False, True])).tolist()
     [0, 1, 4]
     """
-    ok = jnp.asarray(ok, bool)
-    code = jnp.where(ok, int(Status.OK), int(Status.MAX_ITERATIONS))
+    masks = (ok, failed, max_iterations, stalled, infeasible)
+    xp = jnp if any(_is_jax(m) for m in masks) else np
+    ok = xp.asarray(ok, bool)
+    code = xp.where(ok, int(Status.OK), int(Status.MAX_ITERATIONS))
     for mask, value in (
         (max_iterations, Status.MAX_ITERATIONS),
         (stalled, Status.STALLED),
@@ -110,26 +112,28 @@ def status_code(ok, *, failed=None, max_iterations=None, stalled=None, infeasibl
         (failed, Status.FAILED),
     ):
         if mask is not None:
-            code = jnp.where(jnp.asarray(mask, bool), int(value), code)
-    return code.astype(jnp.int32)
+            code = xp.where(xp.asarray(mask, bool), int(value), code)
+    return code.astype(xp.int32)
 
 
 def nan_where_failed(status, tree):
     """NaN in every floating leaf of ``tree`` where ``status`` is FAILED (broadcast from the
-    leading axes); other leaves unchanged. Jittable."""
+    leading axes); other leaves unchanged. Jittable. Where neither ``status`` nor a leaf
+    is a JAX array, that leaf is computed and returned in NumPy (no small eager programs
+    to compile for a result already on the host)."""
     import jax
 
-    failed = jnp.asarray(status) == Status.FAILED
-
     def f(x):
-        x = jnp.asarray(x)
-        if not jnp.issubdtype(x.dtype, jnp.floating):
+        xp = jnp if (_is_jax(x) or _is_jax(status)) else np
+        x = xp.asarray(x)
+        if not xp.issubdtype(x.dtype, xp.floating):
             return x
+        failed = xp.asarray(status) == Status.FAILED
         m = (
             failed.reshape(failed.shape + (1,) * (x.ndim - failed.ndim))
             if x.ndim >= failed.ndim
             else failed
         )
-        return jnp.where(m, jnp.nan, x)
+        return xp.where(m, xp.nan, x)
 
     return jax.tree_util.tree_map(f, tree)
