@@ -1,6 +1,6 @@
 """Failure is NaN everywhere: a failed nonlinear case has status FAILED and NaN in every value.
 
-For `FrequencyResponse` (frequency_response), `StepResponse` (the nonlinear step
+For `FrequencyResponse` (frequency_response, FrequencyResponse.from_harmonics), `StepResponse` (the nonlinear step
 response) and `RandomRoadResponse` (simulate_road): a property test of the rule that
 builds the frequency response's status, over random harmonics, solver results and flags;
 then each entry point on a batch with a failing and a good case, where the failed case
@@ -17,8 +17,13 @@ from hypothesis import strategies as st
 
 import jaxsusp
 from jaxsusp import Status
-from jaxsusp.nonlinear import Orifice, frequency_response, simulate_road, step_response
-from jaxsusp.nonlinear._steady import _response
+from jaxsusp.nonlinear import (
+    FrequencyResponse,
+    Orifice,
+    frequency_response,
+    simulate_road,
+    step_response,
+)
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 # Fields that are not values of the case: flags, codes and the settings echoed back.
@@ -65,9 +70,9 @@ _float = st.floats(-10.0, 10.0, allow_subnormal=False) | st.sampled_from([np.nan
 )
 def test_frequency_response_status_rule(x, conv, res, good):
     X, Xu = complex(x[0], x[1]), complex(x[2], x[3])
-    out = _response(
-        jnp.asarray(X), jnp.asarray(Xu), jnp.asarray(conv), jnp.asarray(3), _RESULTS[res],
-        jnp.asarray(good),
+    out = FrequencyResponse.from_harmonics(
+        jnp.asarray(X), jnp.asarray(Xu), converged=jnp.asarray(conv), periods=jnp.asarray(3),
+        result=_RESULTS[res], good=jnp.asarray(good),
     )  # fmt: skip
     finite = all(np.isfinite(v) for v in x)
     failed = res != 0 or not good or not finite

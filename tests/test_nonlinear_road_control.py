@@ -16,8 +16,7 @@ import scipy.linalg as sl
 
 import jaxsusp
 from jaxsusp.criteria import road_response, road_state_space, road_velocity_psd, wk_state_space
-from jaxsusp.nonlinear import Orifice, simulate_road, tangent_resistance
-from jaxsusp.nonlinear.random_road import _window_mean
+from jaxsusp.nonlinear import Orifice, road_window_mean_square, simulate_road, tangent_resistance
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 FIELDS = ("acc_rms", "acc_wk_rms", "travel_rms", "tyre_force_rms", "tyre_load_ratio")
@@ -37,15 +36,17 @@ def test_state_space_gives_road_response():
 
 
 def test_window_mean_is_the_transient_covariance_averaged():
-    ss = road_state_space(CAR.design(1e6), CAR)
-    a, b, c = (np.asarray(x) for x in ss)
-    w, t_b, h, m = 2e-4, 0.5, 2e-3, 400
+    a, b, c = (np.asarray(x) for x in road_state_space(CAR.design(1e6), CAR))
+    t_b, h, m = 0.5, 2e-3, 400
+    # W = (2 pi n0)² Gd(n0) V / 2 (ISO 8608, n0 = 0.1 cycle/m, class B: Gd = 64e-6 m³)
+    w = 0.5 * (2 * math.pi * 0.1) ** 2 * 64e-6 * 20.0
     p_inf = sl.solve_continuous_lyapunov(a, -w * np.outer(b, b))
     acc = np.zeros(4)
     for k in range(m):
         e = sl.expm(a * (t_b + k * h))
         acc += np.einsum("ij,jk,ik->i", c, p_inf - e @ p_inf @ e.T, c)
-    np.testing.assert_allclose(np.asarray(_window_mean(ss, w, t_b, h, m)), acc / m, rtol=1e-8)
+    got = road_window_mean_square(CAR, 1e6, "B", 20.0, start=t_b, dt=h, n_times=m)
+    np.testing.assert_allclose(np.asarray(got), acc / m, rtol=1e-8)
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 
 ShARK on a linear SDE is a linear recurrence, so the stationary covariance of the
 discrete scheme (with the Wk filter's step on the sampled acceleration) solves a Stein
-equation: `_step_bias` gives the step's bias of every RMS value exactly. References:
+equation: `road_step_bias` gives the step's bias of every RMS value exactly. References:
 one ShARK step of `diffrax.ShARK` on the linear car against the recurrence's ``M x +
 va W + vb H``, and SciPy's `solve_discrete_lyapunov` / `solve_continuous_lyapunov` with
 the recurrence written again here.
@@ -13,11 +13,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 import scipy.linalg as sl
+from brownian_reference import TabulatedBrownian
 
 import jaxsusp
 from jaxsusp.criteria import road_state_space, wk_state_space
-from jaxsusp.nonlinear._sde import _foh, _TabulatedBrownian
-from jaxsusp.nonlinear.random_road import _step_bias
+from jaxsusp.nonlinear import road_step_bias
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 
@@ -35,7 +35,7 @@ def test_one_shark_step_is_the_recurrence():
     h, W, H = 2e-3, 0.03, -0.011
     x0 = np.array([0.01, -0.003, 0.002, 0.1, -0.4])
     grid = jnp.array([0.0, h])
-    bm = _TabulatedBrownian(grid, jnp.array([W]), jnp.array([H]))
+    bm = TabulatedBrownian(grid, jnp.array([W]), jnp.array([H]))
     terms = diffrax.MultiTerm(
         diffrax.ODETerm(lambda t, y, _: jnp.asarray(A) @ y),
         diffrax.ControlTerm(lambda t, y, _: jnp.asarray(g), bm),
@@ -73,19 +73,15 @@ def _scipy_bias(R, h):
 @pytest.mark.parametrize("R", [5.3e5, 4e6, 1.6e7])
 def test_step_bias_against_scipy(R):
     h = 2e-3
-    wk = wk_state_space()
-    got = np.asarray(_step_bias(road_state_space(CAR.design(R), CAR), h, _foh(wk.a, wk.b, h), wk))
+    got = np.asarray(road_step_bias(CAR, R, h))
     np.testing.assert_allclose(got, _scipy_bias(R, h), rtol=1e-4, atol=1e-7)
 
 
 def test_default_step_is_fine_for_ordinary_orifices():
     # 2 ms: below 0.15 % on every RMS value up to R = 4e6 Pa/(kg/s); a stiff (nearly closed)
     # orifice needs shorter steps, as the result's step_bias says.
-    wk = wk_state_space()
     for R, bound in ((5.3e5, 1.5e-3), (4e6, 1.5e-3), (1.6e7, 1e-2)):
-        b = np.asarray(
-            _step_bias(road_state_space(CAR.design(R), CAR), 2e-3, _foh(wk.a, wk.b, 2e-3), wk)
-        )
-        assert np.max(np.abs(b)) < bound, (R, b)
-    b1 = _step_bias(road_state_space(CAR.design(1.6e7), CAR), 1e-3, _foh(wk.a, wk.b, 1e-3), wk)
+        b = np.asarray(road_step_bias(CAR, R, 2e-3))
+        assert b.shape == (4,) and np.max(np.abs(b)) < bound, (R, b)
+    b1 = road_step_bias(CAR, 1.6e7, 1e-3)
     assert float(jnp.max(jnp.abs(b1))) < 1.5e-3

@@ -1,6 +1,7 @@
 """Tests of jaxsusp.nonlinear against invariants, the linear model and SciPy's solve_ivp."""
 
 import diffrax
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -16,8 +17,6 @@ from tolerance import assert_close
 import jaxsusp
 from jaxsusp import _jit
 from jaxsusp import nonlinear as nl
-from jaxsusp.nonlinear import _integrate
-from jaxsusp.nonlinear.field import _cfg
 
 CAR = jaxsusp.QuarterCar()
 # Save times of the time-history checks: one number for all (up to 64 they are padded
@@ -228,9 +227,9 @@ def test_frequency_response_independent_of_batching():
                     else (got, getattr(one, name))
                 )
                 assert_close(got[i, j], want, rtol=0.0, atol=0.0, what=f"{name} [{i}, {j}]")
-    cfg = _cfg(None, 1e-9, 1e-9, 20_000)
-    cfg.update(tol=1e-4, max_periods=300, start="describing")
-    ref = _integrate._result(_integrate._all_in_one(CAR, o, jnp.asarray(2e-3), f, cfg))
+    # traced inputs take the one-loop path
+    ref = jax.jit(lambda C, f: nl.frequency_response(CAR, nl.Orifice(C), 2e-3, f, **kw))(o.C, f)
+    assert bool(jnp.all(ref.ok))
     assert np.asarray(ref.periods).tolist() == np.asarray(fr.periods).tolist()
     for name in ("z_s", "z_u", "travel", "tyre_force"):
         assert_close(getattr(fr, name), getattr(ref, name), rtol=1e-6, what=name + " vs one loop")

@@ -63,7 +63,6 @@ PENDING = {
     ),
     "tests/test_model_polynomials.py": ("jaxsusp.model._roots",),
     "tests/test_model_roots.py": ("jaxsusp.model._roots",),
-    "tests/test_nonlinear_failure_nan.py": ("jaxsusp.nonlinear._steady",),
     "tests/test_nonlinear_periodic.py": (
         "jaxsusp.nonlinear._shooting",
         "jaxsusp.nonlinear.field._cfg",
@@ -83,11 +82,6 @@ PENDING = {
         "jaxsusp.nonlinear._sde",
         "jaxsusp.nonlinear.random_road._step_bias",
     ),
-    "tests/test_nonlinear_simulate.py": (
-        "jaxsusp.nonlinear._integrate",
-        "jaxsusp.nonlinear.field._cfg",
-    ),
-    "tests/test_package_xarray.py": ("jaxsusp.nonlinear._steady",),
     "tests/test_package_properties.py": ("jaxsusp.criteria.rms._log_ratio_integrals",),
     "tests/test_optimise_studies.py": ("jaxsusp.optimise.minima._line_kernel",),
     "tests/test_optimise_certificates.py": (

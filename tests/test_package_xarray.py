@@ -21,8 +21,12 @@ import pytest
 import jaxsusp
 import jaxsusp.optimise as opt
 from jaxsusp import _xarray, criteria, optimise
-from jaxsusp.nonlinear import Orifice, frequency_response, linear_frequency_response
-from jaxsusp.nonlinear._steady import _response
+from jaxsusp.nonlinear import (
+    FrequencyResponse,
+    Orifice,
+    frequency_response,
+    linear_frequency_response,
+)
 from jaxsusp.optimise.hardware_design import design_hardware
 
 xr = pytest.importorskip("xarray")
@@ -72,7 +76,7 @@ def _equal_fields(ds, fields):
 
 
 def _cheap_frequency_response():
-    """A 2 x 3 `FrequencyResponse` built by the solver's own result step from made-up harmonics."""
+    """A 2 x 3 `FrequencyResponse` built by the solver's own result rule from made-up harmonics."""
     X = np.array([[1.5 - 0.2j, 0.3 + 1.0j, -0.1 + 0.05j], [1.2 - 0.1j, 0.8 + 0.4j, 0.2 - 0.3j]])
     Xu = 0.5 * X + 0.1
     fails = np.array([[False, False, True], [False, False, False]])
@@ -81,7 +85,9 @@ def _cheap_frequency_response():
     result = jax.vmap(jax.vmap(pick))(jnp.asarray(fails))
     periods = jnp.asarray([[3, 4, 12], [3, 3, 5]])
     good = jnp.asarray([[True, True, True], [True, False, True]])
-    return _response(jnp.asarray(X), jnp.asarray(Xu), ~jnp.asarray(fails), periods, result, good)
+    return FrequencyResponse.from_harmonics(
+        X, Xu, converged=~jnp.asarray(fails), periods=periods, result=result, good=good
+    )
 
 
 @pytest.mark.parametrize(

@@ -36,6 +36,8 @@ from .profiles import step as step
 from .random_road import RandomRoadResponse as RandomRoadResponse
 from .random_road import random_road_response as random_road_response
 from .random_road import simulate_road as simulate_road
+from .road_linear import road_step_bias as road_step_bias
+from .road_linear import road_window_mean_square as road_window_mean_square
 from .simulate import SimulatedStep as SimulatedStep
 from .simulate import Simulation as Simulation
 from .simulate import simulate as simulate
@@ -63,6 +65,8 @@ __all__ = [
     "iso6358_flow",
     "linear_frequency_response",
     "random_road_response",
+    "road_step_bias",
+    "road_window_mean_square",
     "secant_resistance",
     "simulate",
     "simulate_step",

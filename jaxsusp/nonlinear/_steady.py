@@ -89,6 +89,48 @@ class FrequencyResponse(NamedTuple):
     values or invalid input: every value is NaN)."""
     to_xarray = _xarray.to_xarray
 
+    @classmethod
+    def from_harmonics(cls, z_s, z_u, *, converged, periods, result=_SUCCESS, good=True):
+        """The response of given first harmonics, with the status rule of `frequency_response`.
+
+        The ratios are ``|X_s|``, ``|X_u|``, ``|X_s - X_u|`` and ``|1 - X_u|`` with
+        their phases (X_s = Z_s/Z and X_u = Z_u/Z, complex, per unit road amplitude,
+        against ``z = Z sin(omega t)``; docs/model.md §7). The status of each case is
+        FAILED, with NaN in every value field, where ``result`` is not successful, the
+        state left the physical range (``result`` is ``event_occurred``), ``good`` is
+        False or a value is not finite; else OK where ``converged`` and MAX_ITERATIONS
+        where not (the values are kept). ``ok`` is True only for OK.
+
+        Parameters
+        ----------
+        z_s, z_u : complex array
+            The first harmonics X_s and X_u, dimensionless; they broadcast with the
+            other arguments.
+        converged : bool array
+            The periodic-state test passed.
+        periods : int array
+            Periods (or Newton iterations) integrated.
+        result : diffrax.RESULTS, optional
+            The solver's result per case (default successful).
+        good : bool array, optional
+            False for cases whose input was invalid (default True).
+
+        Returns
+        -------
+        FrequencyResponse
+            Fields of the broadcast shape.
+
+        Examples
+        --------
+        >>> from jaxsusp.nonlinear import FrequencyResponse
+        >>> fr = FrequencyResponse.from_harmonics(0.6 - 0.8j, 0.5, converged=True, periods=3)
+        >>> round(float(fr.z_s), 12), round(float(fr.tyre_force), 12), int(fr.status)
+        (1.0, 0.5, 0)
+        """
+        z_s, z_u = jnp.asarray(z_s, complex), jnp.asarray(z_u, complex)
+        conv, k = jnp.asarray(converged, bool), jnp.asarray(periods)
+        return _response(z_s, z_u, conv, k, result, jnp.asarray(good, bool))
+
 
 def _start_y0(car, orifice, Z, f, start):
     """Scaled initial state: the linear steady state at t = 0 (or rest for ``start='rest'``)."""
