@@ -14,10 +14,11 @@ load; CPU seconds much less. Also printed: the whole call's wall and CPU seconds
 the jaxsusp each one imports (``PY=DIR`` for a tree per interpreter, e.g. an old
 stack on ``git archive main``), so both run in the same session, case by case.
 
-``--aot`` instead compiles the 16-lane shooting steps (`_advance_newton`,
-`_advance_broyden`) ahead of time in one process at XLA's default and at
-``xla_backend_optimization_level`` 1 and 0, and prints each compile's CPU seconds and
-the warm run: what `jaxsusp._jit.LOOP_COMPILE` buys.
+``--aot`` instead runs `frequency_response` on 16 cases (which compiles the 16-lane
+shooting steps, `_advance_newton` and `_advance_broyden`) in a fresh process per XLA
+option, with `jaxsusp._jit.LOOP_COMPILE` set to XLA's default and to
+``xla_backend_optimization_level`` 1 and 0, and prints each step's compile CPU seconds
+and the warm call: what `jaxsusp._jit.LOOP_COMPILE` buys.
 
 Run: python benchmarks/compile_breakdown.py --python python /work/venv313/bin/python
 """
@@ -32,7 +33,7 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 CHILD = r"""
-import json, sys, time
+import json, os, sys, time
 import jax
 jax.config.update("jax_enable_x64", True)
 import numpy as np
@@ -46,6 +47,11 @@ def listener(event, duration, **kw):
         events.append((event, kw.get("fun_name"), duration, time.process_time()))
 
 jax.monitoring.register_event_duration_secs_listener(listener)
+level = os.environ.get("LOOP_LEVEL", "")
+if level:  # --aot: the loop programs' XLA options at this level
+    jaxsusp._jit.LOOP_COMPILE.clear()
+    if level != "default":
+        jaxsusp._jit.LOOP_COMPILE["xla_backend_optimization_level"] = int(level)
 car = jaxsusp.QuarterCar.paper_table1()
 case = sys.argv[1]
 calls = {
@@ -55,6 +61,9 @@ calls = {
     "fr-integrate": lambda: nl.frequency_response(
         car, nl.Orifice(np.array([[5e-9], [8e-8]])), 2e-3, np.linspace(0.5, 8, 6),
         method="integrate").z_s,
+    "fr-16": lambda: nl.frequency_response(
+        car, nl.Orifice(np.linspace(5e-9, 8e-8, 16)), 2e-3, np.linspace(0.5, 8.0, 16),
+        rtol=1e-9, atol=1e-9).z_s,
     "simulate": lambda: nl.simulate(
         car, nl.Orifice(np.array([5e-9, 8e-8])), nl.step(0.01, 0.02), 2.0, n_save=201).z_s,
 }
@@ -92,66 +101,37 @@ print(json.dumps({"total": total, "programs": programs, "jax": jax.__version__,
                   "traces": n_traces, "warm": min(warm)}))
 """
 
-AOT = r"""
-import json, sys, time
-import equinox as eqx
-import jax
-jax.config.update("jax_enable_x64", True)
-import jax.numpy as jnp
-import numpy as np
-import jaxsusp
-from jaxsusp import nonlinear as nl
-from jaxsusp.nonlinear import _shooting
-from jaxsusp.nonlinear.field import _cfg, _runtime
-
-car = jaxsusp.QuarterCar.paper_table1()
-cfg = _cfg(None, 1e-9, 1e-9, 20_000)
-cfg.update(tol=1e-5, max_periods=12, start="describing")
-rc = _runtime(cfg)
-lanes = lambda t: jax.tree_util.tree_map(lambda x: jnp.broadcast_to(jnp.asarray(x, float), (16,)), t)
-params = (lanes(car), lanes(nl.Orifice(np.linspace(5e-9, 8e-8, 16))), jnp.full(16, 2e-3),
-          jnp.linspace(0.5, 8.0, 16))
-state = _shooting._start_flat.__wrapped__(params, rc)
-fn = getattr(_shooting, sys.argv[1]).__wrapped__
-dyn, static = eqx.partition((params, state, rc), eqx.is_array)
-lowered = jax.jit(lambda d: fn(*eqx.combine(d, static))).lower(dyn)
-rows = []
-for name, level in [("default", None), ("level 1", 1), ("level 0", 0)]:
-    opts = None if level is None else {"xla_backend_optimization_level": level}
-    c = time.process_time()
-    compiled = lowered.compile(compiler_options=opts) if opts else lowered.compile()
-    comp = time.process_time() - c
-    runs = []
-    for _ in range(7):
-        t, c = time.perf_counter(), time.process_time()
-        jax.block_until_ready(compiled(dyn))
-        runs.append((time.perf_counter() - t, time.process_time() - c))
-    rows.append([name, comp, min(r[0] for r in runs), min(r[1] for r in runs)])
-print(json.dumps({"jax": jax.__version__, "rows": rows}))
-"""
+AOT_LEVELS = [("default", None), ("level 1", 1), ("level 0", 0)]
 
 
 def aot(python, tree):
-    """The 16-lane shooting steps compiled ahead of time at each XLA optimisation level."""
-    for prog in ("_advance_newton", "_advance_broyden"):
-        env = dict(os.environ, PYTHONPATH=tree)
-        res = subprocess.run(
-            [python, "-c", AOT, prog], env=env, capture_output=True, text=True, timeout=1800
+    """The 16-lane shooting steps' XLA compile at each optimisation level, and the warm call.
+
+    Each level runs in a fresh process with an empty cache: `jaxsusp._jit.LOOP_COMPILE`
+    (the options of the never-traced loop programs) is set to that level, then the public
+    `frequency_response` runs 16 cases, which compiles the two steps at 16 lanes.
+    """
+    for name, level in AOT_LEVELS:
+        r = run(python, tree, "fr-16", loop_level="default" if level is None else str(level))
+        wall, cpu = r["warm"]
+        for p in r["programs"]:
+            if any(s in str(p["name"]) for s in ("_advance_newton", "_advance_broyden")):
+                prog = str(p["name"])[4:-1] if str(p["name"]).startswith("jit(") else p["name"]
+                print(
+                    f"  jax {r['jax']} {prog:17s} XLA {name:8s} compile "
+                    f"{p.get('compile_cpu', 0.0):5.2f} CPU s"
+                )
+        print(
+            f"  jax {r['jax']} whole call (16 cases) XLA {name:8s} warm {wall * 1e3:7.1f} ms "
+            f"({cpu * 1e3:6.1f} ms CPU, least of 2)"
         )
-        if res.returncode != 0:
-            raise RuntimeError(res.stderr[-3000:])
-        r = json.loads(res.stdout.strip().splitlines()[-1])
-        for name, comp, wall, cpu in r["rows"]:
-            print(
-                f"  jax {r['jax']} {prog:17s} XLA {name:8s} compile {comp:5.2f} CPU s, "
-                f"run {wall * 1e3:6.1f} ms ({cpu * 1e3:5.1f} ms CPU, least of 7)"
-            )
 
 
-def run(python, tree, case, xla_flags=""):
+def run(python, tree, case, xla_flags="", loop_level=""):
     with tempfile.TemporaryDirectory(prefix="jaxsusp-cache-") as d:
         env = dict(os.environ, PYTHONPATH=tree, JAXSUSP_CACHE_DIR=d, JAX_COMPILATION_CACHE_DIR=d)
         env["XLA_FLAGS"] = xla_flags
+        env["LOOP_LEVEL"] = loop_level
         env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
         res = subprocess.run(
             [python, "-c", CHILD, case],
@@ -181,8 +161,8 @@ def main():
     ap.add_argument(
         "--aot",
         action="store_true",
-        help="instead: compile the 16-lane shooting steps ahead of time at XLA's default "
-        "and optimisation levels 1 and 0 in one process; compile CPU s and warm run",
+        help="instead: the 16-lane shooting steps compiled with XLA's default and "
+        "optimisation levels 1 and 0 (a fresh process each); compile CPU s and warm call",
     )
     args = ap.parse_args()
     with open("/proc/loadavg") as f:

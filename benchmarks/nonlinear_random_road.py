@@ -39,15 +39,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxsusp  # noqa: E402
-from jaxsusp.criteria import ROAD_CLASSES, road_response, road_state_space, wk_state_space  # noqa: E402
+from jaxsusp.criteria import ROAD_CLASSES, road_response  # noqa: E402
 from jaxsusp.nonlinear import (  # noqa: E402
     Orifice,
+    road_step_bias,
     secant_resistance,
     simulate_road,
     tangent_resistance,
 )
-from jaxsusp.nonlinear._sde import _foh  # noqa: E402
-from jaxsusp.nonlinear.random_road import _step_bias  # noqa: E402
 
 CLASSES = ("A", "B", "C", "D")
 SPEEDS = (1.0, 3.0, 10.0, 30.0)
@@ -332,17 +331,13 @@ def _control(car, run):
 def _step(car):
     print(
         "\n3. The step: its exact bias of the RMS values for the linear car (the Stein equation "
-        "of the ShARK recurrence with the Wk step, `step_bias`), in %, largest over the fields"
+        "of the ShARK recurrence with the Wk step, `road_step_bias`), in %, largest over the fields"
     )
-    wk = wk_state_space()
     orifice = Orifice(3e-8)
     r_t, r_s = float(tangent_resistance(car, orifice)), float(secant_resistance(car, orifice))
     print(f"{'R Pa/(kg/s)':>22s} " + " ".join(f"{f'dt {1e3 * h:g} ms':>11s}" for h in STEPS))
     for label, r in (("tangent", r_t), ("secant", r_s), ("", 4e6), ("", 1.6e7)):
-        ss = road_state_space(car.design(r), car)
-        cells = [
-            100 * float(jnp.max(jnp.abs(_step_bias(ss, h, _foh(wk.a, wk.b, h), wk)))) for h in STEPS
-        ]
+        cells = [100 * float(jnp.max(jnp.abs(road_step_bias(car, r, h)))) for h in STEPS]
         print(f"{(label + ' ' + f'{r:.3g}').strip():>22s} " + " ".join(f"{x:11.4f}" for x in cells))
     print("   Nonlinear (C = 3e-8, class B at 20 m/s, 64 paths of 12 s, control 4e6):")
     for dt in (1e-3, 2e-3):

@@ -15,8 +15,6 @@ from tolerance import assert_close
 
 import jaxsusp
 from jaxsusp import nonlinear as nl
-from jaxsusp.nonlinear import _shooting
-from jaxsusp.nonlinear.field import _cfg
 
 CAR = jaxsusp.QuarterCar()
 K = ref_constants()
@@ -46,28 +44,12 @@ def ref_periods(y, Z, f, C, periods):
     return np.array(states), ratios
 
 
-def physical_state(y, Z):
-    """The scaled state of the package (z/Z, v/(Z w_s), dm_1/(C_2 k_v1 Z / A_0)) in SI, from
-    the definitions written out here."""
-    P_0, n, R, T_0 = K["P_0"], K["n"], K["R"], K["T_0"]
-    k_v1 = n * P_0 * K["v"] * K["A_0"] / K["V_10"]
-    k_s = k_v1 - K["alpha"] * (P_0 - K["P_A"])
-    w = np.sqrt(k_s / K["m_s"])
-    C_2 = K["V_20"] / (n * R * T_0)
-    dm = y[4] * C_2 * k_v1 * Z / K["A_0"]
-    rho0 = P_0 / (R * T_0)
-    V_1 = K["V_10"] + K["v"] * Z * (y[0] - y[2])
-    P_1 = P_0 * ((rho0 * K["V_10"] + dm) / (rho0 * V_1)) ** n
-    P_2 = P_0 * ((rho0 * K["V_20"] - dm) / (rho0 * K["V_20"])) ** n
-    return np.array([Z * y[0], Z * w * y[1], Z * y[2], Z * w * y[3], P_1, P_2])
-
-
-def periodic_x0(Z, f, C, **kw):
-    cfg = _cfg(None, 1e-8, 1e-8, 20_000)
-    cfg.update(dict(tol=1e-5, max_periods=12, start="describing"), **kw)
-    c = _shooting._shoot(CAR, nl.Orifice(C), jnp.asarray(Z), jnp.asarray(f), cfg, False)
-    assert bool(c.conv)
-    return physical_state(np.asarray(c.y), Z)
+def periodic_x0(Z, f, C):
+    """The package's periodic state at t = 0 (its shooting defaults: tol 1e-5, 12 Newton
+    iterations, rtol = atol = 1e-8, from the describing-function start), SI."""
+    s = nl.periodic_state(CAR, nl.Orifice(C), Z, f)
+    assert bool(s.converged) and int(s.status) == jaxsusp.Status.OK
+    return np.array([float(getattr(s, k)) for k in ("z_s", "v_s", "z_u", "v_u", "P_1", "P_2")])
 
 
 def _relative_state_error(a, b, Z):

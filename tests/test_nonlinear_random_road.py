@@ -14,11 +14,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from brownian_reference import TabulatedBrownian
 
 import jaxsusp
 from jaxsusp import Status, criteria
 from jaxsusp.nonlinear import Orifice, random_road_response, simulate_road, tangent_resistance
-from jaxsusp.nonlinear._sde import _increments, _shark_paths, _TabulatedBrownian
+from jaxsusp.nonlinear._sde import _increments, _shark_paths
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 ORIFICE = Orifice(5e-9)
@@ -181,7 +182,7 @@ def test_scan_is_diffrax_shark_on_the_same_increments():
     )
     dw, dh = _increments(key, h, n_steps, 128)
     grid = h * jnp.arange(n_steps + 1)
-    bm = _TabulatedBrownian(grid, dw, dh)
+    bm = TabulatedBrownian(grid, dw, dh)
     terms = diffrax.MultiTerm(
         diffrax.ODETerm(lambda t, y, a: _lag_drift(y)[0]),
         diffrax.ControlTerm(lambda t, y, a: noise, bm),

@@ -15,6 +15,7 @@ reuses a compiled program too, with the same bits for each case.
 
 import re
 
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -24,7 +25,6 @@ from tolerance import assert_close
 import jaxsusp
 from jaxsusp import nonlinear as nl
 from jaxsusp.nonlinear import band as op
-from jaxsusp.nonlinear.field import _cfg, _runtime
 
 CAR = jaxsusp.QuarterCar()
 _NONLINEAR = ("_simulate", "_start_flat", "_advance_newton", "_advance_broyden", "_advance_flat")
@@ -91,11 +91,14 @@ def test_a_new_batch_shape_and_number_of_save_times_reuse_the_simulation_program
 
 
 def test_sensitivity_program_holds_no_host_callback():
-    cfg = _cfg(None, 1e-9, 1e-9, 20_000)
-    cfg.update(tol=1e-7, max_periods=16, start="describing")
+    # The settings band_criterion hands the program: its solver, step cap and
+    # tolerances, these as arrays (runtime inputs).
+    rc = dict(solver=diffrax.Dopri8(), rtol=jnp.asarray(1e-9), atol=jnp.asarray(1e-9))
+    rc.update(max_steps=20_000, tol=jnp.asarray(1e-7), max_periods=jnp.asarray(16))
+    rc.update(start="describing")
     f, y = jnp.array([1.0, 2.0]), jnp.zeros((2, 5))
     theta = jnp.asarray(np.log(15e-9))
-    low = op._sensitivity.lower(CAR, 0.3, 0.999, jnp.asarray(2e-3), f, y, theta, _runtime(cfg))
+    low = op._sensitivity.lower(CAR, 0.3, 0.999, jnp.asarray(2e-3), f, y, theta, rc)
     targets = set(re.findall(r"custom_call @(\w+)", low.as_text()))
     assert targets and not any("callback" in t for t in targets), targets
     assert jax.default_backend() != "cpu" or "lapack_dgetrf_ffi" in targets  # the text was read

@@ -48,6 +48,12 @@ ALLOWED = {
         "tests/test_views_explorer_session.py",
         "jaxsusp.views.explorer._program",
     ): "the explorer's program cache key follows the package source (its digest, uncached)",
+    (
+        "tests/test_nonlinear_reuse.py",
+        "jaxsusp.nonlinear.band._sensitivity",
+    ): "the lowered text of band_criterion's sensitivity program, read for host callbacks "
+    "(jax < 0.11 keeps none in its persistent cache); band_criterion is a host loop, so no "
+    "public function lowers that program",
 }
 
 # file -> private paths it still uses, each a kernel tested one by one against a reference,
@@ -55,32 +61,12 @@ ALLOWED = {
 # optimise/_kkt, _common, _solve, minima, criteria/rms.py). Make the name public there, or test it through the
 # public entry point, then drop it here.
 PENDING = {
-    # --aot compiles the periodic solve's internal programs one by one (what LOOP_COMPILE buys)
-    "benchmarks/compile_breakdown.py": (
-        "jaxsusp.nonlinear._shooting",
-        "jaxsusp.nonlinear.field._cfg",
-        "jaxsusp.nonlinear.field._runtime",
-    ),
     "tests/test_model_polynomials.py": ("jaxsusp.model._roots",),
     "tests/test_model_roots.py": ("jaxsusp.model._roots",),
-    "tests/test_nonlinear_periodic.py": (
-        "jaxsusp.nonlinear._shooting",
-        "jaxsusp.nonlinear.field._cfg",
-    ),
     "tests/test_nonlinear_random_road.py": ("jaxsusp.nonlinear._sde",),
-    "tests/test_nonlinear_reuse.py": (
-        "jaxsusp.nonlinear.field._cfg",
-        "jaxsusp.nonlinear.field._runtime",
-        "jaxsusp.nonlinear.band._sensitivity",
-    ),
     "tests/test_nonlinear_road_contacts.py": (
         "jaxsusp.nonlinear._sde",
         "jaxsusp.nonlinear.random_road._road_system",
-    ),
-    "tests/test_nonlinear_road_control.py": ("jaxsusp.nonlinear.random_road._window_mean",),
-    "tests/test_nonlinear_road_step.py": (
-        "jaxsusp.nonlinear._sde",
-        "jaxsusp.nonlinear.random_road._step_bias",
     ),
     "tests/test_package_properties.py": ("jaxsusp.criteria.rms._log_ratio_integrals",),
     "tests/test_optimise_studies.py": ("jaxsusp.optimise.minima._line_kernel",),
@@ -93,10 +79,6 @@ PENDING = {
         "jaxsusp.optimise._common",
         "jaxsusp.optimise._kkt",
         "jaxsusp.optimise._solve",
-    ),
-    "benchmarks/nonlinear_random_road.py": (
-        "jaxsusp.nonlinear._sde",
-        "jaxsusp.nonlinear.random_road._step_bias",
     ),
     "benchmarks/optimise.py": (
         "jaxsusp.optimise._common",

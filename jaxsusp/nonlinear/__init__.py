@@ -27,7 +27,9 @@ from .orifice import Orifice as Orifice
 from .orifice import iso6358_flow as iso6358_flow
 from .orifice import secant_resistance as secant_resistance
 from .orifice import tangent_resistance as tangent_resistance
+from .periodic import PeriodicState as PeriodicState
 from .periodic import frequency_response as frequency_response
+from .periodic import periodic_state as periodic_state
 from .profiles import Harmonic as Harmonic
 from .profiles import RoadFunction as RoadFunction
 from .profiles import Step as Step
@@ -52,6 +54,7 @@ __all__ = [
     "Harmonic",
     "LinearFrequencyResponse",
     "Orifice",
+    "PeriodicState",
     "RandomRoadResponse",
     "RoadFunction",
     "SimulatedStep",
@@ -64,6 +67,7 @@ __all__ = [
     "harmonic",
     "iso6358_flow",
     "linear_frequency_response",
+    "periodic_state",
     "random_road_response",
     "road_step_bias",
     "road_window_mean_square",

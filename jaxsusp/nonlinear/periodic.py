@@ -3,17 +3,21 @@
 from __future__ import annotations
 
 import functools
+from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
 
 from .._cache import first_call_notice
 from .._jit import LazyJit, lazy_jit
+from .._status import nan_where_failed
 from .._validate import as_array, check_positive, is_traced
 from ..model.car import QuarterCar
 from . import _integrate, _shooting
+from ._batch import _broadcast_vmap
 from ._steady import FrequencyResponse
 from .contacts import Contacts
-from .field import _cfg, _cfg_valid
+from .field import _cfg, _cfg_valid, _physical, _scales
 from .orifice import Orifice, _orifice_valid
 
 _STARTS = ("describing", "linear", "rest")
@@ -148,6 +152,19 @@ def frequency_response(
     >>> round(float(fr.z_s[0]), 6), bool(fr.converged[0])
     (0.175845, True)
     """
+    c, good, result, _ = _periodic_solve(
+        car, orifice, amplitude, frequencies, method, tol, max_periods, start, rtol, atol,
+        max_steps, solver, contacts,
+    )  # fmt: skip
+    return _finish(result)(c, good)
+
+
+def _periodic_solve(
+    car, orifice, amplitude, frequencies, method, tol, max_periods, start, rtol, atol,
+    max_steps, solver, contacts,
+):  # fmt: skip
+    """Checks the arguments of `frequency_response` and runs its method: the final
+    iteration states, the valid cases, the method's result step and the amplitudes."""
     if method not in _METHODS:
         raise ValueError(f"method must be one of {tuple(_METHODS)}; got {method!r}")
     driver, result, tol0, rtol0, periods0 = _METHODS[method]
@@ -173,5 +190,116 @@ def frequency_response(
     if traced:  # invalid cases run on harmless values, then read NaN
         Z, f = jnp.where(good, Z, 1e-3), jnp.where(good, f, 1.0)
         cfg["tol"] = jnp.where(jnp.asarray(tol) > 0, tol, 1e-4) if is_traced(tol) else cfg["tol"]
-    c = driver(car, orifice, Z, f, cfg, traced)
-    return _finish(result)(c, good)
+    return driver(car, orifice, Z, f, cfg, traced), good, result, Z
+
+
+class PeriodicState(NamedTuple):
+    """The periodic steady state on ``z = Z sin(2 pi f t)`` at t = 0 (the start of a period).
+
+    The states of docs/model.md §7 in SI: positions from the static equilibrium, up
+    positive; pressures absolute. A failed case has NaN in every value field.
+    """
+
+    z_s: jax.Array
+    """Sprung-mass position, m."""
+    v_s: jax.Array
+    """Sprung-mass velocity, m/s."""
+    z_u: jax.Array
+    """Unsprung-mass position, m."""
+    v_u: jax.Array
+    """Unsprung-mass velocity, m/s."""
+    P_1: jax.Array
+    """Spring pressure, Pa."""
+    P_2: jax.Array
+    """Reservoir pressure, Pa."""
+    converged: jax.Array
+    """The periodic-state test of the method passed (as in `FrequencyResponse`)."""
+    ok: jax.Array
+    """Successful, physical and converged."""
+    status: jax.Array
+    """`jaxsusp.Status` per case, as in `FrequencyResponse`: OK, MAX_ITERATIONS (the last
+    iterate) or FAILED (every value NaN)."""
+
+
+def _state_si(car, Z, y):
+    """The SI state of one case from its scaled state y (5,) at road amplitude Z."""
+    sc = _scales(car, jnp.abs(Z))
+    q = _physical(car, sc, y)
+    v = sc.L * sc.w
+    return dict(
+        z_s=sc.L * y[0], v_s=v * y[1], z_u=sc.L * y[2], v_u=v * y[3],
+        P_1=car.P_0 + q["p_1"], P_2=car.P_0 + q["p_2"],
+    )  # fmt: skip
+
+
+@functools.cache
+def _finish_state(result):
+    """The `PeriodicState` of the final iteration states, as one small compiled program."""
+
+    def finish(car, Z, c, good):
+        fr = result(c, jnp.broadcast_to(good, c.k.shape))
+        cols = tuple(c.y[..., i] for i in range(5))
+        values = _broadcast_vmap(lambda cr, z, ys: _state_si(cr, z, jnp.stack(ys)), car, Z, cols)
+        values = nan_where_failed(fr.status, values)
+        return PeriodicState(**values, converged=fr.converged, ok=fr.ok, status=fr.status)
+
+    return LazyJit(finish, filter=True)
+
+
+@first_call_notice("periodic_state")
+def periodic_state(
+    car: QuarterCar,
+    orifice: Orifice,
+    amplitude,
+    frequencies,
+    *,
+    method: str = "shooting",
+    tol: float | None = None,
+    max_periods: int | None = None,
+    start: str = "describing",
+    rtol: float | None = None,
+    atol: float | None = None,
+    max_steps: int = 20_000,
+    solver=None,
+    contacts: Contacts | None = None,
+) -> PeriodicState:
+    """The state at t = 0 of the periodic steady state on the road ``z = Z sin(2 pi f t)``.
+
+    The fixed point ``x0 = x(T; x0)``, T = 1/f, of the period map that
+    `frequency_response` finds (same methods, arguments and convergence test, same
+    solve: with the same arguments its ``converged`` and ``status`` are those of
+    `frequency_response`): integrating the car of docs/model.md §7 from x0 over whole
+    periods returns to x0. By shooting the state is the last Newton iterate plus its
+    step; by integration, the state at the start of the period after the last one.
+
+    Parameters
+    ----------
+    car, orifice, amplitude, frequencies, method, tol, max_periods, start, rtol, atol, \
+max_steps, solver, contacts
+        As in `frequency_response` (amplitude Z in m, frequencies in Hz).
+
+    Returns
+    -------
+    PeriodicState
+        Fields of the broadcast batch shape.
+
+    Raises
+    ------
+    ValueError
+        As `frequency_response`.
+    TypeError
+        For contacts that are not a `Contacts`.
+
+    Examples
+    --------
+    >>> import jaxsusp
+    >>> from jaxsusp.nonlinear import Orifice, periodic_state
+    >>> s = periodic_state(jaxsusp.QuarterCar(), Orifice(30e-9), 4e-3, 5.5)
+    >>> bool(s.converged), bool(abs(float(s.z_s)) < 4e-3)
+    (True, True)
+    """
+    c, good, result, Z = _periodic_solve(
+        car, orifice, amplitude, frequencies, method, tol, max_periods, start, rtol, atol,
+        max_steps, solver, contacts,
+    )  # fmt: skip
+    return _finish_state(result)(car, Z, c, good)
