@@ -111,6 +111,13 @@ def test_one_failing_case_does_not_stop_the_batch():
     assert fr.physical.tolist() == [True, False]
     solo = nl.frequency_response(CAR, nl.Orifice(20e-9), 2e-3, 8.0)
     assert_close(fr.z_s[0], solo.z_s, rtol=0.0, atol=0.0, what="z_s beside a failing case")
+    # the periodic state of the same solve: the same status, NaN in the failed case
+    s = nl.periodic_state(CAR, nl.Orifice(20e-9), jnp.array([2e-3, 0.1]), 8.0)
+    assert s.status.tolist() == fr.status.tolist() == [jaxsusp.Status.OK, jaxsusp.Status.FAILED]
+    assert s.ok.tolist() == [True, False] and s.converged.tolist() == fr.converged.tolist()
+    for name in ("z_s", "v_s", "z_u", "v_u", "P_1", "P_2"):
+        v = np.asarray(getattr(s, name))
+        assert np.isfinite(v[0]) and np.isnan(v[1]), name
 
 
 @pytest.mark.slow

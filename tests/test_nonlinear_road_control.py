@@ -92,3 +92,23 @@ def test_linear_regime_control_removes_the_variance():
         assert se < 0.01 * val
         # within the steps' bias (Wk on the step grid, ShARK at 2 ms) and 3 SE
         assert abs(val - ref) < 3.0 * se + 3e-3 * ref, (f, val, ref, se)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(n_times=0), "n_times"),
+        (dict(n_times=2.5), "n_times"),
+        (dict(start=-1.0), "start"),
+        (dict(dt=0.0), "dt"),
+        (dict(road_class="Z"), "road_class"),
+        (dict(speed=-1.0), "speed"),
+        (dict(resistance=0.0), "resistance"),
+    ],
+)
+def test_bad_window_input_raises(kw, match):
+    args = dict(resistance=1e6, road_class="B", speed=20.0, start=0.5, dt=2e-3, n_times=10)
+    args.update(kw)
+    r, c, v = args.pop("resistance"), args.pop("road_class"), args.pop("speed")
+    with pytest.raises(ValueError, match=match):
+        road_window_mean_square(CAR, r, c, v, **args)

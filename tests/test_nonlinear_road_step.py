@@ -85,3 +85,11 @@ def test_default_step_is_fine_for_ordinary_orifices():
         assert b.shape == (4,) and np.max(np.abs(b)) < bound, (R, b)
     b1 = road_step_bias(CAR, 1.6e7, 1e-3)
     assert float(jnp.max(jnp.abs(b1))) < 1.5e-3
+
+
+@pytest.mark.parametrize(
+    "R, h, match", [(-1.0, 2e-3, "resistance"), (4e6, 0.0, "dt"), (4e6, np.nan, "dt")]
+)
+def test_bad_step_bias_input_raises(R, h, match):
+    with pytest.raises(ValueError, match=match):
+        road_step_bias(CAR, R, h)
