@@ -42,7 +42,8 @@ def road_step_bias(car: QuarterCar, resistance, dt) -> jax.Array:
     equation. The result is ``rms_step / rms_exact - 1`` for the sprung-mass acceleration,
     its Wk-weighted value, the travel and the dynamic tyre force, against the exact
     (continuous-time Lyapunov) values. It does not depend on the road's intensity.
-    `simulate_road` reports the largest magnitude over the fields as ``step_bias``.
+    `simulate_road` reports the largest magnitude over the fields, at its control
+    resistance (the tangent one without a control), as ``step_bias``.
 
     Parameters
     ----------
