@@ -18,7 +18,13 @@ from brownian_reference import TabulatedBrownian
 
 import jaxsusp
 from jaxsusp import Status, criteria
-from jaxsusp.nonlinear import Orifice, random_road_response, simulate_road, tangent_resistance
+from jaxsusp.nonlinear import (
+    Orifice,
+    random_road_response,
+    road_step_bias,
+    simulate_road,
+    tangent_resistance,
+)
 from jaxsusp.nonlinear._sde import _increments, _shark_paths
 
 CAR = jaxsusp.QuarterCar.paper_table1()
@@ -55,6 +61,14 @@ def test_small_roughness_agrees_with_lyapunov(small):
     assert int(small.status) == Status.OK and small.dt == RUN["dt"]
     # No contacts: the tyre never leaves the road and no stop is reached.
     assert bool(np.all(small.contact_fraction == 1.0)) and bool(np.all(small.peak_stop_force == 0))
+
+
+def test_step_bias_field_is_road_step_bias_at_the_tangent_resistance(small):
+    r_t = float(tangent_resistance(CAR, ORIFICE))
+    want = np.max(np.abs(np.asarray(road_step_bias(CAR, r_t, small.dt))))
+    assert 0 < want < 1.5e-3
+    # the same Stein solve in another program: rounding of a 169 x 169 solve only
+    assert float(small.step_bias) == pytest.approx(want, rel=1e-6)
 
 
 def test_old_name_warns_and_gives_the_same_result(small):
