@@ -15,9 +15,11 @@ warm (the least of ``--repeat`` calls in one process after a first). The SDE sta
 errors of the new result are reported against 1 % of each limit, with its verdict.
 Targets (issue 26): fresh <= 60 s, warm <= 15 s, SE <= 1 % of each limit.
 
-Each result also counts the calls of the design's compiled model program (5 points a
-call: the Python-level round trips; `HardwareDesign.evaluations`) and the seconds spent
-in the SDE verification (its `jaxsusp.nonlinear.simulate_road` calls).
+Each result also counts the calls of the design's compiled model program (one chunk of
+rows a call: the Python-level round trips; `HardwareDesign.evaluations`) and the seconds
+spent in the SDE verification (its `jaxsusp.nonlinear.simulate_road` calls); the first
+call of a fresh process is split into JAX's tracing, lowering, XLA compilation and
+compilation-cache loads (`jax.monitoring` events), with the SDE's share of the call.
 ``--tree DIR`` runs another checkout's jaxsusp (say the main branch, for before and
 after in one run); ``--no-cold`` skips the empty-cache process; ``--cache DIR`` keeps
 the filled cache between runs.
@@ -37,8 +39,21 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 CASE = r"""
-import json, sys, time
+import collections, json, sys, time
 t0 = time.perf_counter()
+import jax
+events = collections.defaultdict(float)
+_KEEP = {"jaxpr_trace_duration": "trace", "jaxpr_to_mlir_module_duration": "lower",
+         "backend_compile_duration": "compile", "cache_retrieval_time_sec": "cache_load"}
+
+
+def _listen(name, secs, **kw):
+    key = _KEEP.get(name.rsplit("/", 1)[-1])
+    if key:
+        events[key] += secs
+
+
+jax.monitoring.register_event_duration_secs_listener(_listen)
 import numpy as np
 import jaxsusp
 from jaxsusp.model.spring import AirSpring
@@ -76,10 +91,12 @@ if kw.get("verify", True):  # end stops 45 mm either side, inside the spring's t
 times, per_call = [], []
 for i in range(cfg["calls"]):
     counts.update(kernel_calls=0, sde_s=0.0)
+    events.clear()
     t = time.perf_counter()
     r = design_hardware(car, [350.0, 650.0], **kw)
     times.append(time.perf_counter() - t)
     counts["kernel_calls"] = getattr(r, "evaluations", None)  # None: a tree before it
+    counts.update(events)
     per_call.append(dict(counts))
     if i == 0:
         first = time.perf_counter() - t0
@@ -143,6 +160,7 @@ def main():
             cached = run(kw, 1 + a.repeat, cache, a.paths, a.duration, a.tree)
         warm = min(cached["calls"][1:])
         print(f"\n{name}")
+        splits = [("empty cache", cold), ("filled cache", cached)]
         if cold is not None:
             print(f"  fresh process, empty cache: {cold['wall']:.1f} s wall "
                   f"(call {cold['calls'][0]:.1f} s)")  # fmt: skip
@@ -150,6 +168,11 @@ def main():
             cold = cached
         print(f"  fresh process, filled cache: {cached['process_to_result']:.1f} s to the "
               f"result (call {cached['calls'][0]:.1f} s)")  # fmt: skip
+        for label, run_ in splits:
+            if run_ is not None:
+                c = run_["counts"][0]
+                print(f"    first call, {label}: " + ", ".join(
+                    f"{k} {c.get(k, 0.0):.1f} s" for k in ("trace", "lower", "compile", "cache_load", "sde_s")))  # fmt: skip
         print(f"  warm: {warm:.2f} s (least of {a.repeat}); per call: "
               + ", ".join(f"{c['kernel_calls']} model-program calls, SDE {c['sde_s']:.1f} s"
                           for c in cached["counts"]))  # fmt: skip

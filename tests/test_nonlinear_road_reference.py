@@ -53,11 +53,22 @@ def _phi(x, b, a):
     return np.where(x <= b, 1.0, np.where(x <= a, sub, lam))
 
 
-def _rhs(y, z, C, b=0.3, a=0.999):
+def _stop_force(x, stops):
+    """Progressive end stops (bump, rebound, k, length): force on the sprung mass, N, up."""
+    if stops is None:
+        return 0.0
+    bump, rebound, k, length = stops
+    e_b = np.maximum(-x - bump, 0.0)
+    e_r = np.maximum(x - rebound, 0.0)
+    return k * (e_b**2 - e_r**2) / length
+
+
+def _rhs(y, z, C, b=0.3, a=0.999, stops=None):
     c = P
     z_s, v_s, z_u, v_u, p1, p2 = y
     P_0 = c.P_A + c.m_s * c.g / c.A_0
     x = z_s - z_u
+    F_stop = _stop_force(x, stops)
     V_1 = c.V_10 + c.v * x
     A = c.A_0 + c.alpha * x
     F_as = (p1 - c.P_A) * A
@@ -69,9 +80,9 @@ def _rhs(y, z, C, b=0.3, a=0.999):
     return np.stack(
         [
             v_s,
-            F_as / c.m_s - c.g,
+            (F_as + F_stop) / c.m_s - c.g,
             v_u,
-            (-F_as - c.m_u * c.g + c.k_t * (z - z_u) + (c.m_s + c.m_u) * c.g) / c.m_u,
+            (-F_as - F_stop - c.m_u * c.g + c.k_t * (z - z_u) + (c.m_s + c.m_u) * c.g) / c.m_u,
             -(c.n * c.R * c.T_0 / V_1) * (p1 / P_0) ** k * G - c.n * p1 / V_1 * dV,
             (c.n * c.R * c.T_0 / c.V_20) * (p2 / P_0) ** k * G,
         ]
@@ -98,8 +109,10 @@ def _wk_filter(dt):
     return np.array(sos)
 
 
-def reference(C, speed, n_paths, duration, burn_in, dt=1e-3, n_harm=300, seed=0):
-    """Per-path mean squares (paths, 4) of a_s, a_w, travel and tyre force."""
+def reference(C, speed, n_paths, duration, burn_in, dt=1e-3, n_harm=300, seed=0, stops=None):
+    """Per-path mean squares (paths, 4) of a_s, a_w, travel and tyre force; with ``stops``
+    = (bump, rebound, k_stop, length) progressive end stops (then also the per-path
+    fraction of the window on a stop, (paths,))."""
     rng = np.random.default_rng(seed)
     n = int(round(duration / dt))
     t_half = dt * np.arange(2 * n + 1) / 2.0  # steps and midpoints
@@ -110,19 +123,22 @@ def reference(C, speed, n_paths, duration, burn_in, dt=1e-3, n_harm=300, seed=0)
     out = np.empty((4, n_paths, n))
     for i in range(n):
         z0, zm, z1 = roads[:, 2 * i], roads[:, 2 * i + 1], roads[:, 2 * i + 2]
-        k1 = _rhs(y, z0, C)
+        k1 = _rhs(y, z0, C, stops=stops)
         out[0, :, i] = k1[1]
         out[2, :, i] = y[0] - y[2]
         out[3, :, i] = P.k_t * (z0 - y[2])
-        k2 = _rhs(y + 0.5 * dt * k1, zm, C)
-        k3 = _rhs(y + 0.5 * dt * k2, zm, C)
-        k4 = _rhs(y + dt * k3, z1, C)
+        k2 = _rhs(y + 0.5 * dt * k1, zm, C, stops=stops)
+        k3 = _rhs(y + 0.5 * dt * k2, zm, C, stops=stops)
+        k4 = _rhs(y + dt * k3, z1, C, stops=stops)
         y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     out[1] = signal.sosfilt(_wk_filter(dt), out[0], axis=-1)
     keep = slice(int(round(burn_in / dt)), n)
     ms = np.mean(out[:, :, keep] ** 2, axis=-1).T
     ms[:, 3] += P.k_t**2 * GD_B * N0**2 * speed / F_HI
-    return ms
+    if stops is None:
+        return ms
+    on_stop = np.mean(_stop_force(out[2, :, keep], stops) != 0.0, axis=-1)
+    return ms, on_stop
 
 
 def _agree(r, ms, n_sigma=3.0):
@@ -163,3 +179,22 @@ def test_nonlinear_regime_agrees_with_many_paths():
     _agree(r, ms)
     for f in FIELDS:  # tight enough to mean something
         assert float(getattr(r, f + "_se")) < 0.02 * float(getattr(r, f))
+
+
+@pytest.mark.slow
+def test_the_verification_step_with_end_stops_agrees_with_the_numpy_monte_carlo():
+    # design_hardware's verification step (1 ms, VERIFY_DT) with the control variate, on
+    # stops 10 mm either side of a travel of about 7 mm RMS: a few % of the time on a stop.
+    from jaxsusp.optimise.hardware_design import VERIFY_DT
+
+    C, speed, dur, burn = 3e-8, 20.0, 22.0, 2.0
+    stops = (0.010, 0.010, 2.0e5, 0.01)
+    ms, on_stop = reference(C, speed, n_paths=32, duration=dur, burn_in=burn, seed=2, stops=stops)
+    contacts = jaxsusp.nonlinear.Contacts(bump_travel=0.010, rebound_travel=0.010)
+    r = simulate_road(CAR, Orifice(C), "B", speed, duration=dur, n_paths=32, burn_in=burn,
+                      key=jax.random.key(5), dt=VERIFY_DT, contacts=contacts, control=True)  # fmt: skip
+    assert int(r.status) == jaxsusp.Status.OK
+    assert 0.01 < float(np.mean(r.stop_fraction)) < 0.2 and 0.01 < float(np.mean(on_stop)) < 0.2
+    assert float(np.mean(r.stop_fraction)) == pytest.approx(float(np.mean(on_stop)), rel=0.3)
+    assert float(r.step_bias) < 0.0025  # the verification keeps this step (BIAS_FRACTION)
+    _agree(r, ms)

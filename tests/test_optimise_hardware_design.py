@@ -118,12 +118,14 @@ def test_two_loads_on_30x30_grid_under_10_s(optimum):
 
 
 def test_evaluations_count_the_program_calls_of_one_design(optimum):
-    # The 30 x 30 grid alone is 900 points, 5 a call; then at least one refinement step
+    # The 30 x 30 grid alone is 900 points x 2 loads = 1800 rows, 16 a call (the batch
+    # width of the 3 x 2 rows of one Newton evaluation); then at least one refinement step
     # and the responses at the result. Counted per call, not over the process.
     TRAVEL, d = optimum
-    assert d.evaluations >= 900 // 5 + 2, d.evaluations
+    calls = lambda points: -(-points * 2 // 16)  # noqa: E731
+    assert d.evaluations >= calls(900) + 2, d.evaluations
     assert design(TRAVEL).evaluations == d.evaluations
-    assert design(TRAVEL, grid=10).evaluations < d.evaluations - (900 - 100) // 5 + 50
+    assert design(TRAVEL, grid=10).evaluations < d.evaluations - (calls(900) - calls(100)) + 50
 
 
 def test_weighted_mean_is_not_above_worst_case(optimum):

@@ -1,9 +1,10 @@
 """The model program of `design_hardware` (private): every response and its gradient at
 a few designs in one compiled call (docs/model.md §7, §9, §11).
 
-The design is u in [0, 1]² (log V_20 and log C scaled to their bounds); one call of
-`_kernel` returns, at each of its points, every `RoadResponse` field and the body
-frequency of every (load, road case) pair with their Jacobians in u (forward mode).
+The design is u in [0, 1]² (log V_20 and log C scaled to their bounds); `_Model`
+returns, at each of its points, every `RoadResponse` field and the body frequency of
+every (load, road case) pair with their Jacobians in u (forward mode), one compiled
+program of one row per (point, load, case).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._jit import LazyJit
+from .._jit import LazyJit, batch_width, chunked
 from ..criteria.road import RoadResponse, road_response
 from ..model.hardware import orifice_resistance
 from ..model.poles import natural_frequencies
@@ -60,55 +61,66 @@ def _case(car, C, v_eff, model, with_freq, contacts=None):
     return r, R, f, status, stops
 
 
-def _per_case(car, loads, v_eff, C, *, levelled, model, with_freq, contacts=None):
-    """`_case` at every load (K,) and road case (N,): every output shaped (K, N)."""
-
-    def one(m_s, v):
-        return _case(car.with_load(m_s, levelled=levelled), C, v, model, with_freq, contacts)
-
-    return jax.vmap(lambda m: jax.vmap(lambda v: one(m, v))(v_eff))(loads)
-
-
-def _raw_kernel(car, loads, v_eff, log_lo, log_w, contacts, u, *, levelled, model):
-    """Every `RoadResponse` field and f_body per (load, case), flat (6 K N,), at u (2,); and
-    (R, status, stops) shaped (K, N) as aux."""
+def _row(u, m_s, v_eff, car, contacts, log_lo, log_w, *, levelled, model):
+    """Every `RoadResponse` field and f_body (6,) of one (load, road case) pair at u (2,):
+    the car at sprung mass m_s (kg) with V_20 and C from u, on the road case of class-A
+    speed v_eff; and the same values with (R, status, stops) as aux."""
     x = log_lo + log_w * u
     V, C = jnp.exp(x[0]), jnp.exp(x[1])
-    opts = dict(levelled=levelled, model=model, with_freq=True, contacts=contacts)
-    r, R, f, status, stops = _per_case(car.with_reservoir(V), loads, v_eff, C, **opts)
-    raw = jnp.concatenate([p.reshape(-1) for p in (*r, f)])
+    one = car.with_reservoir(V).with_load(m_s, levelled=levelled)
+    r, R, f, status, stops = _case(one, C, v_eff, model, True, contacts)
+    raw = jnp.stack([*r, f])
     return raw, (raw, (R, status, stops))
 
 
 @functools.cache
 def _kernel(levelled, model):
-    """Jitted Jacobians (5, 6P, 2), values (5, 6P) and aux at 5 points u (5, 2).
+    """Jitted Jacobians (B, 6, 2), values (B, 6) and aux (B,) of `_row` over B rows
+    (u (B, 2), m_s (B,), v_eff (B,)), the car, contacts and the log-bounds shared.
 
-    One program per setting: one batch size (u and its 4 neighbours), values and
-    gradients together, every field out (the objective and limits are rows of the
-    problem's matrix, not part of the program); the grid is evaluated 5 points a call.
+    One program per setting: one row per (point, load, road case), values and gradients
+    together (forward mode), every field out (the objective and limits are rows of the
+    problem's matrix, not part of the program); `_Model` calls it at one batch width
+    through `jaxsusp._jit.chunked`.
+    """
+    both = jax.jacfwd(functools.partial(_row, levelled=levelled, model=model), has_aux=True)
+    return LazyJit(jax.vmap(both, in_axes=(0, 0, 0, None, None, None, None)))
+
+
+class _Model:
+    """The model program of one setting at points u (n, 2): Jacobians (n, 6P, 2), values
+    (n, 6P) (field-major: field i of pair p = k N + j at ``i P + p``) and (R, status,
+    stops) each (n, K, N).
+
+    Every call runs the rows (point, load, case) in chunks of one width, the `batch_width`
+    of the 3 P rows of one Newton evaluation (`jaxsusp._jit.chunked`, the one padding
+    rule): one compiled program whatever the number of points. ``calls`` counts the
+    program's calls (chunks).
     """
 
-    def raw(args, u):
-        return _raw_kernel(*args, u, levelled=levelled, model=model)
+    def __init__(self, car, loads, v_eff, log_lo, log_w, contacts, *, levelled, model):
+        self.K, self.N = loads.size, v_eff.size
+        P = self.K * self.N
+        self.m_s = np.repeat(np.asarray(loads, float), self.N)
+        self.v_eff = np.tile(np.asarray(v_eff, float), self.K)
+        self.rest = (car, contacts, jnp.asarray(log_lo), jnp.asarray(log_w))
+        self.kernel = _kernel(levelled, model)
+        self.width = batch_width(_STENCIL * P)
+        self.calls = 0
 
-    both = jax.jacfwd(raw, argnums=1, has_aux=True)
-    return LazyJit(jax.vmap(both, in_axes=(None, 0)))
+    def __call__(self, U):
+        U = np.asarray(U, float)
+        n, P = len(U), self.K * self.N
+        rows = (np.repeat(U, P, axis=0), np.tile(self.m_s, n), np.tile(self.v_eff, n))
+        self.calls += -(-n * P // self.width)
+        J, (raw, aux) = chunked(self.kernel, self.width, rows, *self.rest)
+        J = J.reshape(n, P, 6, 2).transpose(0, 2, 1, 3).reshape(n, 6 * P, 2)
+        raw = raw.reshape(n, P, 6).transpose(0, 2, 1).reshape(n, 6 * P)
+        return J, raw, tuple(a.reshape(n, self.K, self.N) for a in aux)
 
 
-_BATCH = 5
-
-
-def _grid_values(kernel, args, U):
-    """Raw values (n, 6P) at the points U (n, 2), ``_BATCH`` points a call."""
-    out = []
-    for i in range(0, len(U), _BATCH):
-        chunk = U[i : i + _BATCH]
-        n = len(chunk)
-        if n < _BATCH:
-            chunk = np.concatenate([chunk, np.repeat(chunk[-1:], _BATCH - n, axis=0)])
-        out.append(np.asarray(kernel(args, jnp.asarray(chunk))[1][0])[:n])
-    return np.concatenate(out)
+_STENCIL = 3
+"""Points of one Newton evaluation (`_hardware_solve._evaluate`): u and u + h e_i."""
 
 
 def _grid_points(n):

@@ -136,8 +136,9 @@ class HardwareDesign(NamedTuple):
     rounds: int = 0
     """Re-solves with limits tightened from the simulated excess."""
     evaluations: int = 0
-    """Calls of the design's compiled model program (values and gradients at 5 points a
-    call), over the grid, every refinement and every round: the Python-level round trips."""
+    """Calls of the design's compiled model program (values and gradients of one chunk of
+    (point, load, road case) rows a call, at one width), over the grid, every refinement
+    and every round: the Python-level round trips."""
 
     def __repr__(self) -> str:
         C = "nan" if not np.isfinite(self.C) else _c_text(self.C)

@@ -13,12 +13,11 @@ from __future__ import annotations
 import itertools
 from typing import NamedTuple
 
-import jax.numpy as jnp
 import numpy as np
 
 from ..criteria.road import RoadResponse
 from . import newton_kkt
-from ._hardware_model import _BATCH, _grid_points, _grid_values, _kernel
+from ._hardware_model import _grid_points, _Model
 from ._hardware_setup import _FIELDS, _LIMITS, _index_labels, _nonlinear
 
 
@@ -61,18 +60,23 @@ def _problem(P, weights, scale, travel, tyre, freq, index, objective, pieces_fro
     return _Problem(np.array(M), np.array(b), P if weights is None else 1, labels)
 
 
-def _evaluate(prob, jac, args, u, hess=True, step=1e-5):
-    """Values (n_f,), gradients (n_f, 2) and finite-difference Hessians (n_f, 2, 2) at u."""
-    pts = np.array([u, u + [step, 0], u - [step, 0], u + [0, step], u - [0, step]])
-    J, (r, _) = jac(args, jnp.asarray(pts))
-    J, r = np.asarray(J), np.asarray(r)[0]
-    full_r = np.concatenate([r, u])
+def _evaluate(prob, model, u, hess=True, step=1e-5):
+    """Values (n_f,), gradients (n_f, 2) and forward-difference Hessians (n_f, 2, 2) at u.
+
+    The gradients are exact (forward mode); the Hessians are differences of the
+    gradients at u + step e_i (`_STENCIL` points in one call of the model program), which
+    only steer Newton's steps: the certificate is the KKT residual on the exact values
+    and gradients.
+    """
+    pts = np.array([u, u + [step, 0], u + [0, step]]) if hess else np.array([u])
+    J, r, _ = model(pts)
+    full_r = np.concatenate([r[0], u])
     full_J = np.concatenate([J, np.broadcast_to(np.eye(2), (len(pts), 2, 2))], axis=1)
     f = prob.M @ full_r + prob.b
     g = np.einsum("fr,prj->pfj", prob.M, full_J)
     H = None
     if hess:
-        H = np.stack([(g[1] - g[2]) / (2 * step), (g[3] - g[4]) / (2 * step)], axis=-1)
+        H = np.stack([(g[1] - g[0]) / step, (g[2] - g[0]) / step], axis=-1)
         H = 0.5 * (H + np.swapaxes(H, 1, 2))
     return f, g[0], H
 
@@ -178,14 +182,14 @@ def least_violation(prob, ev, F, U, h):
     return best[1], best[0]
 
 
-def _least_travel(jac, args, U, R, P, travel_limit, index):
+def _least_travel(model, U, R, P, travel_limit, index):
     """Least worst-case travel RMS over the bounds, m, and its unit coordinates."""
     o = _FIELDS.index("travel_rms") * P
     scale = travel_limit or float(np.median(R[:, o : o + P]))
     prob = _problem(P, None, scale, None, None, None, index, 0, pieces_from=o)
     F = (prob.M @ np.concatenate([R, U], axis=1).T).T + prob.b
     i = int(np.argmin(np.max(F[:, :P], axis=1)))
-    ev = lambda u, hess=True: _evaluate(prob, jac, args, u, hess)  # noqa: E731
+    ev = lambda u, hess=True: _evaluate(prob, model, u, hess)  # noqa: E731
     best = refine(prob, ev, U[i])
     if best is None or best[1] > np.max(F[i, :P]):
         return float(np.max(F[i, :P]) * scale), U[i]
@@ -223,18 +227,11 @@ class _Solver:
         self.objective = _FIELDS.index(s.objective)
         self.index = _index_labels(s)
         contacts = _nonlinear().Contacts() if s.contacts is None else s.contacts
-        self.args = (s.car, jnp.asarray(s.loads), jnp.asarray(s.v_eff), jnp.asarray(self.lo),
-                     jnp.asarray(self.width), contacts)  # fmt: skip
-        kernel = _kernel(s.levelled, s.model)
-        self.calls = 0
-
-        def jac(*args):
-            self.calls += 1
-            return kernel(*args)
-
-        self.jac = jac
+        self.model = _Model(s.car, s.loads, s.v_eff, self.lo, self.width, contacts,
+                            levelled=s.levelled, model=s.model)  # fmt: skip
+        self._responses = {}
         self.U = _grid_points(s.grid)
-        self.R = _grid_values(self.jac, self.args, self.U)
+        self.R = self.model(self.U)[1]
         o = self.objective * self.P
         self.scale = float(np.nanmedian(np.abs(self.R[:, o : o + self.P]))) or 1.0
 
@@ -247,7 +244,7 @@ class _Solver:
         prob = self.problem(lim)
         U, R = self.U, self.R
         F = (prob.M @ np.concatenate([R, U], axis=1).T).T + prob.b
-        ev = lambda u, hess=True: _evaluate(prob, self.jac, self.args, u, hess)  # noqa: E731
+        ev = lambda u, hess=True: _evaluate(prob, self.model, u, hess)  # noqa: E731
         ok = np.all(F[:, prob.n_pieces :] <= 0, axis=1) & np.all(np.isfinite(F), axis=1)
         h = 1.0 / (self.s.grid - 1)
         if np.any(ok):
@@ -257,7 +254,7 @@ class _Solver:
             violation, u0 = least_violation(prob, ev, F, U, h)
             if violation > 1e-9:
                 travel = self.s.limits["travel_limit"]
-                least = _least_travel(self.jac, self.args, U, R, self.P, travel, self.index)[0]
+                least = _least_travel(self.model, U, R, self.P, travel, self.index)[0]
                 f = ev(u0, hess=False)[0]
                 rows = [i for i, n in enumerate(prob.labels)
                         if i >= prob.n_pieces and not n.endswith(("lower", "upper"))]  # fmt: skip
@@ -272,10 +269,19 @@ class _Solver:
         return _Solution(u, active, converged, False, prob, lim)
 
     def responses(self, V, C):
-        """Model responses (RoadResponse of (K, N) arrays), R, f_body, status, stops (K, N)."""
-        u = (np.log([V, C]) - self.lo) / self.width
-        _, (raw, (R, status, stops)) = self.jac(self.args, jnp.asarray(np.tile(u, (_BATCH, 1))))
-        K, N = self.s.loads.size, len(self.s.cases)
-        parts = np.asarray(raw)[0].reshape(6, K, N)
-        R, status, stops = (np.asarray(x)[0] for x in (R, status, stops))
-        return RoadResponse(*parts[:5]), R, parts[5], status, stops
+        """Model responses (RoadResponse of (K, N) arrays), R, f_body, status, stops (K, N);
+        one model call per design (the verification, the tightening and the result ask
+        for the same one)."""
+        key = (float(V), float(C))
+        if key not in self._responses:
+            u = (np.log([V, C]) - self.lo) / self.width
+            _, raw, (R, status, stops) = self.model(u[None])
+            K, N = self.s.loads.size, len(self.s.cases)
+            parts = raw[0].reshape(6, K, N)
+            self._responses[key] = (RoadResponse(*parts[:5]), R[0], parts[5], status[0], stops[0])
+        return self._responses[key]
+
+    @property
+    def calls(self):
+        """Calls of the model program so far."""
+        return self.model.calls

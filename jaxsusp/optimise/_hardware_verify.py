@@ -4,6 +4,8 @@
 
 from __future__ import annotations
 
+import math
+
 import jax.numpy as jnp
 import numpy as np
 
@@ -12,12 +14,59 @@ from ..model.hardware import orifice_resistance
 from ._hardware_result import NonlinearCheck
 from ._hardware_setup import _FIELDS, _LIMITS, _flat, _hardware_of, _nonlinear
 
+VERIFY_DT = 1e-3
+"""The SDE step of the verification, s, when ``verify_dt`` is None: the step the SE target
+needs. The SEs are to be at most 1 % of the limits, and the step's exact bias of the RMS
+values for the linear control car (`RandomRoadResponse.step_bias`) is, on the datasheet car
+of benchmarks/design_hardware.py, 0.07 % at 0.5 ms, 0.09 % at 1 ms and 0.94 % at 2 ms
+(the bias grows as about h^3.3). The run is kept only when it holds `_step_resolves`;
+otherwise the verification runs again at `_fallback_dt`."""
+
+BIAS_FRACTION = 0.25
+"""Largest step bias (`RandomRoadResponse.step_bias`, relative) kept, as a fraction of the
+1 % SE target: 0.25 % of the RMS values."""
+
+IMPACT_STEP = 0.25
+"""Largest omega h kept at the stiffest moment of a path: omega the wheel's frequency
+sqrt((k_t + k_peak) / m_u) against the tyre and a stop at its peak force F, whose
+progressive law k_stop e² / L has the slope k_peak = 2 sqrt(k_stop F / L). The explicit
+two-stage scheme's error over an impact of half a period is about pi (omega h)² / 6
+of the impact's own contribution, 3 % at 0.25."""
+
+
+def _step_resolves(r, car, contacts, h):
+    """Whether a `simulate_road` result at step h is kept: every case OK, the step's bias
+    below `BIAS_FRACTION` of the 1 % SE target and every stop impact resolved
+    (`IMPACT_STEP`)."""
+    if not np.all(np.asarray(r.status) == int(Status.OK)):
+        return False
+    if not np.all(np.asarray(r.step_bias, float) <= BIAS_FRACTION * 0.01):
+        return False
+    if contacts is None:
+        return True
+    peak = np.max(np.asarray(r.peak_stop_force, float), axis=-1)
+    k_stop, length = float(np.max(contacts.k_stop)), float(np.min(contacts.stop_length))
+    k_peak = 2.0 * np.sqrt(k_stop * np.maximum(peak, 0.0) / length)
+    omega = np.sqrt((float(car.k_t) + k_peak) / float(car.m_u))
+    return bool(np.all(omega * h <= IMPACT_STEP))
+
+
+def _fallback_dt(contacts):
+    """The step of a verification that `VERIFY_DT` did not resolve, s: half of it, and no
+    longer than `simulate_road`'s default with end stops, 0.5 ms sqrt(2e5 N/m / k_stop)."""
+    dt = 0.5 * VERIFY_DT
+    if contacts is None:
+        return dt
+    return min(dt, 5e-4 * math.sqrt(2e5 / float(np.max(contacts.k_stop))))
+
 
 def _simulate(s, sol, sim, k_se):
     """The SDE responses (NonlinearCheck) of every load and case at the solution's hardware.
 
     One `simulate_road` call for the whole (load, case) batch, with the model's own
-    linear car (resistance R_model of each load and case) as the control variate.
+    linear car (resistance R_model of each load and case) as the control variate; at
+    ``verify_dt``, or at `VERIFY_DT` when that run holds `_step_resolves` (else at
+    `_fallback_dt`).
     """
     V, C = _hardware_of(s, sol.u)
     K, N = s.loads.size, len(s.cases)
@@ -27,16 +76,23 @@ def _simulate(s, sol, sim, k_se):
     speeds = np.array([v for _, v in s.cases])
     opts = dict(duration=sim["duration"], n_paths=sim["n_paths"], key=sim["key"],
                 burn_in=sim["burn_in"], contacts=s.contacts)  # fmt: skip
-    if sim["dt"] is not None:
-        opts["dt"] = sim["dt"]
     control = np.where(
         np.isfinite(R_model) & (R_model > 0),
         R_model,
         float(orifice_resistance(C, rho_ANR=s.car.rho_ANR)),
     )
-    r = _nonlinear().simulate_road(
-        car, _nonlinear().Orifice(C), classes, speeds, control=control, **opts
-    )
+
+    def run(**dt):
+        return _nonlinear().simulate_road(
+            car, _nonlinear().Orifice(C), classes, speeds, control=control, **opts, **dt
+        )
+
+    if sim["dt"] is not None:
+        r = run(dt=sim["dt"])
+    else:
+        r = run(dt=min(VERIFY_DT, 0.5 * sim["burn_in"]))
+        if not _step_resolves(r, s.car, s.contacts, float(r.dt)):
+            r = run(dt=min(_fallback_dt(s.contacts), 0.5 * sim["burn_in"]))
     names = [*_FIELDS, *(f + "_se" for f in _FIELDS)]
     shape = s.shape
     vals = {n: np.broadcast_to(np.asarray(getattr(r, n), float), (K, N)).reshape(shape)

@@ -69,9 +69,17 @@ from ._hardware_result import _result
 from ._hardware_setup import MODELS as MODELS
 from ._hardware_setup import _check_inputs, _check_weights, _nonlinear, _road_cases, _Setup
 from ._hardware_solve import _Solver
+from ._hardware_verify import VERIFY_DT as VERIFY_DT
 from ._hardware_verify import _excess, _simulate, _tighten
 
-__all__ = ["C_CATALOGUE", "MODELS", "HardwareDesign", "NonlinearCheck", "design_hardware"]
+__all__ = [
+    "C_CATALOGUE",
+    "MODELS",
+    "VERIFY_DT",
+    "HardwareDesign",
+    "NonlinearCheck",
+    "design_hardware",
+]
 
 
 def design_hardware(
@@ -152,8 +160,12 @@ def design_hardware(
         Standard errors added to each SDE estimate before the comparison, >= 0.
     verify_paths, verify_duration, verify_burn_in, verify_dt
         SDE paths per load and case (>= 3), path length (s), discarded start (s, in
-        (0, verify_duration)) and step (s, in (0, verify_burn_in); None: the
-        default of `simulate_road`).
+        (0, verify_duration)) and step (s, in (0, verify_burn_in)). None: the step the
+        1 % SE target needs, 1 ms (its bias for the linear control car is 0.09 % of the
+        RMS values on the datasheet car, 0.94 % at 2 ms), kept when every case is ok,
+        the step's bias is below 0.25 % and every stop impact is resolved (omega h <=
+        0.25 at the peak stop force); otherwise run again at 0.5 ms (shorter with stops
+        stiffer than 2e5 N/m). ``nonlinear.dt`` is the step used.
     verify_key
         An int seed or a `jax.random` key for the SDE paths.
     max_rounds
