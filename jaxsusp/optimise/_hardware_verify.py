@@ -18,8 +18,8 @@ VERIFY_DT = 1e-3
 """The SDE step of the verification, s, when ``verify_dt`` is None: the step the SE target
 needs. The SEs are to be at most 1 % of the limits, and the step's exact bias of the RMS
 values for the linear control car (`RandomRoadResponse.step_bias`) is, on the datasheet car
-of benchmarks/design_hardware.py, 0.07 % at 0.5 ms, 0.09 % at 1 ms and 0.94 % at 2 ms
-(the bias grows as about h^3.3). The run is kept only when it holds `_step_resolves`;
+of benchmarks/design_hardware.py, 0.007 % at 0.5 ms, 0.09 % at 1 ms and 0.94 % at 2 ms
+(the bias grows as about h^3.5). The run is kept only when it holds `_step_resolves`;
 otherwise the verification runs again at `_fallback_dt`."""
 
 BIAS_FRACTION = 0.25
