@@ -544,7 +544,9 @@ def main(argv=None) -> int:
     ap.add_argument("--cache", type=Path, default=Path.home() / ".cache/jaxsusp/mutation-xla")
     ap.add_argument("-k", default=None, help="pytest -k expression for every run")
     ap.add_argument("--marker", default="", help='pytest -m expression, e.g. "slow or not slow"')
-    ap.add_argument("--ids", nargs="*", help="only these mutants, as printed: FILE#INDEX")
+    ap.add_argument(
+        "--ids", nargs="*", help="only these mutants, as printed: FILE#INDEX, run in this order"
+    )
     ap.add_argument("--list", action="store_true", help="list the sampled mutants; run nothing")
     ap.add_argument("--jobs", type=int, default=1, help="mutants run at once (copies of the tree)")
     ap.add_argument(
@@ -589,7 +591,12 @@ def main(argv=None) -> int:
         mutants += sites(work / rel, rel)
     total = len(mutants)
     if args.ids:
-        mutants = [m for m in mutants if f"{m.file}#{m.index}" in set(args.ids)]
+        # In the order given (a resumed sample keeps its drawn order, so a run cut short
+        # by --stop-after is still a uniform subsample).
+        by_id = {}
+        for m in mutants:
+            by_id.setdefault(f"{m.file}#{m.index}", []).append(m)
+        mutants = [m for i in dict.fromkeys(args.ids) for m in by_id.get(i, [])]
     elif args.max and args.max < total:
         # Run in the sampled (random) order: a run cut short by --stop-after is still a
         # uniform sample of the sites, of the size that ran.
