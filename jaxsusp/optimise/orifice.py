@@ -173,7 +173,8 @@ def optimum_orifice(
     criterion : {"ride", "travel", "handling"}
         Which ratio.
     C_bounds : (float, float)
-        Bounds of C, m³/(s Pa), 0 < lo < hi.
+        Bounds of C, m³/(s Pa), 0 < lo < hi. Default (1e-9, 300e-9): a nearly
+        closed to a wide-open orifice of the paper's car.
     b, a : float
         Critical and laminar pressure ratios of the orifice.
     learning_rate : float
