@@ -54,6 +54,10 @@ UNITS = {
     "phase_z_u": "rad",
     "phase_travel": "rad",
     "phase_tyre_force": "rad",
+    # outcome of a case (every result type and store): a jaxsusp.Status code (OK 0 ...
+    # FAILED 4, Status.describe says what each means), and its boolean view
+    "status": "1",
+    "converged": "1",
     # coordinates of studies
     "load": "kg",
     "b": "1",

@@ -261,10 +261,10 @@ def test_nonlinear_sweep_equals_one_batched_frequency_response(tmp_path):
     ref = frequency_response(car, Orifice(C, 0.3), 0.01, f, tol=1e-3, max_periods=40)
     got = load_sweep(tmp_path / "nl.zarr")
     assert got.axes == ("C", "frequency") and got.converged.dtype == bool
-    for name in ("z_s", "z_u", "travel", "tyre_force", "converged"):
+    for name in ("z_s", "z_u", "travel", "tyre_force", "converged", "status"):
         assert np.array_equal(getattr(local.result, name), np.asarray(getattr(ref, name))), name
         assert np.array_equal(getattr(got, name), getattr(local.result, name)), name
     ds = xr.open_zarr(tmp_path / "nl.zarr")
-    assert set(ds.data_vars) == {"z_s", "z_u", "travel", "tyre_force", "converged"}
+    assert set(ds.data_vars) == {"z_s", "z_u", "travel", "tyre_force", "converged", "status"}
     assert ds.z_s.dims == ("C", "frequency") and float(ds.amplitude) == 0.01
     assert ds.C.attrs["units"] == "m^3/(s Pa)" and float(ds.V_20) == car.V_20

@@ -344,7 +344,7 @@ def test_nonlinear_spec_defaults_and_digest():
         "options": {"model": "nonlinear"},
     }
     s = parse_spec(base)
-    assert s.outputs == ("z_s", "z_u", "travel", "tyre_force", "converged")
+    assert s.outputs == ("z_s", "z_u", "travel", "tyre_force", "converged", "status")
     assert s.fixed["b"] == 0.3 and s.fixed["V_20"] == jaxsusp.QuarterCar().V_20
     heavier = parse_spec({**base, "car": {"m_s": 320.0}})
     assert heavier.digest != s.digest and parse_spec(base).digest == s.digest

@@ -66,6 +66,15 @@ def _check_manifest(ckpt: Path, manifest: dict, spec: SweepSpec, chunk_size, def
             f"digest covers axis values, fixed values and options such as r_range); "
             f"refusing to mix it in: delete it or choose another output path"
         )
+    outputs = manifest.get("outputs", list(spec.outputs))
+    if not isinstance(outputs, list):
+        raise _corrupt(ckpt, f"outputs {outputs!r}")
+    if outputs != list(spec.outputs):
+        raise ValueError(
+            f"checkpoint {ckpt} holds the outputs {', '.join(map(str, outputs))}, this version "
+            f"writes {', '.join(spec.outputs)}: it was started by another jaxsusp version; "
+            f"finish it with that version, or pass --overwrite (overwrite=True) to start over"
+        )
     saved = manifest["chunk_size"]
     if isinstance(saved, bool) or not isinstance(saved, int) or saved < 1:
         raise _corrupt(ckpt, f"chunk_size {saved!r}")

@@ -18,10 +18,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._jit import LazyJit, piece_width
+from .._status import Status
 from ..criteria.rms import traced_rms
 from ..model.design import Design
 from ..model.hardware import physical_designs
 from .spec import SweepSpec, spec_car, spec_orifice
+from .store import stored
 
 DEFAULT_CHUNK_SIZE = 1 << 15
 """Designs per chunk: ~0.2 s of linear work and a working set of ~50 MB (about 1.3 kB a design)."""
@@ -99,7 +101,12 @@ def _launch_nonlinear(spec: SweepSpec, idx: np.ndarray, padded: int):
         tol=spec.options["tol"],
         max_periods=spec.options["max_periods"],
     )
-    values = np.stack([np.asarray(getattr(fr, n), dtype=np.float64) for n in spec.outputs])
+    # converged is a view of status (OK), as in every result; status is stored as its code
+    status = np.asarray(fr.status)
+    out = {"converged": Status.is_ok(status), "status": status}
+    values = np.stack(
+        [np.asarray(out[n] if n in out else getattr(fr, n), dtype=np.float64) for n in spec.outputs]
+    )
     return lambda: values
 
 
@@ -187,11 +194,9 @@ def flat_chunks(spec: SweepSpec, chunk_size: int, todo):
 
 
 def output_data(spec: SweepSpec, values: np.ndarray) -> dict[str, np.ndarray]:
-    """The outputs by name of a (len(outputs), n) block (``converged`` as bool)."""
-    data = {name: values[i] for i, name in enumerate(spec.outputs)}
-    if "converged" in data:
-        data["converged"] = data["converged"] != 0
-    return data
+    """The outputs by name of a (len(outputs), n) block (``converged`` as bool, ``status``
+    as `STATUS_DTYPE` codes)."""
+    return {name: stored(name, values[i]) for i, name in enumerate(spec.outputs)}
 
 
 def count_nonfinite(spec: SweepSpec, values: np.ndarray) -> int:

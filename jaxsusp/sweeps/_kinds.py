@@ -50,7 +50,7 @@ MODELS = {
             "amplitude": _Variable(0.0, _INF, True, "m"),
             "frequency": _Variable(0.0, _INF, True, "Hz"),
         },
-        outputs=("z_s", "z_u", "travel", "tyre_force", "converged"),
+        outputs=("z_s", "z_u", "travel", "tyre_force", "converged", "status"),
         options={"model": "nonlinear", "tol": 1e-4, "max_periods": 200},
     ),
     "linear_si": _Model(

@@ -20,10 +20,27 @@ from pathlib import Path
 
 import numpy as np
 
+from .._status import Status
 from ._checkpoint import check_chunk_size
 from ._io import atomic_write
 from .spec import FORMAT, SweepSpec
-from .store import RESULTS, UNITS, _Grid, xarray_attrs
+from .store import (
+    RESULTS,
+    STATUS_DTYPE,
+    UNITS,
+    _Grid,
+    attributes,
+    status_from_values,
+    stored,
+    xarray_attrs,
+)
+
+# dtype and fill (a chunk not written yet) of the outputs that are not float64 with NaN;
+# an unwritten case reads as NaN values with status FAILED and converged False
+_STORED = {
+    "converged": ("bool", False),
+    "status": (np.dtype(STATUS_DTYPE).name, int(Status.FAILED)),
+}
 
 _MARKERS = ".jaxsusp"
 
@@ -97,15 +114,15 @@ def _create(path: Path, spec: SweepSpec, chunk_size: int, meta: dict) -> dict:
         a.attrs["units"] = UNITS.get(name, "1")
         a[...] = values
     for name in spec.outputs:
-        boolean = name == "converged"
+        dtype, fill = _STORED.get(name, ("f8", np.nan))
         root.create_array(
             name,
             shape=spec.shape,
             chunks=tuple(layout["chunks"]) or None,
-            dtype="bool" if boolean else "f8",
-            fill_value=False if boolean else np.nan,
+            dtype=dtype,
+            fill_value=fill,
             dimension_names=spec.names,
-            attributes={"units": UNITS.get(name, "1"), **({"coordinates": fixed} if fixed else {})},
+            attributes={**attributes(name), **({"coordinates": fixed} if fixed else {})},
         )
     with warnings.catch_warnings():
         # Consolidated metadata is not in the Zarr 3 spec yet; xarray reads it, and listing
@@ -152,6 +169,12 @@ def open_store(path: Path, spec: SweepSpec, chunk_size, resume: bool, default: i
                 f"{str(layout['spec_digest'])[:12]}..., this spec {spec.digest[:12]}...); "
                 f"refusing to mix it in: delete it or choose another output path"
             )
+        if list(layout["outputs"]) != list(spec.outputs):
+            raise ValueError(
+                f"store {path} holds the outputs {', '.join(layout['outputs'])}, this version "
+                f"writes {', '.join(spec.outputs)}: it was started by another jaxsusp version; "
+                f"finish it with that version, or pass --overwrite (overwrite=True) to start over"
+            )
         if chunk_size is not None and check_chunk_size(chunk_size, default) != layout["chunk_size"]:
             raise ValueError(
                 f"chunk_size={chunk_size} differs from the store's {layout['chunk_size']} "
@@ -183,8 +206,7 @@ def write_block(path: Path, layout: dict, k: int, values: np.ndarray, nonfinite:
     sub = tuple(s.stop - s.start for s in where)
     for i, name in enumerate(layout["outputs"]):
         a = zarr.open_array(str(path / name), mode="r+")
-        v = values[i].reshape(sub)
-        a[where] = (v != 0) if name == "converged" else v
+        a[where] = stored(name, values[i].reshape(sub))
     text = json.dumps({"nonfinite": int(nonfinite)}).encode()
     atomic_write(path / _MARKERS / "done" / f"{k:08d}", lambda f: f.write(text))
 
@@ -231,11 +253,14 @@ def _open_result(path: Path, read: bool) -> _Grid:
     coords = {}
     for name in cls.VARIABLES:
         coords[name] = np.asarray(zarr.open_array(str(path / name), mode="r")[...])
+    written = [n for n in cls.OUTPUTS if n in layout["outputs"]]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        data = {n: zarr.open_array(str(path / n), mode="r") for n in cls.OUTPUTS}
+        data = {n: zarr.open_array(str(path / n), mode="r") for n in written}
     if read:
         data = {n: np.asarray(a[...]) for n, a in data.items()}
+    if "status" in cls.OUTPUTS and "status" not in data:  # written before status was stored
+        data["status"] = status_from_values({n: np.asarray(a[...]) for n, a in data.items()})
     return cls(coords=coords, axes=tuple(layout["axes"]), metadata=meta, **data)
 
 

@@ -59,7 +59,9 @@ m^3/(s Pa), > 0), b (critical pressure ratio, in (0, 1), default 0.3), V_20
 (reservoir volume, m^3, > 0, default the car's), amplitude (road amplitude Z, m,
 > 0), frequency (Hz, > 0). C, amplitude and frequency must be given.
 Outputs: z_s, z_u, travel, tyre_force (first-harmonic ratios to Z, the tyre force
-to k_t Z) and converged.
+to k_t Z), status (the jaxsusp.Status code of each case: 0 OK, 1 MAX_ITERATIONS:
+not periodic within max_periods, the last iterate kept, 4 FAILED: no periodic
+state, every value NaN) and converged (status == OK).
 
 Example (the shipped spec ride: jaxsusp sweep ride -o ride.npz):
 
@@ -124,7 +126,7 @@ class SweepSpec:
 
     @property
     def outputs(self) -> tuple[str, ...]:
-        """Names of the computed fields: U, Phi, gamma, or z_s, ..., converged."""
+        """Names of the computed fields: U, Phi, gamma, or z_s, ..., converged, status."""
         return MODELS[self.model].outputs
 
     @functools.cached_property

@@ -17,10 +17,49 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .._status import Status
 from .._units import UNITS  # the one units table
 from ._io import atomic_write, output_kind
 from ._kinds import MODELS, SI_NAMES
 from .spec import SweepSpec
+
+STATUS_DTYPE = np.int8
+"""How ``status`` (`jaxsusp.Status` codes) is stored in ``.npz`` files and Zarr stores."""
+
+
+def stored(name: str, values: np.ndarray) -> np.ndarray:
+    """Output ``name`` of a float block as it is stored: ``converged`` as bool, ``status``
+    as `STATUS_DTYPE` codes, the rest as float64."""
+    if name == "converged":
+        return np.asarray(values) != 0
+    if name == "status":
+        return np.asarray(values).astype(STATUS_DTYPE)
+    return np.asarray(values, dtype=np.float64)
+
+
+def attributes(name: str) -> dict[str, Any]:
+    """The attributes of output or coordinate ``name`` in xarray and Zarr: its unit (the one
+    units table), and for ``status`` the CF flag attributes naming each `jaxsusp.Status`
+    code."""
+    attrs = {"units": UNITS.get(name, "1")}
+    if name == "status":
+        attrs.update(
+            long_name="jaxsusp.Status code of the case (failed: every value NaN)",
+            flag_values=[int(s) for s in Status],
+            flag_meanings=" ".join(s.name for s in Status),
+        )
+    return attrs
+
+
+def status_from_values(data: dict[str, Any]) -> np.ndarray:
+    """The status of a nonlinear sweep written before it stored one: FAILED where a value
+    is not finite (a failed case is NaN in every value), OK where converged, else
+    MAX_ITERATIONS (the convention of `jaxsusp.nonlinear.FrequencyResponse`)."""
+    values = [np.asarray(data[n], dtype=np.float64) for n in ("z_s", "z_u", "travel", "tyre_force")]
+    finite = np.all(np.isfinite(np.stack(values)), axis=0)
+    converged = np.asarray(data["converged"], dtype=bool)
+    out = np.where(converged, Status.OK, Status.MAX_ITERATIONS)
+    return np.where(finite, out, Status.FAILED).astype(STATUS_DTYPE)
 
 
 class _Grid:
@@ -97,10 +136,9 @@ class _Grid:
         coords = {}
         for name in self.VARIABLES:
             value = np.asarray(self.coords[name])
-            attrs = {"units": UNITS.get(name, "1")}
-            coords[name] = xr.Variable(self._dims(name, value), value, attrs)
+            coords[name] = xr.Variable(self._dims(name, value), value, attributes(name))
         data = {
-            name: xr.Variable(self.axes, np.asarray(v), {"units": UNITS.get(name, "1")})
+            name: xr.Variable(self.axes, np.asarray(v), attributes(name))
             for name, v in self.data.items()
         }
         return xr.Dataset(data, coords=coords, attrs=xarray_attrs(self.metadata))
@@ -145,8 +183,11 @@ class ResponseSweepResult(_Grid):
     ``coords`` maps C (m³/(s Pa)), b, V_20 (m³), amplitude (m) and frequency
     (Hz) to arrays (1-D for an axis, 0-d for a fixed value). ``z_s``, ``z_u``,
     ``travel`` are first-harmonic amplitude ratios to the road amplitude Z,
-    ``tyre_force`` is the tyre-force amplitude over k_t Z, ``converged`` is True
-    where the periodicity test passed; all have the grid shape.
+    ``tyre_force`` is the tyre-force amplitude over k_t Z; ``status`` is the
+    `jaxsusp.Status` code of each case (OK; MAX_ITERATIONS: the periodicity test did not
+    hold within ``max_periods``, the last iterate is kept; FAILED: no periodic state
+    found, a solver error or an unphysical state, and every value is NaN), and
+    ``converged`` its view, ``status == OK``. All have the grid shape.
     """
 
     OUTPUTS = MODELS["nonlinear"].outputs
@@ -158,6 +199,7 @@ class ResponseSweepResult(_Grid):
     travel: np.ndarray
     tyre_force: np.ndarray
     converged: np.ndarray
+    status: np.ndarray
     metadata: dict[str, Any]
 
 
@@ -302,10 +344,12 @@ def _load_npz(path: Path) -> _Grid:
             cls = RESULTS.get(model) if isinstance(model, str) else None
             if cls is None:
                 raise _not_a_sweep(path, f"unknown sweep model {model!r}")
-            missing = [k for k in (*cls.VARIABLES, *cls.OUTPUTS) if k not in files]
+            # a nonlinear sweep written before status was stored: derived below
+            wanted = [k for k in (*cls.VARIABLES, *cls.OUTPUTS) if k in files or k != "status"]
+            missing = [k for k in wanted if k not in files]
             if missing:
                 raise _not_a_sweep(path, f"missing {', '.join(missing)}")
-            arrays = {k: data[k] for k in (*cls.VARIABLES, *cls.OUTPUTS, "axes")}
+            arrays = {k: data[k] for k in (*wanted, "axes")}
     except json.JSONDecodeError:  # a ValueError: answered before the generic case
         raise _not_a_sweep(path, "its metadata is not JSON") from None
     except ValueError as err:
@@ -316,8 +360,10 @@ def _load_npz(path: Path) -> _Grid:
         raise _not_a_sweep(path, f"truncated or corrupt archive ({err})") from None
     axes = tuple(str(a) for a in arrays.pop("axes"))
     shape = tuple(arrays[a].size for a in axes) if set(axes) <= set(cls.VARIABLES) else None
-    if shape is None or any(arrays[k].shape != shape for k in cls.OUTPUTS):
+    if shape is None or any(arrays[k].shape != shape for k in cls.OUTPUTS if k in arrays):
         raise _not_a_sweep(path, "its arrays do not match its axes")
+    if "status" in cls.OUTPUTS and "status" not in arrays:
+        arrays["status"] = status_from_values(arrays)
     coords = {k: arrays[k] for k in cls.VARIABLES}
     return cls(coords=coords, axes=axes, metadata=metadata, **{k: arrays[k] for k in cls.OUTPUTS})
 
