@@ -42,6 +42,7 @@ def test_the_30_mm_12_hz_case_is_nan_in_a_nonlinear_sweep_and_in_frequency_respo
         v = np.asarray(getattr(r, name))
         assert np.isfinite(v[0]) and np.isnan(v[1]), (name, v)
     np.testing.assert_array_equal(np.asarray(r.converged, bool), [True, False])
+    np.testing.assert_array_equal(np.asarray(r.status), [Status.OK, Status.FAILED])
 
     car = car_from_mapping(CAR)
     fr = frequency_response(car, Orifice(2e-8), np.array([0.003, 0.03]), 12.0)
