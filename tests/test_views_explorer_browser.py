@@ -9,10 +9,10 @@ import os
 import re
 import statistics
 import time
-from pathlib import Path
 from urllib.parse import parse_qs, urlparse
 
 from browser import (
+    VIEWPORT,
     WAIT_MS,
     browser,
     import_playwright,
@@ -24,8 +24,6 @@ from browser import (
 )
 
 import jaxsusp
-
-GALLERY = Path(__file__).resolve().parents[1] / "docs" / "gallery"
 
 pytestmark = needs_chromium
 sync_api = import_playwright()
@@ -121,7 +119,7 @@ def _wait_for_url(page, name, value):
         time.sleep(0.01)
 
 
-def test_slider_moves_the_numbers_and_the_url(server, page):
+def test_slider_moves_the_numbers_and_the_url(server, page, tmp_path):
     url = server.url
     open_page(page, url)
     shown = _numbers(page)
@@ -146,11 +144,14 @@ def test_slider_moves_the_numbers_and_the_url(server, page):
     _wait_for_url(page, "eps4", text(page, "eps4"))
     _assert_matches_rms(_numbers(page), _design_in_url(page))
     sync_api.expect(page.get_by_text("computing the line")).to_have_count(0, timeout=2 * WAIT_MS)
-    GALLERY.mkdir(parents=True, exist_ok=True)
-    page.mouse.move(5, 995)  # no slider tooltip over the labels
-    page.wait_for_timeout(500)
-    page.screenshot(path=str(GALLERY / "explorer.png"))
-    assert (GALLERY / "explorer.png").read_bytes()[:4] == b"\x89PNG"
+    # The page after the moves renders whole: a PNG of the viewport. Into the test's own
+    # folder: the docs' screenshots come from tools/explorer_screenshots.py, never a test.
+    shot = tmp_path / "explorer.png"
+    page.screenshot(path=str(shot))
+    png = shot.read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height = int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
+    assert (width, height) == (VIEWPORT["width"], VIEWPORT["height"])
 
 
 def test_bad_url_shows_the_error_and_keeps_the_last_valid_design(server, page):
