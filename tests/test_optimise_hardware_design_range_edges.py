@@ -33,3 +33,11 @@ def test_the_edge_of_a_range_is_accepted(edge, bad, named):
     with pytest.raises(ValueError, match=named) as err:
         design_hardware(CAR, [285.0, 400.0], **ARGS, **edge, **bad)
     assert next(iter(edge)) not in str(err.value)
+
+
+@pytest.mark.parametrize("loads", [[0.0], [285.0, -400.0], [float("inf")], [float("nan")], []])
+def test_loads_outside_the_range_are_refused(loads):
+    """Loads are sprung masses, kg, finite and > 0: zero, negative, infinite, NaN or no load
+    is refused before any work, naming the loads."""
+    with pytest.raises(ValueError, match=r"loads must be sprung masses, kg, finite and > 0"):
+        design_hardware(CAR, loads, **ARGS)
