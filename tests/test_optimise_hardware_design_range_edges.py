@@ -38,6 +38,7 @@ def test_the_edge_of_a_range_is_accepted(edge, bad, named):
 @pytest.mark.parametrize("loads", [[0.0], [285.0, -400.0], [float("inf")], [float("nan")], []])
 def test_loads_outside_the_range_are_refused(loads):
     """Loads are sprung masses, kg, finite and > 0: zero, negative, infinite, NaN or no load
-    is refused before any work, naming the loads."""
+    is refused before any work, naming the loads (the bad verify_paths beside them, checked
+    later, makes a missed check fail at once instead of designing)."""
     with pytest.raises(ValueError, match=r"loads must be sprung masses, kg, finite and > 0"):
-        design_hardware(CAR, loads, **ARGS)
+        design_hardware(CAR, loads, **ARGS, verify_paths=2)
