@@ -311,6 +311,99 @@ def test_fixed_point_matches_scipy(kw, C, cls, speed):
     assert float(r.residual) < 1e-8
 
 
+N_XI = 8  # 8, 12, 20 and 30 nodes give the same mean travel to 1e-7
+
+
+def scipy_mean_shift(p, C, road_class, speed, R):
+    """(mean travel m, mean spring air-mass change kg) solving E[F_as] = m_s g and
+    E[G] = 0 over the Gaussian fluctuations of the linear car at resistance R, with the
+    nonlinear spring (Table 1's linear area and volume laws, polytropic air) and
+    orifice: written again with `scipy.integrate.quad` and `scipy.optimize.root`.
+
+    The fluctuations are the travel e and the spring's air-mass change dm = C_1 p_1 +
+    rho_0 v e (its linear law) of `linear_covariance`. Given dm, e is Gaussian; its
+    integral is a quad split where P_1 = P_2 (the flow's cusp), and dm's an N_XI-node
+    Gauss-Hermite rule (the inner integral is smooth in dm)."""
+    P, _, _ = linear_covariance(p, R, road_class, speed)
+    P0 = p["P_A"] + p["m_s"] * p["g"] / p["A_0"]
+    rho0 = P0 / (p["R"] * p["T_0"])
+    C1 = p["V_10"] / (p["n"] * p["R"] * p["T_0"])
+    a_e = np.array([1.0, -1.0, 0, 0, 0])
+    a_m = np.array([rho0 * p["v"], -rho0 * p["v"], 0, 0, C1])
+    v_e, c_em, v_m = a_e @ P @ a_e, a_e @ P @ a_m, a_m @ P @ a_m
+    s_m = math.sqrt(v_m)
+    s_e = math.sqrt(v_e - c_em**2 / v_m)  # e given dm: mean c_em / v_m dm, spread s_e
+    m10, m20 = rho0 * p["V_10"], rho0 * p["V_20"]
+    xi, w_xi = np.polynomial.hermite_e.hermegauss(N_XI)
+    w_xi = w_xi / math.sqrt(2 * math.pi)
+    F_s, G_s = p["m_s"] * p["g"], C * rho0 * P0 * 1e-3  # the weight; the flow at 1e-3 P_0
+
+    def pressures(x, m):
+        V1 = p["V_10"] + p["v"] * x
+        P2 = P0 * ((m20 - m) / (rho0 * p["V_20"])) ** p["n"]
+        if V1 <= 0:  # beyond the physical range (weight < 1e-20 here): left out
+            return math.inf, P2
+        return P0 * ((m10 + m) / (rho0 * V1)) ** p["n"], P2
+
+    def dens(e, e_c):
+        return math.exp(-0.5 * ((e - e_c) / s_e) ** 2) / (s_e * math.sqrt(2 * math.pi))
+
+    def force(e, x0, m, e_c, _):
+        P1, _ = pressures(x0 + e, m)
+        if not np.isfinite(P1):
+            return 0.0
+        A = p["A_0"] + p["alpha"] * (x0 + e)
+        return ((P1 - p["P_A"]) * A - p["m_s"] * p["g"]) * dens(e, e_c)
+
+    def flow(e, x0, m, e_c, P2):
+        P1, _ = pressures(x0 + e, m)
+        if not np.isfinite(P1):
+            return 0.0
+        return float(iso6358(P1, P2, C, p)) * dens(e, e_c)
+
+    def equations(mu):
+        mu_x, mu_m = mu[0] * 1e-3, mu[1] * 1e-5  # scaled: mm and 10 mg
+        out = np.zeros(2)
+        for z, wz in zip(xi, w_xi):
+            m = mu_m + s_m * z
+            e_c = c_em / v_m * s_m * z
+            P2 = pressures(0.0, m)[1]
+            # P_1 = P_2 where V_1 = (m_10 + m) / rho_0 (P_2 / P_0)^(-1/n).
+            V_star = (m10 + m) / rho0 * (P2 / P0) ** (-1 / p["n"])
+            e_star = (V_star - p["V_10"]) / p["v"] - mu_x
+            lo, hi = e_c - 12 * s_e, e_c + 12 * s_e
+            # Absolute tolerances: both means are small differences of large terms.
+            kw = dict(args=(mu_x, m, e_c, P2), epsrel=0, limit=200)
+            kw["points"] = [e_star] if lo < e_star < hi else None
+            out[0] += wz * integrate.quad(force, lo, hi, epsabs=1e-8 * F_s, **kw)[0]
+            out[1] += wz * integrate.quad(flow, lo, hi, epsabs=1e-8 * G_s, **kw)[0]
+        return out / np.array([F_s, G_s])
+
+    sol = optimize.root(equations, [0.0, 0.0], method="hybr", options=dict(xtol=1e-10))
+    assert sol.success, sol.message
+    return sol.x[0] * 1e-3, sol.x[1] * 1e-5
+
+
+@pytest.mark.parametrize(
+    "kw, C, cls, speed",
+    [
+        # Main's Newton loop met a spurious root here (mean travel 469 mm on a travel of
+        # 21 mm): nodes beyond the physical range counted as rest states, which made both
+        # equations vanish for any mean far enough out.
+        pytest.param({"V_20": 0.0072}, 7.64e-8, "D", 10.0, id="D10-7.6e-8-7.2L"),
+        pytest.param({}, 1e-8, "C", 10.0, id="C10-1e-8", marks=pytest.mark.slow),
+    ],
+)
+def test_mean_travel_matches_scipy(kw, C, cls, speed):
+    car, p = _car(**kw)
+    r = equivalent_road_response(car, Orifice(C), cls, speed)
+    assert bool(r.converged)
+    R, _, _ = scipy_equivalent(p, C, cls, speed)
+    mean_x, _ = scipy_mean_shift(p, C, cls, speed, R)
+    assert 1e-3 < mean_x < 1e-2  # the car rides 1-10 mm high: a mean worth resolving
+    assert_close(r.mean_travel, mean_x, rtol=2e-5, what="mean_travel")
+
+
 # ------------------------------------------------------------- certificate and status
 
 CAR = jaxsusp.QuarterCar.paper_table1()
@@ -332,7 +425,7 @@ def test_converged_never_holds_with_a_residual_above_tol():
     C = np.geomspace(3e-9, 1e-7, 5)[:, None]
     speed = np.array([5.0, 12.0, 40.0])
     seen = {}
-    for tol, cap in ((1e-8, 30), (1e-3, 1), (1e-12, 2), (0.05, 1)):
+    for tol, cap in ((1e-8, 30), (1e-3, 1), (1e-12, 2), (0.05, 3)):
         r = equivalent_road_response(CAR, Orifice(C), "C", speed, tol=tol, max_iterations=cap)
         conv = np.asarray(r.converged)
         res = np.asarray(r.residual)
@@ -343,7 +436,8 @@ def test_converged_never_holds_with_a_residual_above_tol():
         seen[tol, cap] = conv
     assert np.all(seen[1e-8, 30])
     assert not np.all(seen[1e-3, 1]) and not np.any(seen[1e-12, 2])
-    assert np.any(seen[0.05, 1]) and not np.all(seen[0.05, 1])
+    # A mixed batch: log R is solved first, then the means, on one budget of steps.
+    assert np.any(seen[0.05, 3]) and not np.all(seen[0.05, 3])
 
 
 # ------------------------------------------------------------- flags
@@ -394,8 +488,16 @@ def test_reach_rate_is_rices_formula():
     ref = s_v / (2 * math.pi * s_x) * (gauss(0.07 + mu) + gauss(0.075 - mu))
     assert 1e-3 < ref < 10
     assert_close(r.reach_rate, ref, rtol=1e-4, what="reach_rate")
+    # Without stops, the linear laws' own ends: no volume at V_10 / v of compression, no
+    # effective area at A_0 / |alpha| of extension (173 and 146 mm): rarely reached.
     free = equivalent_road_response(car, Orifice(1e-8), "C", 15.0)
-    assert float(free.reach_rate) == 0.0  # a linear spring and no stops: nothing to reach
+    ref = (
+        s_v
+        / (2 * math.pi * s_x)
+        * (gauss(p["V_10"] / p["v"] + mu) + gauss(p["A_0"] / -p["alpha"] - mu))
+    )
+    assert 0 < ref < 1e-5
+    assert_close(free.reach_rate, ref, rtol=1e-4, what="reach_rate without stops")
 
 
 # ------------------------------------------------------------- errors

@@ -217,22 +217,20 @@ def _passes(f, tol):
 
 
 def _solve(params, x0, tol, max_iterations):
-    """Newton steps on the three equations of `_residuals` from x0; returns x and aux
-    (the residuals at x, Newton steps taken, stalled).
+    """Solve the three equations of `_residuals` from x0; returns x and aux (the
+    residuals at x, steps taken, stalled).
 
-    One loop for all three unknowns, each pass evaluating once, where the Jacobian is
-    also taken (by forward differences, batched with the point itself: that compiles
-    as one copy of the residuals where forward-mode derivatives would be about three).
-    log R's row does not depend on the means: it is evaluated at log R and log R + h
-    (two Lyapunov solves and orifice expectations), and the means' rows at the
-    covariance of log R, at the means and at the means + h e_j (three mean-equation
-    evaluations). A pass stops when the test holds at x (so the returned point is the
-    tested one), at the cap, or on a non-finite or vanishing step, and otherwise steps:
-    log R by Newton on its own equation (r' = s - 1 with s = dlog R_eq/dlog R < 1 on
-    physical cases), by a plain contracting step where that slope is doubtful, at most
-    2; the means by Newton on their rows at that covariance. The difference Jacobian
-    only steers the steps: the test is on the residuals themselves, and gradients come
-    from the implicit function theorem (`_fixed_point`).
+    log R's equation does not depend on the means, so it is solved first, alone: secant
+    steps on r(u) = log R_eq(e^u) - u (one Lyapunov solve and one orifice expectation a
+    pass), the first a plain contracting step u + r (R = R_eq(R)), and a plain step
+    wherever the secant slope is doubtful (r' = s - 1 with s = dlog R_eq/dlog R < 1 on
+    physical cases), each at most 2. Then the means, at the covariance of that log R:
+    Newton steps with a forward-difference Jacobian taken once at x0 (batched with the
+    point itself) and Broyden updates after it (one mean-equation evaluation a pass).
+    Each loop stops when its test holds at its current point (so the returned point is
+    the tested one), on a non-finite or vanishing step, or when the two together have
+    taken ``max_iterations`` steps. The steps only steer: the test is on the residuals
+    themselves, and gradients come from the implicit function theorem (`_fixed_point`).
     """
     car, orifice, speed_a = params
     h = _difference_steps(car)
@@ -241,33 +239,84 @@ def _solve(params, x0, tol, max_iterations):
         P, moments, _ = _covariances(car, speed_a, jnp.exp(u))
         return jnp.log(_orifice_moments(car, orifice, *moments)[0]) - u, P
 
-    def cond(s):
-        return ~s[3]
-
-    def body(s):
-        x, _, n, _, _ = s
-        rs, Ps = jax.vmap(log_map)(jnp.stack([x[0], x[0] + h[0]]))
-        r, dr = rs[0], (rs[1] - rs[0]) / h[0]
-        mean = _mean_equations(car, orifice, Ps[0][:2, :2], jnp.exp(x[0]))
-        ms = jax.vmap(mean)(x[1:] + jnp.concatenate([jnp.zeros((1, 2)), jnp.diag(h[1:])]))
-        m, J = ms[0], (ms[1:] - ms[0]).T / h[1:]
-        f = jnp.concatenate([r[None], m])
-        ok = _passes(f, tol)
-        newton = dr < -0.1
-        du = jnp.clip(jnp.where(newton, -r / jnp.where(newton, dr, -1.0), r), -2.0, 2.0)
-        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
-        dmu = -jnp.stack([J[1, 1] * m[0] - J[0, 1] * m[1], J[0, 0] * m[1] - J[1, 0] * m[0]]) / det
-        step = jnp.concatenate([du[None], dmu])
-        finite = jnp.all(jnp.isfinite(f)) & jnp.all(jnp.isfinite(step))
-        x_new = x + step
-        go = ~ok & (n < max_iterations) & finite & jnp.any(x_new != x)
+    def r_body(s):
+        u, r, u_prev, r_prev, P, n, _, _ = s
+        ok = jnp.abs(jnp.expm1(r)) < tol
+        du_u = u - u_prev
+        dr = (r - r_prev) / jnp.where(du_u != 0, du_u, 1.0)
+        secant = (n > 0) & (du_u != 0) & (dr < -0.1)
+        du = jnp.clip(jnp.where(secant, -r / jnp.where(secant, dr, -1.0), r), -2.0, 2.0)
+        u_new = u + du
+        go = ~ok & (n < max_iterations) & jnp.isfinite(r) & jnp.isfinite(u_new) & (u_new != u)
+        r_new, P_new = log_map(jnp.where(go, u_new, u))
+        keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
         stalled = ~ok & (n < max_iterations) & ~go
-        return jnp.where(go, x_new, x), f, n + go, ~go, stalled
+        return keep(u_new, u), keep(r_new, r), keep(u, u_prev), keep(r, r_prev), \
+            keep(P_new, P), n + go, ~go, stalled  # fmt: skip
 
-    f0 = jnp.full_like(x0, jnp.nan)
-    s0 = (x0, f0, jnp.zeros((), jnp.int32), jnp.zeros((), bool), jnp.zeros((), bool))
-    x, f, n, _, stalled = jax.lax.while_loop(cond, body, s0)
+    r0, P0 = log_map(x0[0])
+    zero = jnp.zeros((), jnp.int32)
+    s0 = (x0[0], r0, x0[0], r0, P0, zero, jnp.zeros((), bool), jnp.zeros((), bool))
+    u, r, _, _, P, n_r, _, stalled_r = jax.lax.while_loop(lambda s: ~s[6], r_body, s0)
+
+    # The means in units of their difference steps (Broyden's update is not scale-free).
+    mean = _mean_equations(car, orifice, P[:2, :2], jnp.exp(u))
+    basis = jnp.concatenate([jnp.zeros((1, 2)), jnp.eye(2)])
+
+    def jacobian(y):
+        ms = jax.vmap(mean)(h[1:] * (y + basis))
+        return ms[0], ms[1:] - ms[0]  # J[j] = df/dy_j, a column of the Jacobian
+
+    def m_body(broyden):
+        def body(s):
+            y, m, J, n, k, _, _, best = s
+            ok = jnp.max(jnp.abs(m)) < tol
+            det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+            dy = -jnp.stack([J[1, 1] * m[0] - J[1, 0] * m[1], J[0, 0] * m[1] - J[0, 1] * m[0]])
+            y_new = y + dy / det
+            go = ~ok & (n < max_iterations) & jnp.all(jnp.isfinite(m))
+            go = go & jnp.all(jnp.isfinite(y_new)) & jnp.any(y_new != y)
+            y_new = jnp.where(go, y_new, y)
+            if broyden:  # one evaluation; J <- J + dy (df - J dy)^T / |dy|²
+                m_new = mean(h[1:] * y_new)
+                dy = y_new - y
+                jdy = J[0] * dy[0] + J[1] * dy[1]
+                J_new = J + jnp.outer(dy, m_new - m - jdy) / jnp.maximum(dy @ dy, 1e-300)
+                go_on = go & (k < _BROYDEN_PASSES)
+            else:
+                m_new, J_new = jacobian(y_new)
+                go_on = go
+            keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
+            m_new = keep(m_new, m)
+            better = jnp.max(jnp.abs(m_new)) < jnp.max(jnp.abs(best[1]))
+            best = jax.tree_util.tree_map(
+                lambda a, b: jnp.where(better, a, b), (y_new, m_new, J_new), best
+            )
+            stalled = ~ok & (n < max_iterations) & ~go
+            return y_new, m_new, keep(J_new, J), n + go, k + 1, ~go_on, stalled, best
+
+        return body
+
+    y0 = x0[1:] / h[1:]
+    m0, J0 = jacobian(y0)
+    false = jnp.zeros((), bool)
+    s0 = (y0, m0, J0, n_r, zero, false, false, (y0, m0, J0))
+    # Broyden passes; a case they leave unsolved (strongly nonlinear: a travel far out of
+    # the spring's range) goes on by Newton steps with a fresh difference Jacobian each
+    # pass, from the best point seen. In a batch where every case is solved, that loop
+    # takes no pass.
+    s = jax.lax.while_loop(lambda s: ~s[5], m_body(True), s0)
+    y, m, J = s[7]
+    done = (jnp.max(jnp.abs(m)) < tol) | (s[3] >= max_iterations)
+    s = jax.lax.while_loop(lambda s: ~s[5], m_body(False), (y, m, J, *s[3:5], done, false, s[7]))
+    y, m, _, n, _, _, stalled_m, _ = s
+    x = jnp.concatenate([u[None], h[1:] * y])
+    f = jnp.concatenate([r[None], m])
+    stalled = stalled_r | stalled_m
     return x, (f, n.astype(f.dtype), stalled.astype(f.dtype))
+
+
+_BROYDEN_PASSES = 8
 
 
 def _difference_steps(car):
@@ -356,10 +405,12 @@ def _linear_response(car, R, P, ss):
 # The mean shift: expectations over the Gaussian (e, d) in the coordinates z_1 along
 # e - d (so along the orifice's dp) and z_2 across it (Gauss-Hermite, smooth). Along z_1
 # the flow has a square-root cusp where the nonlinear dp vanishes (at z_1*, found by
-# Newton steps): Gauss-Legendre in t on z_1 = z_1* +- t² on each side.
-_N_MEAN = 24
+# Newton steps): Gauss-Legendre in t on z_1 = z_1* +- t² on each side. 16 x 5 nodes
+# (per side) move the mean travel by < 1e-4 and travel_rms by < 1e-6 relative from
+# 48 x 11 on benchmarks/equivalent_road.py's grid (tests: against scipy.integrate.quad).
+_N_MEAN = 16
 _X_M, _W_M = np.polynomial.legendre.leggauss(_N_MEAN)
-_Z2, _W_Z2 = np.polynomial.hermite_e.hermegauss(7)
+_Z2, _W_Z2 = np.polynomial.hermite_e.hermegauss(5)
 _W_Z2 = _W_Z2 / math.sqrt(2 * math.pi)
 
 
@@ -389,16 +440,15 @@ def _mean_equations(car, orifice, P, R_eq):
         e = mu[0] + m_1[0] * z1 + m_2[0] * z2
         d = m_1[1] * z1 + m_2[1] * z2
         h = jnp.clip(car.h_0 + e, lo, hi)
-        dm = mu[1] + c_m * d
-        V_1, A = car.volume(h), car.area(h)
-        # Far in the tails (beyond ~5 std, weight < 1e-6) a large travel can leave the
-        # physical range (no volume, area or air left): such nodes count as rest states.
-        valid = (V_1 > 0) & (A > 0) & (m10 + dm > 0) & (m20 - dm > 0)
-        dm = jnp.where(valid, dm, 0.0)
-        V_1 = jnp.where(valid, V_1, car.V_10)
+        # Far in the tails a large travel can leave the physical range (no volume, area
+        # or air left). Such nodes are held at its edge (5 % of the rest volume, area or
+        # air mass), where the spring still pushes back: holding them at rest instead
+        # made every equation vanish for a mean far outside, a spurious root.
+        dm = jnp.clip(mu[1] + c_m * d, -0.95 * m10, 0.95 * m20)
+        V_1 = jnp.maximum(car.volume(h), 0.05 * car.V_10)
+        A = jnp.maximum(car.area(h), 0.05 * car.A_0)
         P_1 = car.P_0 * ((m10 + dm) / (rho0 * V_1)) ** car.n
         P_2 = car.P_0 * ((m20 - dm) / (rho0 * car.V_20)) ** car.n
-        A = jnp.where(valid, A, car.A_0)
         return P_1, P_2, A
 
     def f(mu):
@@ -410,7 +460,7 @@ def _mean_equations(car, orifice, P, R_eq):
         t_max = jnp.sqrt(8.5 + jnp.abs(z1))
         t = 0.5 * t_max * (jnp.asarray(_X_M) + 1.0)
         sides = jnp.asarray(_SIGNS)[:, None, None]
-        zz = z1[None] + sides * t**2  # (2, 7, N)
+        zz = z1[None] + sides * t**2  # (2, 5, N)
         w = 0.5 * t_max * jnp.asarray(_W_M) * 2.0 * t
         w = w * jnp.exp(-0.5 * zz**2) / math.sqrt(2 * math.pi) * jnp.asarray(_W_Z2)[:, None]
         P_1, P_2, A = state(mu, zz)
@@ -419,6 +469,17 @@ def _mean_equations(car, orifice, P, R_eq):
         return jnp.stack([jnp.sum(w * F) / scale_F, jnp.sum(w * G) / scale_G])
 
     return f
+
+
+def _law_ends(car):
+    """Compression and extension from h_0 (m, > 0; inf where none) at which the spring's
+    laws, continued straight from h_0, leave no volume (V_1 = 0) or no effective area
+    (A_e = 0): the physical range of the linear laws (a table's ends come first)."""
+    v = car.spring.volume_slope(car.h_0)
+    alpha = car.spring.area_slope(car.h_0)
+    bump = jnp.where(v > 0, car.V_10 / jnp.where(v > 0, v, 1.0), jnp.inf)
+    rebound = jnp.where(alpha < 0, car.A_0 / jnp.where(alpha < 0, -alpha, 1.0), jnp.inf)
+    return bump, rebound
 
 
 def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
@@ -445,11 +506,13 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
     finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(v) for v in resp]))
     ok = _passes(f, tol)
     status = status_code(ok, failed=~(good & finite), stalled=stalled & ~ok)
-    # The stops of ``contacts``, and the ends of a tabulated spring's table (the model
-    # has no spring beyond them), against the Gaussian travel: mean +- k_sigma std.
+    # The stops of ``contacts``, the ends of a tabulated spring's table (the model has no
+    # spring beyond them) and where linear laws leave no volume or area, against the
+    # Gaussian travel: mean +- k_sigma std.
     lo, hi = car.spring.height_range()
-    bump = jnp.minimum(contacts.bump_travel, car.h_0 - lo)
-    rebound = jnp.minimum(contacts.rebound_travel, hi - car.h_0)
+    bump, rebound = _law_ends(car)
+    bump = jnp.minimum(jnp.minimum(contacts.bump_travel, car.h_0 - lo), bump)
+    rebound = jnp.minimum(jnp.minimum(contacts.rebound_travel, hi - car.h_0), rebound)
     reach = (k_sigma * std - mu[0] >= bump) | (mu[0] + k_sigma * std >= rebound)
     # Rice's formula: the Gaussian travel (std, its rate e' = v_s - v_u of std std_v)
     # reaches the level a on average std_v / (2 pi std) exp(-a² / (2 std²)) times a second.
