@@ -387,10 +387,11 @@ def scipy_mean_shift(p, C, road_class, speed, R):
 @pytest.mark.parametrize(
     "kw, C, cls, speed",
     [
-        # Main's Newton loop met a spurious root here (mean travel 469 mm on a travel of
-        # 21 mm): nodes beyond the physical range counted as rest states, which made both
-        # equations vanish for any mean far enough out.
-        pytest.param({"V_20": 0.0072}, 7.64e-8, "D", 10.0, id="D10-7.6e-8-7.2L"),
+        # A point of benchmarks/equivalent_road.py's grid where the mean equations had a
+        # spurious root (mean travel 469 mm, status OK; 2.7 mm at C = 7.64e-8): nodes
+        # beyond the physical range counted as rest states, which made both equations
+        # vanish for any mean far enough out.
+        pytest.param({"V_20": 0.00725}, 7.63581646529336e-08, "D", 10.0, id="D10-7.6e-8-7.25L"),
         pytest.param({}, 1e-8, "C", 10.0, id="C10-1e-8", marks=pytest.mark.slow),
     ],
 )
