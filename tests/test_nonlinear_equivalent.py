@@ -255,6 +255,11 @@ def gaussian_resistance(p, C, var_dp, c_m, v_m):
     return var_dp / e_gdp, s
 
 
+def at_mean(p, mean_travel):
+    """Table 1's linear laws moved to the mean ride height (the rest pressure follows)."""
+    return dict(p, A_0=p["A_0"] + p["alpha"] * mean_travel, V_10=p["V_10"] + p["v"] * mean_travel)
+
+
 def scipy_equivalent(p, C, road_class, speed):
     def gap(log_R):
         _, moments, _ = linear_covariance(p, math.exp(log_R), road_class, speed)
@@ -299,7 +304,9 @@ def weighted_rms(A, row, p, road_class, speed):
 def test_fixed_point_matches_scipy(kw, C, cls, speed):
     car, p = _car(**kw)
     r = equivalent_road_response(car, Orifice(C), cls, speed)
-    R, s, ref = scipy_equivalent(p, C, cls, speed)
+    # The responses are those of the car linearised at its mean ride height (the mean
+    # travel has its own test, `test_mean_travel_matches_scipy`).
+    R, s, ref = scipy_equivalent(at_mean(p, float(r.mean_travel)), C, cls, speed)
     assert bool(r.converged)
     assert_close(r.R_eq, R, rtol=2e-5, what="R_eq")
     assert_close(r.dp_rms, s, rtol=2e-5, what="dp_rms")
@@ -480,8 +487,9 @@ def test_reach_rate_is_rices_formula():
     car, p = _car()
     near = Contacts(bump_travel=0.07, rebound_travel=0.075)
     r = equivalent_road_response(car, Orifice(1e-8), "C", 15.0, contacts=near)
-    R, _, _ = scipy_equivalent(p, 1e-8, "C", 15.0)
-    P, _, _ = linear_covariance(p, R, "C", 15.0)
+    p_mean = at_mean(p, float(r.mean_travel))
+    R, _, _ = scipy_equivalent(p_mean, 1e-8, "C", 15.0)
+    P, _, _ = linear_covariance(p_mean, R, "C", 15.0)
     s_x = math.sqrt(P[0, 0] - 2 * P[0, 1] + P[1, 1])
     s_v = math.sqrt(P[2, 2] - 2 * P[2, 3] + P[3, 3])
     mu = float(r.mean_travel)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -201,19 +202,71 @@ def _covariances(car, speed_a, R):
     return P, (row_dp @ Q @ row_dp, row_m @ Q @ row_dp, row_m @ Q @ row_m), ss
 
 
+def _at_mean(car, mean_travel):
+    """The car linearised at its mean ride height h_0 + mean_travel (levelled there: the
+    rest pressure holds m_s g on the area at that height). A mean beyond half-way to an
+    end of the spring's laws (`_law_ends`, a table's ends) is held there: such a result is
+    far outside the model (and flagged), but stays finite."""
+    lo, hi = car.spring.height_range()
+    bump, rebound = _law_ends(car)
+    bump = jnp.minimum(bump, car.h_0 - lo)
+    rebound = jnp.minimum(rebound, hi - car.h_0)
+    return eqx.tree_at(
+        lambda c: c.h_0, car, car.h_0 + jnp.clip(mean_travel, -0.5 * bump, 0.5 * rebound)
+    )
+
+
+def _log_r(car, orifice, speed_a, u):
+    """log R_eq(R) - log R at R = e^u for the linear car ``car``, and its covariance."""
+    P, moments, _ = _covariances(car, speed_a, jnp.exp(u))
+    return jnp.log(_orifice_moments(car, orifice, *moments)[0]) - u, P
+
+
 def _residuals(car, orifice, speed_a, x):
-    """The fixed-point equations at x = (log R, mean travel, mean air-mass change): log
-    R_eq(R) - log R, then the scaled mean equations at the fluctuations of R (3,)."""
-    R = jnp.exp(x[0])
-    P, moments, _ = _covariances(car, speed_a, R)
-    R_new, _ = _orifice_moments(car, orifice, *moments)
-    mean = _mean_equations(car, orifice, P[:2, :2], R)(x[1:])
-    return jnp.concatenate([jnp.log(R_new)[None] - x[0], mean])
+    """The equations at x = (log R at rest, mean travel, mean air-mass change, log R at
+    the mean ride height) (4,): log R_eq(R) - log R on the car linearised at rest, the
+    scaled mean equations at its fluctuations, and log R_eq(R) - log R on the car
+    linearised at the mean ride height."""
+    r_0, P = _log_r(car, orifice, speed_a, x[0])
+    mean = _mean_equations(car, orifice, P[:2, :2], jnp.exp(x[0]))(x[1:3])
+    r_1, _ = _log_r(_at_mean(car, x[1]), orifice, speed_a, x[3])
+    return jnp.concatenate([r_0[None], mean, r_1[None]])
 
 
 def _passes(f, tol):
     """The fixed-point test on the residuals f of `_residuals`."""
-    return (jnp.abs(jnp.expm1(f[0])) < tol) & (jnp.max(jnp.abs(f[1:])) < tol)
+    return jnp.all(jnp.abs(jnp.expm1(f[jnp.array([0, 3])])) < tol) & (
+        jnp.max(jnp.abs(f[1:3])) < tol
+    )
+
+
+def _solve_log_r(car, orifice, speed_a, u0, n0, tol, max_iterations):
+    """Secant steps on r(u) = log R_eq(e^u) - u for the linear car ``car`` from u0 (one
+    Lyapunov solve and one orifice expectation a pass): the first a plain contracting
+    step u + r (R = R_eq(R)), and a plain step wherever the secant slope is doubtful
+    (r' = s - 1 with s = dlog R_eq/dlog R < 1 on physical cases), each at most 2. Stops
+    when the test holds at u, on a non-finite or vanishing step, or when the step count,
+    starting at n0, reaches max_iterations. Returns (u, r, P, steps, stalled)."""
+
+    def body(s):
+        u, r, u_prev, r_prev, P, n, _, _ = s
+        ok = jnp.abs(jnp.expm1(r)) < tol
+        du_u = u - u_prev
+        dr = (r - r_prev) / jnp.where(du_u != 0, du_u, 1.0)
+        secant = (du_u != 0) & (dr < -0.1)
+        du = jnp.clip(jnp.where(secant, -r / jnp.where(secant, dr, -1.0), r), -2.0, 2.0)
+        u_new = u + du
+        go = ~ok & (n < max_iterations) & jnp.isfinite(r) & jnp.isfinite(u_new) & (u_new != u)
+        r_new, P_new = _log_r(car, orifice, speed_a, jnp.where(go, u_new, u))
+        keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
+        stalled = ~ok & (n < max_iterations) & ~go
+        return keep(u_new, u), keep(r_new, r), keep(u, u_prev), keep(r, r_prev), \
+            keep(P_new, P), n + go, ~go, stalled  # fmt: skip
+
+    r0, P0 = _log_r(car, orifice, speed_a, u0)
+    false = jnp.zeros((), bool)
+    s = jax.lax.while_loop(lambda s: ~s[6], body, (u0, r0, u0, r0, P0, n0, false, false))
+    return s[0], s[1], s[4], s[5], s[7]
 
 
 def _solve(params, x0, tol, max_iterations):
@@ -233,38 +286,16 @@ def _solve(params, x0, tol, max_iterations):
     themselves, and gradients come from the implicit function theorem (`_fixed_point`).
     """
     car, orifice, speed_a = params
-    h = _difference_steps(car)
-
-    def log_map(u):
-        P, moments, _ = _covariances(car, speed_a, jnp.exp(u))
-        return jnp.log(_orifice_moments(car, orifice, *moments)[0]) - u, P
-
-    def r_body(s):
-        u, r, u_prev, r_prev, P, n, _, _ = s
-        ok = jnp.abs(jnp.expm1(r)) < tol
-        du_u = u - u_prev
-        dr = (r - r_prev) / jnp.where(du_u != 0, du_u, 1.0)
-        secant = (n > 0) & (du_u != 0) & (dr < -0.1)
-        du = jnp.clip(jnp.where(secant, -r / jnp.where(secant, dr, -1.0), r), -2.0, 2.0)
-        u_new = u + du
-        go = ~ok & (n < max_iterations) & jnp.isfinite(r) & jnp.isfinite(u_new) & (u_new != u)
-        r_new, P_new = log_map(jnp.where(go, u_new, u))
-        keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
-        stalled = ~ok & (n < max_iterations) & ~go
-        return keep(u_new, u), keep(r_new, r), keep(u, u_prev), keep(r, r_prev), \
-            keep(P_new, P), n + go, ~go, stalled  # fmt: skip
-
-    r0, P0 = log_map(x0[0])
+    h = _difference_steps(car)[1:3]
     zero = jnp.zeros((), jnp.int32)
-    s0 = (x0[0], r0, x0[0], r0, P0, zero, jnp.zeros((), bool), jnp.zeros((), bool))
-    u, r, _, _, P, n_r, _, stalled_r = jax.lax.while_loop(lambda s: ~s[6], r_body, s0)
+    u, r, P, n_r, stalled_r = _solve_log_r(car, orifice, speed_a, x0[0], zero, tol, max_iterations)
 
     # The means in units of their difference steps (Broyden's update is not scale-free).
     mean = _mean_equations(car, orifice, P[:2, :2], jnp.exp(u))
     basis = jnp.concatenate([jnp.zeros((1, 2)), jnp.eye(2)])
 
     def jacobian(y):
-        ms = jax.vmap(mean)(h[1:] * (y + basis))
+        ms = jax.vmap(mean)(h * (y + basis))
         return ms[0], ms[1:] - ms[0]  # J[j] = df/dy_j, a column of the Jacobian
 
     def m_body(broyden):
@@ -278,7 +309,7 @@ def _solve(params, x0, tol, max_iterations):
             go = go & jnp.all(jnp.isfinite(y_new)) & jnp.any(y_new != y)
             y_new = jnp.where(go, y_new, y)
             if broyden:  # one evaluation; J <- J + dy (df - J dy)^T / |dy|²
-                m_new = mean(h[1:] * y_new)
+                m_new = mean(h * y_new)
                 dy = y_new - y
                 jdy = J[0] * dy[0] + J[1] * dy[1]
                 J_new = J + jnp.outer(dy, m_new - m - jdy) / jnp.maximum(dy @ dy, 1e-300)
@@ -297,7 +328,7 @@ def _solve(params, x0, tol, max_iterations):
 
         return body
 
-    y0 = x0[1:] / h[1:]
+    y0 = x0[1:3] / h
     m0, J0 = jacobian(y0)
     false = jnp.zeros((), bool)
     s0 = (y0, m0, J0, n_r, zero, false, false, (y0, m0, J0))
@@ -310,9 +341,13 @@ def _solve(params, x0, tol, max_iterations):
     done = (jnp.max(jnp.abs(m)) < tol) | (s[3] >= max_iterations)
     s = jax.lax.while_loop(lambda s: ~s[5], m_body(False), (y, m, J, *s[3:5], done, false, s[7]))
     y, m, _, n, _, _, stalled_m, _ = s
-    x = jnp.concatenate([u[None], h[1:] * y])
-    f = jnp.concatenate([r[None], m])
-    stalled = stalled_r | stalled_m
+    # log R again, on the car linearised at the mean ride height, from log R at rest.
+    u_1, r_1, _, n, stalled_1 = _solve_log_r(
+        _at_mean(car, h[0] * y[0]), orifice, speed_a, u, n, tol, max_iterations
+    )
+    x = jnp.concatenate([u[None], h * y, u_1[None]])
+    f = jnp.concatenate([r[None], m, r_1[None]])
+    stalled = stalled_r | stalled_m | stalled_1
     return x, (f, n.astype(f.dtype), stalled.astype(f.dtype))
 
 
@@ -320,17 +355,19 @@ _BROYDEN_PASSES = 8
 
 
 def _difference_steps(car):
-    """Forward-difference steps of (log R, mean travel m, mean air mass kg): 1e-6 of
-    log R, 1e-6 of the static deflection m_s g / k_sv and 1e-7 of the spring's air mass."""
+    """Forward-difference steps of (log R, mean travel m, mean air mass kg, log R): 1e-6
+    of log R, 1e-6 of the static deflection m_s g / k_sv and 1e-7 of the spring's air mass."""
     rho0 = car.P_0 / (car.R * car.T_0)
-    return jnp.stack([1e-6 + 0.0 * rho0, 1e-6 * car.m_s * car.g / car.k_sv, 1e-7 * rho0 * car.V_10])
+    one = 1e-6 + 0.0 * rho0
+    return jnp.stack([one, 1e-6 * car.m_s * car.g / car.k_sv, 1e-7 * rho0 * car.V_10, one])
 
 
 def _central_jacobian(f, x, h):
     """Jacobian of f at x by central differences of steps 10 h (one batched evaluation)."""
     H = 10.0 * jnp.diag(h)
     vals = jax.vmap(f)(jnp.concatenate([x + H, x - H]))
-    return (vals[:3] - vals[3:]).T / (2.0 * jnp.diag(H))
+    n = x.shape[0]
+    return (vals[:n] - vals[n:]).T / (2.0 * jnp.diag(H))
 
 
 @jax.custom_jvp
@@ -489,20 +526,25 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
     orifice = jax.tree_util.tree_map(
         lambda x, y: jnp.where(good, x, y), orifice, Orifice(1e-8, 0.3, 0.999)
     )
-    x0 = jnp.concatenate([jnp.log(tangent_resistance(car, orifice))[None], jnp.zeros(2)])
-    # R = R_eq(R) and the mean equations at its fluctuations, solved together; gradients
-    # by the implicit function theorem on the three equations.
+    u0 = jnp.log(tangent_resistance(car, orifice))
+    x0 = jnp.stack([u0, 0.0 * u0, 0.0 * u0, u0])
+    # R = R_eq(R) on the car linearised at rest, the mean equations at its fluctuations,
+    # then R = R_eq(R) on the car linearised at the mean ride height; gradients by the
+    # implicit function theorem on the four equations.
     x, (f, iterations, stalled) = _fixed_point(
         (car, orifice, speed_a), x0, jnp.asarray(tol), jnp.asarray(max_iterations)
     )
     iterations, stalled = iterations.astype(jnp.int32), stalled > 0
-    R_eq, mu = jnp.exp(x[0]), x[1:]
-    P, moments, ss = _covariances(car, speed_a, R_eq)
+    # The responses: the car linearised at its mean ride height, at its own R_eq.
+    R_eq, mu, lin = jnp.exp(x[3]), x[1:3], _at_mean(car, x[1])
+    P, moments, ss = _covariances(lin, speed_a, R_eq)
     sigma = jnp.sqrt(moments[0])
-    resp = _linear_response(car, R_eq, P, ss)
+    resp = _linear_response(lin, R_eq, P, ss)
     std = resp.travel_rms
     resp = resp._replace(travel_rms=jnp.sqrt(std**2 + mu[0] ** 2))
-    residual = jnp.maximum(jnp.abs(jnp.expm1(f[0])), jnp.max(jnp.abs(f[1:])))
+    residual = jnp.maximum(
+        jnp.max(jnp.abs(jnp.expm1(f[jnp.array([0, 3])]))), jnp.max(jnp.abs(f[1:3]))
+    )
     finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(v) for v in resp]))
     ok = _passes(f, tol)
     status = status_code(ok, failed=~(good & finite), stalled=stalled & ~ok)
@@ -619,7 +661,7 @@ def equivalent_road_response(
     >>> car = jaxsusp.QuarterCar.paper_table1()
     >>> r = equivalent_road_response(car, Orifice(3e-8), "B", 20.0)
     >>> bool(r.converged), round(float(r.travel_rms) * 1e3, 2), round(float(r.R_eq) / 1e6, 2)
-    (True, 6.81, 4.05)
+    (True, 6.82, 4.05)
     """
     g_v = road_velocity_psd(road_class, speed)  # checks the class and the speed
     check_positive("k_sigma", k_sigma)
