@@ -16,9 +16,12 @@ tree, in the same run (the load average printed beside each).
 (b) Prints the error table of the equivalent-linear fields against the SDE, with the
 SDE's standard error, over the cases of docs/nonlinear.md ("Equivalent
 linearisation"): classes A-D, 5-40 m/s, C 3e-9 to 1e-7, V_20 4-30 L, the Table 1
-car and a datasheet spring at 350 and 650 kg. Each SDE case is 12 paths of 43 s
-(3 s burn-in, key 1000 + case index); the whole table takes about an hour on two
-shared cores. ``--cases 0,3`` runs a few; ``--no-table`` skips it.
+car and a datasheet spring at 350 and 650 kg. Each SDE case is 32 paths of 60 s at
+1 ms steps, 20 s burn-in (over 5 time constants of the most lightly damped body mode
+here; 3 s biased those rows low), key 1000 + case index, with the equivalent-linear
+car at its R_eq on the same road as a control variate (`simulate_road`'s
+``control``: unbiased, and SEs of 0.1-0.5 % where the car is nearly linear); about
+ten minutes on two shared cores. ``--cases 0,3`` runs a few; ``--no-table`` skips it.
 
     python benchmarks/equivalent_road.py [--repeat 5] [--cases all|i,j,...] [--no-table]
         [--baseline-ref main]
@@ -98,7 +101,7 @@ CASES = [
     ("DS", 350, 4, "B", 40, 3e-9),
     ("DS", 650, 12, "C", 20, 3e-8),
 ]
-SDE_RUN = dict(duration=43.0, n_paths=12, burn_in=3.0)
+SDE_RUN = dict(duration=60.0, n_paths=32, burn_in=20.0, dt=1e-3)
 
 
 def _best(fn, repeat):
@@ -252,7 +255,7 @@ def table(indices):
         car = car_of(kind, V * 1e-3, m_s)
         eq = equivalent_road_response(car, Orifice(C), rc, float(speed))
         sde = simulate_road(car, Orifice(C), rc, float(speed), key=jax.random.key(1000 + i),
-                                   **SDE_RUN)  # fmt: skip
+                            control=float(eq.R_eq), **SDE_RUN)  # fmt: skip
         cells = []
         for f in FIELDS:
             v, se = float(getattr(sde, f)), float(getattr(sde, f + "_se"))

@@ -13,11 +13,13 @@ that minimises the mean-square error under those Gaussian statistics,
 
     1 / R_eq = E[G dp] / E[dp²],
 
-and R is iterated to the self-consistent ``R = R_eq(R)`` (Newton steps in log R)
+and R is iterated to the self-consistent ``R = R_eq(R)`` (secant steps in log R)
 through the exact Lyapunov solve of the linear car (`road_state_covariance`). The
 mean travel (the nonlinear spring and orifice rectify) then solves ``E[F_as] = m_s g``
-and ``E[G] = 0`` over the Gaussian fluctuations. Both fixed points are differentiated
-by the implicit function theorem (a `jax.custom_jvp`), not through the iterations.
+and ``E[G] = 0`` over the Gaussian fluctuations, and the responses are those of the
+car linearised at that mean ride height, with R = R_eq(R) solved again there. The
+fixed points are differentiated by the implicit function theorem (a
+`jax.custom_jvp`), not through the iterations.
 """
 
 from __future__ import annotations
@@ -81,30 +83,32 @@ class EquivalentRoadResponse(NamedTuple):
     tyre_load_ratio: jax.Array
     """tyre_force_rms over the static wheel load (m_s + m_u) g."""
     R_eq: jax.Array
-    """Equivalent linear resistance of the orifice, Pa/(kg/s)."""
+    """Equivalent linear resistance of the orifice, Pa/(kg/s), for the car linearised at
+    its mean ride height (the responses' car)."""
     dp_rms: jax.Array
     """RMS pressure difference P_1 - P_2 across the orifice at R_eq, Pa."""
     mean_travel: jax.Array
     """Mean travel z_s - z_u from static equilibrium (rectification by the nonlinear spring
     and orifice), m; included in travel_rms."""
     residual: jax.Array
-    """The fixed-point test's value at the returned point: the larger of |R_eq(R) - R| / R
-    and the mean equations' residual (mean force over k_sv std(travel), mean flow over
-    dp_rms / R_eq)."""
+    """The fixed-point test's value at the returned point: the largest of |R_eq(R) - R| / R
+    (at rest and at the mean ride height) and the mean equations' residual (mean force
+    over k_sv std(travel), mean flow over dp_rms / R_eq)."""
     iterations: jax.Array
-    """Newton steps taken."""
+    """Steps taken by the three solves together."""
     status: jax.Array
     """`jaxsusp.Status` code: OK (converged), MAX_ITERATIONS, STALLED or FAILED (all NaN)."""
     stops_within_reach: jax.Array
     """The mean travel plus or minus ``k_sigma`` standard deviations reaches a stop of
-    ``contacts`` or an end of a tabulated spring's table (the Gaussian statistics put
+    ``contacts``, an end of a tabulated spring's table, or where the spring's laws
+    continued straight from h_0 leave no volume or no area (the Gaussian statistics put
     the stops within reach: the result does not hold there)."""
     lift_off_within_reach: jax.Array
     """``k_sigma`` times tyre_load_ratio reaches 1 (the wheel would leave the road)."""
     reach_rate: jax.Array
-    """Expected number of times a second that the Gaussian travel reaches a stop of
-    ``contacts`` or an end of a tabulated spring's table (Rice's formula, both ends
-    summed), 1/s; 0 with neither. ``stops_within_reach`` asks where the travel is at an
+    """Expected number of times a second that the Gaussian travel reaches the nearer of a
+    stop of ``contacts``, an end of a tabulated spring's table and an end of the laws
+    (as ``stops_within_reach``) on each side (Rice's formula, both sides summed), 1/s. ``stops_within_reach`` asks where the travel is at an
     instant; this asks how often a drive gets there: over T seconds about
     ``reach_rate * T`` times, and at least once with probability about
     ``1 - exp(-reach_rate * T)`` (docs/nonlinear.md, "Stops")."""
@@ -129,7 +133,7 @@ _SPEC = {
     "dp_rms": ("Pa", "RMS pressure difference across the orifice"),
     "mean_travel": ("m", "mean travel from static equilibrium (included in travel_rms)"),
     "residual": ("1", "max of |R_eq(R) - R| / R and the scaled mean-equation residual"),
-    "iterations": ("1", "Newton steps of the fixed point"),
+    "iterations": ("1", "steps of the fixed-point solves"),
     "status": ("1", "jaxsusp.Status code (0 OK: converged)"),
     "stops_within_reach": ("1", "mean +- k_sigma std of the travel reaches a stop"),
     "lift_off_within_reach": ("1", "k_sigma tyre_load_ratio reaches 1"),
@@ -270,19 +274,18 @@ def _solve_log_r(car, orifice, speed_a, u0, n0, tol, max_iterations):
 
 
 def _solve(params, x0, tol, max_iterations):
-    """Solve the three equations of `_residuals` from x0; returns x and aux (the
+    """Solve the four equations of `_residuals` from x0; returns x and aux (the
     residuals at x, steps taken, stalled).
 
-    log R's equation does not depend on the means, so it is solved first, alone: secant
-    steps on r(u) = log R_eq(e^u) - u (one Lyapunov solve and one orifice expectation a
-    pass), the first a plain contracting step u + r (R = R_eq(R)), and a plain step
-    wherever the secant slope is doubtful (r' = s - 1 with s = dlog R_eq/dlog R < 1 on
-    physical cases), each at most 2. Then the means, at the covariance of that log R:
-    Newton steps with a forward-difference Jacobian taken once at x0 (batched with the
-    point itself) and Broyden updates after it (one mean-equation evaluation a pass).
-    Each loop stops when its test holds at its current point (so the returned point is
-    the tested one), on a non-finite or vanishing step, or when the two together have
-    taken ``max_iterations`` steps. The steps only steer: the test is on the residuals
+    The equations are triangular, so they are solved in turn. log R at rest does not
+    depend on the means: `_solve_log_r` (secant steps). Then the means, at the covariance
+    of that log R: Newton steps with a forward-difference Jacobian taken once at x0
+    (batched with the point itself) and Broyden updates after it (one mean-equation
+    evaluation a pass), Newton steps with a fresh Jacobian for what they leave. Then log
+    R on the car linearised at the mean ride height, from log R at rest. Each loop stops
+    when its test holds at its current point (so the returned point is the tested one),
+    on a non-finite or vanishing step, or when the three together have taken
+    ``max_iterations`` steps. The steps only steer: the test is on the residuals
     themselves, and gradients come from the implicit function theorem (`_fixed_point`).
     """
     car, orifice, speed_a = params
@@ -372,8 +375,9 @@ def _central_jacobian(f, x, h):
 
 @jax.custom_jvp
 def _fixed_point(params, x0, tol, max_iterations):
-    """x = (log R_eq, mean travel, mean air mass) solving `_residuals` = 0 for
-    params = (car, orifice, speed_a), and aux (f at x, Newton steps, stalled)."""
+    """x = (log R_eq at rest, mean travel, mean air mass, log R_eq at the mean ride
+    height) solving `_residuals` = 0 for params = (car, orifice, speed_a), and aux (f at
+    x, steps taken, stalled)."""
     return _solve(params, x0, tol, max_iterations)
 
 
@@ -381,9 +385,9 @@ def _fixed_point(params, x0, tol, max_iterations):
 def _fixed_point_jvp(primals, tangents):
     """The implicit function theorem at the returned point, F(x(p), p) = 0:
     x' = -F_x^-1 F_p p'. F_p p' is a forward-mode derivative (exact, and linear in p', so
-    reverse mode transposes it); F_x, a 3 x 3 matrix of primal values only, is taken by
+    reverse mode transposes it); F_x, a 4 x 4 matrix of primal values only, is taken by
     central differences (relative error about 1e-10 here), which compiles as one batched
-    copy of the residuals instead of the three of a forward-mode Jacobian."""
+    copy of the residuals instead of the four of a forward-mode Jacobian."""
     params, x0, tol, max_iterations = primals
     out = _fixed_point(params, x0, tol, max_iterations)
     x = out[0]
@@ -606,16 +610,19 @@ def equivalent_road_response(
     ``p_1 = -(k_v1 e - (k_s - k_sv) d) / A_0``; the flow G(P_0 + p_1, P_0 + p_2) of
     docs/model.md §7 is replaced by the least-squares linear law ``dp / R_eq``,
     ``R_eq(R) = E[dp²] / E[G dp]`` (Gaussian quadrature over dp and the mean
-    pressure), and R is iterated to ``R = R_eq(R)`` by Newton steps in log R from the
+    pressure), and R is iterated to ``R = R_eq(R)`` by secant steps in log R from the
     tangent resistance, through the exact Lyapunov solve (`road_state_covariance`).
-    The responses are then `road_response` of ``car.design(R_eq)``, with the mean
-    travel of the nonlinear spring and orifice (``E[F_as] = m_s g``, ``E[G] = 0`` over
-    the Gaussian fluctuations, Newton steps) added to ``travel_rms`` as
-    ``sqrt(std² + mean²)``, about the static equilibrium as the SDE reports it.
+    The mean travel of the nonlinear spring and orifice (``E[F_as] = m_s g``,
+    ``E[G] = 0`` over those Gaussian fluctuations, Newton-Broyden steps) follows. The
+    responses are then `road_response` of the car linearised at its mean ride height
+    ``h_0 + mean_travel``, with its own R_eq (solved again there), and the mean added to
+    ``travel_rms`` as ``sqrt(std² + mean²)``, about the static equilibrium as the SDE
+    reports it.
 
-    The fixed-point test is ``|R_eq(R) - R| / R < tol``, and the mean equations'
-    scaled residual ``< tol``, evaluated at the returned point (``residual`` is the
-    larger); only then is ``converged`` True (``status`` OK). At the iteration cap the
+    The fixed-point test is ``|R_eq(R) - R| / R < tol`` for both R, and the mean
+    equations' scaled residual ``< tol``, evaluated at the returned point
+    (``residual`` is the largest); only then is ``converged`` True (``status`` OK).
+    ``max_iterations`` caps the steps of the three solves together; at the cap the
     last iterate is returned with ``status`` MAX_ITERATIONS. Gradients (`jax.grad`,
     `jax.jvp`) with respect to the car, the orifice and the speed come from the
     implicit function theorem at the returned point (a `jax.custom_jvp`).
@@ -638,7 +645,7 @@ def equivalent_road_response(
     tol : float
         Relative tolerance of the fixed-point test, in (0, 0.1) (default 1e-8).
     max_iterations : int
-        Cap on the Newton steps, >= 1 (default 30).
+        Cap on the steps of the three solves together, >= 1 (default 30).
 
     Returns
     -------
