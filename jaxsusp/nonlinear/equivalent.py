@@ -13,11 +13,13 @@ that minimises the mean-square error under those Gaussian statistics,
 
     1 / R_eq = E[G dp] / E[dp²],
 
-and R is iterated to the self-consistent ``R = R_eq(R)`` (Newton steps in log R)
+and R is iterated to the self-consistent ``R = R_eq(R)`` (secant steps in log R)
 through the exact Lyapunov solve of the linear car (`road_state_covariance`). The
 mean travel (the nonlinear spring and orifice rectify) then solves ``E[F_as] = m_s g``
-and ``E[G] = 0`` over the Gaussian fluctuations. Both fixed points are differentiated
-by the implicit function theorem (a `jax.custom_jvp`), not through the iterations.
+and ``E[G] = 0`` over the Gaussian fluctuations, and the responses are those of the
+car linearised at that mean ride height, with R = R_eq(R) solved again there. The
+fixed points are differentiated by the implicit function theorem (a
+`jax.custom_jvp`), not through the iterations.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -80,30 +83,32 @@ class EquivalentRoadResponse(NamedTuple):
     tyre_load_ratio: jax.Array
     """tyre_force_rms over the static wheel load (m_s + m_u) g."""
     R_eq: jax.Array
-    """Equivalent linear resistance of the orifice, Pa/(kg/s)."""
+    """Equivalent linear resistance of the orifice, Pa/(kg/s), for the car linearised at
+    its mean ride height (the responses' car)."""
     dp_rms: jax.Array
     """RMS pressure difference P_1 - P_2 across the orifice at R_eq, Pa."""
     mean_travel: jax.Array
     """Mean travel z_s - z_u from static equilibrium (rectification by the nonlinear spring
     and orifice), m; included in travel_rms."""
     residual: jax.Array
-    """The fixed-point test's value at the returned point: the larger of |R_eq(R) - R| / R
-    and the mean equations' residual (mean force over k_sv std(travel), mean flow over
-    dp_rms / R_eq)."""
+    """The fixed-point test's value at the returned point: the largest of |R_eq(R) - R| / R
+    (at rest and at the mean ride height) and the mean equations' residual (mean force
+    over k_sv std(travel), mean flow over dp_rms / R_eq)."""
     iterations: jax.Array
-    """Newton steps taken."""
+    """Steps taken by the three solves together."""
     status: jax.Array
     """`jaxsusp.Status` code: OK (converged), MAX_ITERATIONS, STALLED or FAILED (all NaN)."""
     stops_within_reach: jax.Array
     """The mean travel plus or minus ``k_sigma`` standard deviations reaches a stop of
-    ``contacts`` or an end of a tabulated spring's table (the Gaussian statistics put
+    ``contacts``, an end of a tabulated spring's table, or where the spring's laws
+    continued straight from h_0 leave no volume or no area (the Gaussian statistics put
     the stops within reach: the result does not hold there)."""
     lift_off_within_reach: jax.Array
     """``k_sigma`` times tyre_load_ratio reaches 1 (the wheel would leave the road)."""
     reach_rate: jax.Array
-    """Expected number of times a second that the Gaussian travel reaches a stop of
-    ``contacts`` or an end of a tabulated spring's table (Rice's formula, both ends
-    summed), 1/s; 0 with neither. ``stops_within_reach`` asks where the travel is at an
+    """Expected number of times a second that the Gaussian travel reaches the nearer of a
+    stop of ``contacts``, an end of a tabulated spring's table and an end of the laws
+    (as ``stops_within_reach``) on each side (Rice's formula, both sides summed), 1/s. ``stops_within_reach`` asks where the travel is at an
     instant; this asks how often a drive gets there: over T seconds about
     ``reach_rate * T`` times, and at least once with probability about
     ``1 - exp(-reach_rate * T)`` (docs/nonlinear.md, "Stops")."""
@@ -128,7 +133,7 @@ _SPEC = {
     "dp_rms": ("Pa", "RMS pressure difference across the orifice"),
     "mean_travel": ("m", "mean travel from static equilibrium (included in travel_rms)"),
     "residual": ("1", "max of |R_eq(R) - R| / R and the scaled mean-equation residual"),
-    "iterations": ("1", "Newton steps of the fixed point"),
+    "iterations": ("1", "steps of the fixed-point solves"),
     "status": ("1", "jaxsusp.Status code (0 OK: converged)"),
     "stops_within_reach": ("1", "mean +- k_sigma std of the travel reaches a stop"),
     "lift_off_within_reach": ("1", "k_sigma tyre_load_ratio reaches 1"),
@@ -201,93 +206,178 @@ def _covariances(car, speed_a, R):
     return P, (row_dp @ Q @ row_dp, row_m @ Q @ row_dp, row_m @ Q @ row_m), ss
 
 
+def _at_mean(car, mean_travel):
+    """The car linearised at its mean ride height h_0 + mean_travel (levelled there: the
+    rest pressure holds m_s g on the area at that height). A mean beyond half-way to an
+    end of the spring's laws (`_law_ends`, a table's ends) is held there: such a result is
+    far outside the model (and flagged), but stays finite."""
+    lo, hi = car.spring.height_range()
+    bump, rebound = _law_ends(car)
+    bump = jnp.minimum(bump, car.h_0 - lo)
+    rebound = jnp.minimum(rebound, hi - car.h_0)
+    return eqx.tree_at(
+        lambda c: c.h_0, car, car.h_0 + jnp.clip(mean_travel, -0.5 * bump, 0.5 * rebound)
+    )
+
+
+def _log_r(car, orifice, speed_a, u):
+    """log R_eq(R) - log R at R = e^u for the linear car ``car``, and its covariance."""
+    P, moments, _ = _covariances(car, speed_a, jnp.exp(u))
+    return jnp.log(_orifice_moments(car, orifice, *moments)[0]) - u, P
+
+
 def _residuals(car, orifice, speed_a, x):
-    """The fixed-point equations at x = (log R, mean travel, mean air-mass change): log
-    R_eq(R) - log R, then the scaled mean equations at the fluctuations of R (3,)."""
-    R = jnp.exp(x[0])
-    P, moments, _ = _covariances(car, speed_a, R)
-    R_new, _ = _orifice_moments(car, orifice, *moments)
-    mean = _mean_equations(car, orifice, P[:2, :2], R)(x[1:])
-    return jnp.concatenate([jnp.log(R_new)[None] - x[0], mean])
+    """The equations at x = (log R at rest, mean travel, mean air-mass change, log R at
+    the mean ride height) (4,): log R_eq(R) - log R on the car linearised at rest, the
+    scaled mean equations at its fluctuations, and log R_eq(R) - log R on the car
+    linearised at the mean ride height."""
+    r_0, P = _log_r(car, orifice, speed_a, x[0])
+    mean = _mean_equations(car, orifice, P[:2, :2], jnp.exp(x[0]))(x[1:3])
+    r_1, _ = _log_r(_at_mean(car, x[1]), orifice, speed_a, x[3])
+    return jnp.concatenate([r_0[None], mean, r_1[None]])
 
 
 def _passes(f, tol):
     """The fixed-point test on the residuals f of `_residuals`."""
-    return (jnp.abs(jnp.expm1(f[0])) < tol) & (jnp.max(jnp.abs(f[1:])) < tol)
+    return jnp.all(jnp.abs(jnp.expm1(f[jnp.array([0, 3])])) < tol) & (
+        jnp.max(jnp.abs(f[1:3])) < tol
+    )
+
+
+def _solve_log_r(car, orifice, speed_a, u0, n0, tol, max_iterations):
+    """Secant steps on r(u) = log R_eq(e^u) - u for the linear car ``car`` from u0 (one
+    Lyapunov solve and one orifice expectation a pass): the first a plain contracting
+    step u + r (R = R_eq(R)), and a plain step wherever the secant slope is doubtful
+    (r' = s - 1 with s = dlog R_eq/dlog R < 1 on physical cases), each at most 2. Stops
+    when the test holds at u, on a non-finite or vanishing step, or when the step count,
+    starting at n0, reaches max_iterations. Returns (u, r, P, steps, stalled)."""
+
+    def body(s):
+        u, r, u_prev, r_prev, P, n, _, _ = s
+        ok = jnp.abs(jnp.expm1(r)) < tol
+        du_u = u - u_prev
+        dr = (r - r_prev) / jnp.where(du_u != 0, du_u, 1.0)
+        secant = (du_u != 0) & (dr < -0.1)
+        du = jnp.clip(jnp.where(secant, -r / jnp.where(secant, dr, -1.0), r), -2.0, 2.0)
+        u_new = u + du
+        go = ~ok & (n < max_iterations) & jnp.isfinite(r) & jnp.isfinite(u_new) & (u_new != u)
+        r_new, P_new = _log_r(car, orifice, speed_a, jnp.where(go, u_new, u))
+        keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
+        stalled = ~ok & (n < max_iterations) & ~go
+        return keep(u_new, u), keep(r_new, r), keep(u, u_prev), keep(r, r_prev), \
+            keep(P_new, P), n + go, ~go, stalled  # fmt: skip
+
+    r0, P0 = _log_r(car, orifice, speed_a, u0)
+    false = jnp.zeros((), bool)
+    s = jax.lax.while_loop(lambda s: ~s[6], body, (u0, r0, u0, r0, P0, n0, false, false))
+    return s[0], s[1], s[4], s[5], s[7]
 
 
 def _solve(params, x0, tol, max_iterations):
-    """Newton steps on the three equations of `_residuals` from x0; returns x and aux
-    (the residuals at x, Newton steps taken, stalled).
+    """Solve the four equations of `_residuals` from x0; returns x and aux (the
+    residuals at x, steps taken, stalled).
 
-    One loop for all three unknowns, each pass evaluating once, where the Jacobian is
-    also taken (by forward differences, batched with the point itself: that compiles
-    as one copy of the residuals where forward-mode derivatives would be about three).
-    log R's row does not depend on the means: it is evaluated at log R and log R + h
-    (two Lyapunov solves and orifice expectations), and the means' rows at the
-    covariance of log R, at the means and at the means + h e_j (three mean-equation
-    evaluations). A pass stops when the test holds at x (so the returned point is the
-    tested one), at the cap, or on a non-finite or vanishing step, and otherwise steps:
-    log R by Newton on its own equation (r' = s - 1 with s = dlog R_eq/dlog R < 1 on
-    physical cases), by a plain contracting step where that slope is doubtful, at most
-    2; the means by Newton on their rows at that covariance. The difference Jacobian
-    only steers the steps: the test is on the residuals themselves, and gradients come
-    from the implicit function theorem (`_fixed_point`).
+    The equations are triangular, so they are solved in turn. log R at rest does not
+    depend on the means: `_solve_log_r` (secant steps). Then the means, at the covariance
+    of that log R: Newton steps with a forward-difference Jacobian taken once at x0
+    (batched with the point itself) and Broyden updates after it (one mean-equation
+    evaluation a pass), Newton steps with a fresh Jacobian for what they leave. Then log
+    R on the car linearised at the mean ride height, from log R at rest. Each loop stops
+    when its test holds at its current point (so the returned point is the tested one),
+    on a non-finite or vanishing step, or when the three together have taken
+    ``max_iterations`` steps. The steps only steer: the test is on the residuals
+    themselves, and gradients come from the implicit function theorem (`_fixed_point`).
     """
     car, orifice, speed_a = params
-    h = _difference_steps(car)
+    h = _difference_steps(car)[1:3]
+    zero = jnp.zeros((), jnp.int32)
+    u, r, P, n_r, stalled_r = _solve_log_r(car, orifice, speed_a, x0[0], zero, tol, max_iterations)
 
-    def log_map(u):
-        P, moments, _ = _covariances(car, speed_a, jnp.exp(u))
-        return jnp.log(_orifice_moments(car, orifice, *moments)[0]) - u, P
+    # The means in units of their difference steps (Broyden's update is not scale-free).
+    mean = _mean_equations(car, orifice, P[:2, :2], jnp.exp(u))
+    basis = jnp.concatenate([jnp.zeros((1, 2)), jnp.eye(2)])
 
-    def cond(s):
-        return ~s[3]
+    def jacobian(y):
+        ms = jax.vmap(mean)(h * (y + basis))
+        return ms[0], ms[1:] - ms[0]  # J[j] = df/dy_j, a column of the Jacobian
 
-    def body(s):
-        x, _, n, _, _ = s
-        rs, Ps = jax.vmap(log_map)(jnp.stack([x[0], x[0] + h[0]]))
-        r, dr = rs[0], (rs[1] - rs[0]) / h[0]
-        mean = _mean_equations(car, orifice, Ps[0][:2, :2], jnp.exp(x[0]))
-        ms = jax.vmap(mean)(x[1:] + jnp.concatenate([jnp.zeros((1, 2)), jnp.diag(h[1:])]))
-        m, J = ms[0], (ms[1:] - ms[0]).T / h[1:]
-        f = jnp.concatenate([r[None], m])
-        ok = _passes(f, tol)
-        newton = dr < -0.1
-        du = jnp.clip(jnp.where(newton, -r / jnp.where(newton, dr, -1.0), r), -2.0, 2.0)
-        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
-        dmu = -jnp.stack([J[1, 1] * m[0] - J[0, 1] * m[1], J[0, 0] * m[1] - J[1, 0] * m[0]]) / det
-        step = jnp.concatenate([du[None], dmu])
-        finite = jnp.all(jnp.isfinite(f)) & jnp.all(jnp.isfinite(step))
-        x_new = x + step
-        go = ~ok & (n < max_iterations) & finite & jnp.any(x_new != x)
-        stalled = ~ok & (n < max_iterations) & ~go
-        return jnp.where(go, x_new, x), f, n + go, ~go, stalled
+    def m_body(broyden):
+        def body(s):
+            y, m, J, n, k, _, _, best = s
+            ok = jnp.max(jnp.abs(m)) < tol
+            det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+            dy = -jnp.stack([J[1, 1] * m[0] - J[1, 0] * m[1], J[0, 0] * m[1] - J[0, 1] * m[0]])
+            y_new = y + dy / det
+            go = ~ok & (n < max_iterations) & jnp.all(jnp.isfinite(m))
+            go = go & jnp.all(jnp.isfinite(y_new)) & jnp.any(y_new != y)
+            y_new = jnp.where(go, y_new, y)
+            if broyden:  # one evaluation; J <- J + dy (df - J dy)^T / |dy|²
+                m_new = mean(h * y_new)
+                dy = y_new - y
+                jdy = J[0] * dy[0] + J[1] * dy[1]
+                J_new = J + jnp.outer(dy, m_new - m - jdy) / jnp.maximum(dy @ dy, 1e-300)
+                go_on = go & (k < _BROYDEN_PASSES)
+            else:
+                m_new, J_new = jacobian(y_new)
+                go_on = go
+            keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
+            m_new = keep(m_new, m)
+            better = jnp.max(jnp.abs(m_new)) < jnp.max(jnp.abs(best[1]))
+            best = jax.tree_util.tree_map(
+                lambda a, b: jnp.where(better, a, b), (y_new, m_new, J_new), best
+            )
+            stalled = ~ok & (n < max_iterations) & ~go
+            return y_new, m_new, keep(J_new, J), n + go, k + 1, ~go_on, stalled, best
 
-    f0 = jnp.full_like(x0, jnp.nan)
-    s0 = (x0, f0, jnp.zeros((), jnp.int32), jnp.zeros((), bool), jnp.zeros((), bool))
-    x, f, n, _, stalled = jax.lax.while_loop(cond, body, s0)
+        return body
+
+    y0 = x0[1:3] / h
+    m0, J0 = jacobian(y0)
+    false = jnp.zeros((), bool)
+    s0 = (y0, m0, J0, n_r, zero, false, false, (y0, m0, J0))
+    # Broyden passes; a case they leave unsolved (strongly nonlinear: a travel far out of
+    # the spring's range) goes on by Newton steps with a fresh difference Jacobian each
+    # pass, from the best point seen. In a batch where every case is solved, that loop
+    # takes no pass.
+    s = jax.lax.while_loop(lambda s: ~s[5], m_body(True), s0)
+    y, m, J = s[7]
+    done = (jnp.max(jnp.abs(m)) < tol) | (s[3] >= max_iterations)
+    s = jax.lax.while_loop(lambda s: ~s[5], m_body(False), (y, m, J, *s[3:5], done, false, s[7]))
+    y, m, _, n, _, _, stalled_m, _ = s
+    # log R again, on the car linearised at the mean ride height, from log R at rest.
+    u_1, r_1, _, n, stalled_1 = _solve_log_r(
+        _at_mean(car, h[0] * y[0]), orifice, speed_a, u, n, tol, max_iterations
+    )
+    x = jnp.concatenate([u[None], h * y, u_1[None]])
+    f = jnp.concatenate([r[None], m, r_1[None]])
+    stalled = stalled_r | stalled_m | stalled_1
     return x, (f, n.astype(f.dtype), stalled.astype(f.dtype))
 
 
+_BROYDEN_PASSES = 8
+
+
 def _difference_steps(car):
-    """Forward-difference steps of (log R, mean travel m, mean air mass kg): 1e-6 of
-    log R, 1e-6 of the static deflection m_s g / k_sv and 1e-7 of the spring's air mass."""
+    """Forward-difference steps of (log R, mean travel m, mean air mass kg, log R): 1e-6
+    of log R, 1e-6 of the static deflection m_s g / k_sv and 1e-7 of the spring's air mass."""
     rho0 = car.P_0 / (car.R * car.T_0)
-    return jnp.stack([1e-6 + 0.0 * rho0, 1e-6 * car.m_s * car.g / car.k_sv, 1e-7 * rho0 * car.V_10])
+    one = 1e-6 + 0.0 * rho0
+    return jnp.stack([one, 1e-6 * car.m_s * car.g / car.k_sv, 1e-7 * rho0 * car.V_10, one])
 
 
 def _central_jacobian(f, x, h):
     """Jacobian of f at x by central differences of steps 10 h (one batched evaluation)."""
     H = 10.0 * jnp.diag(h)
     vals = jax.vmap(f)(jnp.concatenate([x + H, x - H]))
-    return (vals[:3] - vals[3:]).T / (2.0 * jnp.diag(H))
+    n = x.shape[0]
+    return (vals[:n] - vals[n:]).T / (2.0 * jnp.diag(H))
 
 
 @jax.custom_jvp
 def _fixed_point(params, x0, tol, max_iterations):
-    """x = (log R_eq, mean travel, mean air mass) solving `_residuals` = 0 for
-    params = (car, orifice, speed_a), and aux (f at x, Newton steps, stalled)."""
+    """x = (log R_eq at rest, mean travel, mean air mass, log R_eq at the mean ride
+    height) solving `_residuals` = 0 for params = (car, orifice, speed_a), and aux (f at
+    x, steps taken, stalled)."""
     return _solve(params, x0, tol, max_iterations)
 
 
@@ -295,9 +385,9 @@ def _fixed_point(params, x0, tol, max_iterations):
 def _fixed_point_jvp(primals, tangents):
     """The implicit function theorem at the returned point, F(x(p), p) = 0:
     x' = -F_x^-1 F_p p'. F_p p' is a forward-mode derivative (exact, and linear in p', so
-    reverse mode transposes it); F_x, a 3 x 3 matrix of primal values only, is taken by
+    reverse mode transposes it); F_x, a 4 x 4 matrix of primal values only, is taken by
     central differences (relative error about 1e-10 here), which compiles as one batched
-    copy of the residuals instead of the three of a forward-mode Jacobian."""
+    copy of the residuals instead of the four of a forward-mode Jacobian."""
     params, x0, tol, max_iterations = primals
     out = _fixed_point(params, x0, tol, max_iterations)
     x = out[0]
@@ -356,10 +446,12 @@ def _linear_response(car, R, P, ss):
 # The mean shift: expectations over the Gaussian (e, d) in the coordinates z_1 along
 # e - d (so along the orifice's dp) and z_2 across it (Gauss-Hermite, smooth). Along z_1
 # the flow has a square-root cusp where the nonlinear dp vanishes (at z_1*, found by
-# Newton steps): Gauss-Legendre in t on z_1 = z_1* +- t² on each side.
-_N_MEAN = 24
+# Newton steps): Gauss-Legendre in t on z_1 = z_1* +- t² on each side. 16 x 5 nodes
+# (per side) move the mean travel by < 1e-4 and travel_rms by < 1e-6 relative from
+# 48 x 11 on benchmarks/equivalent_road.py's grid (tests: against scipy.integrate.quad).
+_N_MEAN = 16
 _X_M, _W_M = np.polynomial.legendre.leggauss(_N_MEAN)
-_Z2, _W_Z2 = np.polynomial.hermite_e.hermegauss(7)
+_Z2, _W_Z2 = np.polynomial.hermite_e.hermegauss(5)
 _W_Z2 = _W_Z2 / math.sqrt(2 * math.pi)
 
 
@@ -389,16 +481,15 @@ def _mean_equations(car, orifice, P, R_eq):
         e = mu[0] + m_1[0] * z1 + m_2[0] * z2
         d = m_1[1] * z1 + m_2[1] * z2
         h = jnp.clip(car.h_0 + e, lo, hi)
-        dm = mu[1] + c_m * d
-        V_1, A = car.volume(h), car.area(h)
-        # Far in the tails (beyond ~5 std, weight < 1e-6) a large travel can leave the
-        # physical range (no volume, area or air left): such nodes count as rest states.
-        valid = (V_1 > 0) & (A > 0) & (m10 + dm > 0) & (m20 - dm > 0)
-        dm = jnp.where(valid, dm, 0.0)
-        V_1 = jnp.where(valid, V_1, car.V_10)
+        # Far in the tails a large travel can leave the physical range (no volume, area
+        # or air left). Such nodes are held at its edge (5 % of the rest volume, area or
+        # air mass), where the spring still pushes back: holding them at rest instead
+        # made every equation vanish for a mean far outside, a spurious root.
+        dm = jnp.clip(mu[1] + c_m * d, -0.95 * m10, 0.95 * m20)
+        V_1 = jnp.maximum(car.volume(h), 0.05 * car.V_10)
+        A = jnp.maximum(car.area(h), 0.05 * car.A_0)
         P_1 = car.P_0 * ((m10 + dm) / (rho0 * V_1)) ** car.n
         P_2 = car.P_0 * ((m20 - dm) / (rho0 * car.V_20)) ** car.n
-        A = jnp.where(valid, A, car.A_0)
         return P_1, P_2, A
 
     def f(mu):
@@ -410,7 +501,7 @@ def _mean_equations(car, orifice, P, R_eq):
         t_max = jnp.sqrt(8.5 + jnp.abs(z1))
         t = 0.5 * t_max * (jnp.asarray(_X_M) + 1.0)
         sides = jnp.asarray(_SIGNS)[:, None, None]
-        zz = z1[None] + sides * t**2  # (2, 7, N)
+        zz = z1[None] + sides * t**2  # (2, 5, N)
         w = 0.5 * t_max * jnp.asarray(_W_M) * 2.0 * t
         w = w * jnp.exp(-0.5 * zz**2) / math.sqrt(2 * math.pi) * jnp.asarray(_W_Z2)[:, None]
         P_1, P_2, A = state(mu, zz)
@@ -421,6 +512,17 @@ def _mean_equations(car, orifice, P, R_eq):
     return f
 
 
+def _law_ends(car):
+    """Compression and extension from h_0 (m, > 0; inf where none) at which the spring's
+    laws, continued straight from h_0, leave no volume (V_1 = 0) or no effective area
+    (A_e = 0): the physical range of the linear laws (a table's ends come first)."""
+    v = car.spring.volume_slope(car.h_0)
+    alpha = car.spring.area_slope(car.h_0)
+    bump = jnp.where(v > 0, car.V_10 / jnp.where(v > 0, v, 1.0), jnp.inf)
+    rebound = jnp.where(alpha < 0, car.A_0 / jnp.where(alpha < 0, -alpha, 1.0), jnp.inf)
+    return bump, rebound
+
+
 def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
     """`equivalent_road_response` of one case (scalar leaves); speed_a is the class-A speed."""
     good = _orifice_valid(orifice) & (speed_a > 0) & jnp.isfinite(speed_a)
@@ -428,28 +530,35 @@ def _one(car, orifice, speed_a, contacts, k_sigma, tol, max_iterations):
     orifice = jax.tree_util.tree_map(
         lambda x, y: jnp.where(good, x, y), orifice, Orifice(1e-8, 0.3, 0.999)
     )
-    x0 = jnp.concatenate([jnp.log(tangent_resistance(car, orifice))[None], jnp.zeros(2)])
-    # R = R_eq(R) and the mean equations at its fluctuations, solved together; gradients
-    # by the implicit function theorem on the three equations.
+    u0 = jnp.log(tangent_resistance(car, orifice))
+    x0 = jnp.stack([u0, 0.0 * u0, 0.0 * u0, u0])
+    # R = R_eq(R) on the car linearised at rest, the mean equations at its fluctuations,
+    # then R = R_eq(R) on the car linearised at the mean ride height; gradients by the
+    # implicit function theorem on the four equations.
     x, (f, iterations, stalled) = _fixed_point(
         (car, orifice, speed_a), x0, jnp.asarray(tol), jnp.asarray(max_iterations)
     )
     iterations, stalled = iterations.astype(jnp.int32), stalled > 0
-    R_eq, mu = jnp.exp(x[0]), x[1:]
-    P, moments, ss = _covariances(car, speed_a, R_eq)
+    # The responses: the car linearised at its mean ride height, at its own R_eq.
+    R_eq, mu, lin = jnp.exp(x[3]), x[1:3], _at_mean(car, x[1])
+    P, moments, ss = _covariances(lin, speed_a, R_eq)
     sigma = jnp.sqrt(moments[0])
-    resp = _linear_response(car, R_eq, P, ss)
+    resp = _linear_response(lin, R_eq, P, ss)
     std = resp.travel_rms
     resp = resp._replace(travel_rms=jnp.sqrt(std**2 + mu[0] ** 2))
-    residual = jnp.maximum(jnp.abs(jnp.expm1(f[0])), jnp.max(jnp.abs(f[1:])))
+    residual = jnp.maximum(
+        jnp.max(jnp.abs(jnp.expm1(f[jnp.array([0, 3])]))), jnp.max(jnp.abs(f[1:3]))
+    )
     finite = jnp.isfinite(residual) & jnp.all(jnp.stack([jnp.isfinite(v) for v in resp]))
     ok = _passes(f, tol)
     status = status_code(ok, failed=~(good & finite), stalled=stalled & ~ok)
-    # The stops of ``contacts``, and the ends of a tabulated spring's table (the model
-    # has no spring beyond them), against the Gaussian travel: mean +- k_sigma std.
+    # The stops of ``contacts``, the ends of a tabulated spring's table (the model has no
+    # spring beyond them) and where linear laws leave no volume or area, against the
+    # Gaussian travel: mean +- k_sigma std.
     lo, hi = car.spring.height_range()
-    bump = jnp.minimum(contacts.bump_travel, car.h_0 - lo)
-    rebound = jnp.minimum(contacts.rebound_travel, hi - car.h_0)
+    bump, rebound = _law_ends(car)
+    bump = jnp.minimum(jnp.minimum(contacts.bump_travel, car.h_0 - lo), bump)
+    rebound = jnp.minimum(jnp.minimum(contacts.rebound_travel, hi - car.h_0), rebound)
     reach = (k_sigma * std - mu[0] >= bump) | (mu[0] + k_sigma * std >= rebound)
     # Rice's formula: the Gaussian travel (std, its rate e' = v_s - v_u of std std_v)
     # reaches the level a on average std_v / (2 pi std) exp(-a² / (2 std²)) times a second.
@@ -501,16 +610,19 @@ def equivalent_road_response(
     ``p_1 = -(k_v1 e - (k_s - k_sv) d) / A_0``; the flow G(P_0 + p_1, P_0 + p_2) of
     docs/model.md §7 is replaced by the least-squares linear law ``dp / R_eq``,
     ``R_eq(R) = E[dp²] / E[G dp]`` (Gaussian quadrature over dp and the mean
-    pressure), and R is iterated to ``R = R_eq(R)`` by Newton steps in log R from the
+    pressure), and R is iterated to ``R = R_eq(R)`` by secant steps in log R from the
     tangent resistance, through the exact Lyapunov solve (`road_state_covariance`).
-    The responses are then `road_response` of ``car.design(R_eq)``, with the mean
-    travel of the nonlinear spring and orifice (``E[F_as] = m_s g``, ``E[G] = 0`` over
-    the Gaussian fluctuations, Newton steps) added to ``travel_rms`` as
-    ``sqrt(std² + mean²)``, about the static equilibrium as the SDE reports it.
+    The mean travel of the nonlinear spring and orifice (``E[F_as] = m_s g``,
+    ``E[G] = 0`` over those Gaussian fluctuations, Newton-Broyden steps) follows. The
+    responses are then `road_response` of the car linearised at its mean ride height
+    ``h_0 + mean_travel``, with its own R_eq (solved again there), and the mean added to
+    ``travel_rms`` as ``sqrt(std² + mean²)``, about the static equilibrium as the SDE
+    reports it.
 
-    The fixed-point test is ``|R_eq(R) - R| / R < tol``, and the mean equations'
-    scaled residual ``< tol``, evaluated at the returned point (``residual`` is the
-    larger); only then is ``converged`` True (``status`` OK). At the iteration cap the
+    The fixed-point test is ``|R_eq(R) - R| / R < tol`` for both R, and the mean
+    equations' scaled residual ``< tol``, evaluated at the returned point
+    (``residual`` is the largest); only then is ``converged`` True (``status`` OK).
+    ``max_iterations`` caps the steps of the three solves together; at the cap the
     last iterate is returned with ``status`` MAX_ITERATIONS. Gradients (`jax.grad`,
     `jax.jvp`) with respect to the car, the orifice and the speed come from the
     implicit function theorem at the returned point (a `jax.custom_jvp`).
@@ -533,7 +645,7 @@ def equivalent_road_response(
     tol : float
         Relative tolerance of the fixed-point test, in (0, 0.1) (default 1e-8).
     max_iterations : int
-        Cap on the Newton steps, >= 1 (default 30).
+        Cap on the steps of the three solves together, >= 1 (default 30).
 
     Returns
     -------
@@ -556,7 +668,7 @@ def equivalent_road_response(
     >>> car = jaxsusp.QuarterCar.paper_table1()
     >>> r = equivalent_road_response(car, Orifice(3e-8), "B", 20.0)
     >>> bool(r.converged), round(float(r.travel_rms) * 1e3, 2), round(float(r.R_eq) / 1e6, 2)
-    (True, 6.81, 4.05)
+    (True, 6.82, 4.05)
     """
     g_v = road_velocity_psd(road_class, speed)  # checks the class and the speed
     check_positive("k_sigma", k_sigma)
