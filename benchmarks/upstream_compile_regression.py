@@ -15,6 +15,9 @@ Standalone (jax, and diffrax for the first two programs; no jaxsusp). Two kinds 
   dynamic index. ``newton`` runs 20 passes of a `jax.lax.fori_loop` of safeguarded
   Newton steps on f'(t) with f' and f'' by forward mode (`jax.jvp` of `jax.jvp`),
   keeping the best point; ``derivs`` is (f, f', f'') of the 64 lanes alone.
+- ``fusions`` (jax only): 100 independent ``sum(sin(c x))`` of 64 values, one small
+  fusion each: the fixed compile cost of a fusion, which the line kernel pays about
+  a hundred times.
 
 Each is traced, lowered and compiled with the public AOT API
 (``jax.jit(f).trace(...).lower().compile(...)``, ``jax.jit(f).lower`` on jax without
@@ -122,14 +125,20 @@ def criterion_programs():
         z = jnp.zeros(lanes)
         return jax.lax.fori_loop(0, 20, body, (z, z, jnp.inf + z))[1:]
 
+    def fusions(x):
+        # 100 independent small kernels (a reduction ends each fusion): the fixed cost
+        # of one fusion in XLA's CPU code generation.
+        return jnp.stack([jnp.sum(jnp.sin(x * (i + 1.0))) for i in range(100)])
+
     a = jnp.linspace(1.0, 3.0, lanes)
     idx = jnp.zeros(lanes, dtype=jnp.int32)
     return {"newton": (newton, (a, idx)),
-            "derivs": (jax.vmap(derivs), (jnp.linspace(-2.0, 2.0, lanes), a, idx))}
+            "derivs": (jax.vmap(derivs), (jnp.linspace(-2.0, 2.0, lanes), a, idx)),
+            "fusions": (fusions, (jnp.linspace(0.0, 1.0, lanes),))}
 
 
 pname, oname = sys.argv[1], sys.argv[2]
-fun, args = (criterion_programs() if pname in ("newton", "derivs") else diffrax_programs())[pname]
+fun, args = (criterion_programs() if pname in ("newton", "derivs", "fusions") else diffrax_programs())[pname]
 opts = None
 if oname != "default":
     opts = {}
@@ -178,7 +187,9 @@ OPTIONS = {
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--python", nargs="+", default=[sys.executable])
-    ap.add_argument("--programs", nargs="+", default=["jvp", "plain", "newton", "derivs"])
+    ap.add_argument(
+        "--programs", nargs="+", default=["jvp", "plain", "newton", "derivs", "fusions"]
+    )
     ap.add_argument(
         "--options",
         nargs="+",
@@ -195,7 +206,7 @@ def main():
     )
     print(f"{'':94s} {'(least/median)':>17s}")
     for prog in args.programs:
-        kind = "criterion" if prog in ("newton", "derivs") else "diffrax"
+        kind = "criterion" if prog in ("newton", "derivs", "fusions") else "diffrax"
         for opt in args.options or OPTIONS[kind]:
             rows = {py: [] for py in args.python}
             skip = set()
