@@ -41,7 +41,13 @@ compile time dominates: the optimisers' kernels and the explorer's program. With
 64-point Pareto front in 2.6 instead of 3.9, and runs in 0.17 s instead of 0.04 s
 (benchmarks/first_call.py). jax takes compiler options only on a jit called outside
 any other trace, so only programs that are never traced (they take and return NumPy)
-use them. Other backends keep their defaults."""
+use them. Other backends keep their defaults. No other public XLA CPU option of jax
+0.12.1 cuts the line kernel's compile (xla_llvm_disable_expensive_passes,
+xla_cpu_parallel_codegen_split_count=1, xla_cpu_prefer_vector_width=128,
+xla_cpu_enable_concurrency_optimized_scheduler=False, xla_cpu_use_new_xtile_lowering=False,
+xla_cpu_multi_thread_eigen=False: within +-0.3 of 1.9 CPU s; the FAST_COMPILE
+xla_cpu_opt_preset splits it into twice the fusions and compiles slower): the legacy
+emitters of 0.9.2 compiled it in 0.9 to 1.1 (`benchmarks/upstream_compile_regression.py`)."""
 
 
 LOOP_COMPILE = {"xla_backend_optimization_level": 1}
