@@ -15,9 +15,10 @@ Standalone (jax, and diffrax for the first two programs; no jaxsusp). Two kinds 
   dynamic index. ``newton`` runs 20 passes of a `jax.lax.fori_loop` of safeguarded
   Newton steps on f'(t) with f' and f'' by forward mode (`jax.jvp` of `jax.jvp`),
   keeping the best point; ``derivs`` is (f, f', f'') of the 64 lanes alone.
-- ``fusions`` (jax only): 100 independent ``sum(sin(c x))`` of 64 values, one small
-  fusion each: the fixed compile cost of a fusion, which the line kernel pays about
-  a hundred times.
+- ``fusions`` (jax only): 100 independent ``sum(sin(c x))`` of 64 values, a few small
+  fusions each: the code generation of many small fusions holding a transcendental
+  function (the line kernel's program holds about a hundred fusions); jax 0.12.1's XLA
+  compiles it about 4x slower than 0.9.2's at the default options, 2.6x at level 0.
 
 Each is traced, lowered and compiled with the public AOT API
 (``jax.jit(f).trace(...).lower().compile(...)``, ``jax.jit(f).lower`` on jax without
@@ -126,8 +127,8 @@ def criterion_programs():
         return jax.lax.fori_loop(0, 20, body, (z, z, jnp.inf + z))[1:]
 
     def fusions(x):
-        # 100 independent small kernels (a reduction ends each fusion): the fixed cost
-        # of one fusion in XLA's CPU code generation.
+        # 100 independent small kernels (a reduction ends each fusion), each with a sin:
+        # the code generation of small transcendental fusions.
         return jnp.stack([jnp.sum(jnp.sin(x * (i + 1.0))) for i in range(100)])
 
     a = jnp.linspace(1.0, 3.0, lanes)
