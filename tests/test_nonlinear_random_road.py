@@ -232,7 +232,9 @@ def test_under_jit_same_result_and_nan_for_bad_speed():
 
     eager = f(1.0)
     jitted = jax.jit(f)
-    assert float(jitted(1.0).acc_wk_rms) == float(eager.acc_wk_rms)
+    # The same paths and steps: equal to rounding (XLA may order a sum differently under
+    # jit; seen 1 ulp on jax 0.12.1).
+    np.testing.assert_allclose(float(jitted(1.0).acc_wk_rms), float(eager.acc_wk_rms), rtol=1e-13)
     bad = jitted(-1.0)
     assert np.isnan(float(bad.acc_wk_rms)) and not bool(np.any(bad.ok))
 

@@ -59,7 +59,9 @@ def _settings(n):
         deadline=None,
         derandomize="JAXSUSP_HYPOTHESIS_RANDOM" not in os.environ,
         database=None,
-        suppress_health_check=[HealthCheck.too_slow],
+        # No assume() here: the only rejections are Hypothesis's own redraws of the
+        # unique frequencies, which trip filter_too_much in the 3-example LSODA run.
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
     )
 
 
