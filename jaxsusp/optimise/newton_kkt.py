@@ -60,6 +60,7 @@ row, all live lanes at once) per iteration.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from typing import NamedTuple
 
@@ -203,16 +204,27 @@ def _second_order(f, g, H, lam, piece, use, tol, curvature):
     return ok & np.all(np.isfinite(B), axis=(-1, -2))
 
 
+@functools.cache
 def _sets(m_rows, d):
-    """Every set of 1 to d + 1 rows of m_rows, as index arrays grouped by size."""
-    return [np.array(list(itertools.combinations(range(m_rows), k)), dtype=int)
-            for k in range(1, d + 2)]  # fmt: skip
+    """Every set of 1 to d + 1 rows of m_rows, by size, then in lexicographic order: an
+    array (s, d + 1) of row indices, -1 after the rows of a smaller set (read-only)."""
+    sets = [c + (-1,) * (d + 1 - k) for k in range(1, d + 2)
+            for c in itertools.combinations(range(m_rows), k)]  # fmt: skip
+    out = np.array(sets, dtype=int).reshape(-1, d + 1)
+    out.flags.writeable = False
+    return out
 
 
-def _linear_solve(K, rhs):
-    """K \\ rhs for a stack of small square systems: LU where K is well conditioned
-    (|det K| above 1e-10 of Hadamard's bound), the pseudo-inverse's least-squares
-    solution where it is singular or nearly so (an unused or repeated row)."""
+def _linear_solve(K, rhs, dim=None):
+    """K \\ rhs for a stack of small square systems (c, w, w): LU where K is well
+    conditioned (|det K| above 1e-10 of Hadamard's bound), the pseudo-inverse's
+    least-squares solution where it is singular or nearly so (an unused or repeated row).
+
+    ``dim`` (c,): a system padded to size w (identity rows and columns after its first
+    ``dim``, which leave the determinant and the bound as they are) has its
+    pseudo-inverse taken of its first ``dim`` rows and columns.
+    """
+    dim = np.full(len(K), K.shape[-1]) if dim is None else np.asarray(dim)
     bound = np.prod(np.linalg.norm(K, axis=-1), axis=-1)
     det = np.linalg.det(K)
     good = np.isfinite(det) & (np.abs(det) > 1e-10 * bound)
@@ -220,8 +232,10 @@ def _linear_solve(K, rhs):
     if good.any():
         sol[good] = np.linalg.solve(K[good], rhs[good][..., None])[..., 0]
     bad = ~good & np.all(np.isfinite(K), axis=(-1, -2))
-    if bad.any():
-        sol[bad] = np.einsum("kij,kj->ki", np.linalg.pinv(K[bad]), rhs[bad])
+    for r in np.unique(dim[bad]):
+        i = np.flatnonzero(bad & (dim == r))
+        sol[i] = 0.0
+        sol[i, :r] = np.einsum("kij,kj->ki", np.linalg.pinv(K[i, :r, :r]), rhs[i, :r])
     return sol
 
 
@@ -289,49 +303,70 @@ def qp_step(f, g, B, piece, use, radius):
     parallel = np.all((np.abs(np.abs(cos) - 1.0) <= 1e-14) & (norm[:, :, None] > 0)
                       & (norm[:, None, :] > 0), axis=0)  # fmt: skip
     np.fill_diagonal(parallel, False)
-    Bz = np.zeros((n, d + 1, d + 1))
-    Bz[:, :d, :d] = B
-    c = np.zeros(d + 1)
-    c[d] = 1.0
-    best_val = np.full(n, np.inf)
-    best_z = np.zeros((n, d + 1))
-    best_lam = np.zeros((n, m + 2 * d))
+    # Every candidate set, all sizes in one stack: slot i of a set smaller than d + 1
+    # is padding, an identity row and column of K (multiplier 0), so that K stays
+    # block diagonal with the same determinant and row norms (`_linear_solve`'s test).
+    sets = _sets(m + 2 * d, d)
+    slot = sets >= 0
+    at = np.where(slot, sets, 0)
+    keep = np.any(is_piece[at] & slot, axis=1) & np.all(used[at] | ~slot, axis=1)
+    # no two rows parallel in every lane: K would be singular
+    both = slot[:, :, None] & slot[:, None, :]
+    keep &= ~np.any(parallel[at[:, :, None], at[:, None, :]] & both, axis=(1, 2))
+    sets = sets[keep]
+    q = d + 1
     scale = 1.0 + np.max(np.abs(b[:, :m]), axis=-1)
+    slot = sets >= 0
+    at = np.where(slot, sets, 0)
+    # Candidates that cannot count, left out per lane: a set with a row unused in its
+    # lane (a = 0, b = 1: a zero row of K, inconsistent by 1 > 1e-9 (1 + max |rhs|)),
+    # and a set with a constraint row out of reach of the trust region (b_r, with a
+    # margin, above sum_k |a_rk| max|dx_k|: any solution with that row active lies
+    # outside the trust rows' feasibility tolerance, or fails the consistency test).
+    reach = np.einsum("nrk,nk->nr", np.abs(a[:, :, :d]),
+                      np.maximum(step[:, :d], step[:, d:]) + 1e-12 * scale[:, None])  # fmt: skip
+    big = 1.0 + np.max(np.where(np.isfinite(b), np.abs(b), 0.0), axis=-1)
+    far = ~is_piece & (b > 1.001 * reach + 1e-6 * big[:, None])
+    rhs_max = np.maximum(1.0, np.max(np.where(slot[None], np.abs(b[:, at]), 0.0), axis=-1))
+    unused = np.concatenate([~use, np.zeros((n, 2 * d), bool)], axis=1)
+    skip = np.any(unused[:, at] & slot[None], axis=-1) & (1.0 > 1e-9 * (1.0 + rhs_max))
+    skip |= np.any(far[:, at] & slot[None], axis=-1)
+    ln, sn = np.nonzero(~skip)  # the candidates solved, flat
+    lanes = np.arange(n)
+    if ln.size == 0:
+        return np.zeros((n, d)), np.zeros((n, m)), np.zeros(n, bool)
+    slots = slot[sn]
+    aS = np.where(slots[..., None], a[ln[:, None], at[sn]], 0.0)  # (c, d+1, d+1)
+    bS = np.where(slots, b[ln[:, None], at[sn]], 0.0)
+    K = np.zeros((ln.size, 2 * q, 2 * q))
+    K[:, :d, :d] = B[ln]
+    K[:, :q, q:] = np.swapaxes(aS, -1, -2)
+    K[:, q:, :q] = aS
+    ci, ii = np.nonzero(~slots)
+    K[ci, q + ii, q + ii] = 1.0
+    rhs = np.concatenate([np.zeros((ln.size, d)), np.full((ln.size, 1), -1.0), bS], -1)
     with np.errstate(all="ignore"):
-        for S in _sets(m + 2 * d, d):
-            S = S[np.any(is_piece[S], axis=1) & np.all(used[S], axis=1)]
-            if S.shape[1] > 1:  # no two rows parallel in every lane: K would be singular
-                S = S[~np.any(parallel[S[:, :, None], S[:, None, :]], axis=(1, 2))]
-            if S.size == 0:
-                continue
-            k = S.shape[1]
-            aS = a[:, S]  # (n, s, k, d+1)
-            bS = b[:, S]
-            K = np.zeros((n, len(S), d + 1 + k, d + 1 + k))
-            K[:, :, : d + 1, : d + 1] = Bz[:, None]
-            K[:, :, : d + 1, d + 1 :] = np.swapaxes(aS, -1, -2)
-            K[:, :, d + 1 :, : d + 1] = aS
-            rhs = np.concatenate([np.broadcast_to(-c, (n, len(S), d + 1)), bS], axis=-1)
-            sol = _linear_solve(K, rhs)
-            consistent = np.max(np.abs(np.einsum("nsij,nsj->nsi", K, sol) - rhs), -1) <= 1e-9 * (
-                1.0 + np.max(np.abs(rhs), axis=-1)
-            )
-            z, mu = sol[..., : d + 1], sol[..., d + 1 :]
-            feasible = np.all(
-                np.einsum("nrj,nsj->nsr", a, z) <= b[:, None] + 1e-12 * scale[:, None, None], -1
-            )
-            signs = np.all(mu >= -1e-12, axis=-1)
-            val = z[..., d] + 0.5 * np.einsum("nsi,nij,nsj->ns", z[..., :d], B, z[..., :d])
-            val = np.where(consistent & feasible & signs & np.isfinite(val), val, np.inf)
-            j = np.argmin(val, axis=1)
-            v = val[np.arange(n), j]
-            better = v < best_val
-            best_val = np.where(better, v, best_val)
-            best_z = np.where(better[:, None], z[np.arange(n), j], best_z)
-            lam = np.zeros((n, m + 2 * d))
-            np.put_along_axis(lam, S[j], mu[np.arange(n), j], axis=1)
-            best_lam = np.where(better[:, None], lam, best_lam)
-    ok = np.isfinite(best_val)
+        sol = _linear_solve(K, rhs, np.sum(slots, axis=-1) + q)
+        consistent = np.max(np.abs(np.einsum("cij,cj->ci", K, sol) - rhs), -1) <= 1e-9 * (
+            1.0 + np.max(np.abs(rhs), axis=-1)
+        )
+        z, mu = sol[:, :q], sol[:, q:]
+        feasible = np.all(np.einsum("crj,cj->cr", a[ln], z) <= b[ln] + 1e-12 * scale[ln, None], -1)
+        signs = np.all(mu >= -1e-12, axis=-1)
+        val = z[:, d] + 0.5 * np.einsum("ci,cij,cj->c", z[:, :d], B[ln], z[:, :d])
+        val = np.where(consistent & feasible & signs & np.isfinite(val), val, np.inf)
+    # The first least value over the sets in order of size (ties: the smaller set).
+    table = np.full((n, len(sets)), np.inf)
+    table[ln, sn] = val
+    where = np.zeros((n, len(sets)), int)
+    where[ln, sn] = np.arange(ln.size)
+    j = np.argmin(table, axis=1)
+    ok = np.isfinite(table[lanes, j])
+    c = where[lanes, j]
+    best_z = np.where(ok[:, None], z[c], 0.0)
+    best_lam = np.zeros((n, m + 2 * d))
+    for i in range(q):
+        best_lam[lanes, at[j, i]] += np.where(ok & slot[j, i], mu[c, i], 0.0)
     return best_z[:, :d], best_lam[:, :m], ok
 
 
