@@ -215,22 +215,36 @@ def _sets(m_rows, d):
     return out
 
 
-def _linear_solve(K, rhs, dim=None):
+def _linear_solve(K, rhs, dim=None, q=None):
     """K \\ rhs for a stack of small square systems (c, w, w): LU where K is well
     conditioned (|det K| above 1e-10 of Hadamard's bound), the pseudo-inverse's
     least-squares solution where it is singular or nearly so (an unused or repeated row).
 
     ``dim`` (c,): a system padded to size w (identity rows and columns after its first
     ``dim``, which leave the determinant and the bound as they are) has its
-    pseudo-inverse taken of its first ``dim`` rows and columns.
+    pseudo-inverse taken of its first ``dim`` rows and columns. ``q``: the systems with
+    dim = w = 2q are KKT systems [[H, A'], [A, 0]] with A square (q, q), solved through
+    A: det K = (-1)^q det(A)^2, x = A \\ rhs_2, y = A' \\ (rhs_1 - H x).
     """
     dim = np.full(len(K), K.shape[-1]) if dim is None else np.asarray(dim)
-    bound = np.prod(np.linalg.norm(K, axis=-1), axis=-1)
-    det = np.linalg.det(K)
+    bound = np.prod(np.sqrt(np.einsum("cij,cij->ci", K, K)), axis=-1)
+    square = np.zeros(len(K), bool) if q is None or 2 * q != K.shape[-1] else dim == 2 * q
+    det = np.empty(len(K))
+    if square.any():
+        det[square] = (-1.0) ** q * np.linalg.det(K[square, q:, :q]) ** 2
+    if not square.all():
+        det[~square] = np.linalg.det(K[~square])
     good = np.isfinite(det) & (np.abs(det) > 1e-10 * bound)
     sol = np.full(rhs.shape, np.nan)
-    if good.any():
-        sol[good] = np.linalg.solve(K[good], rhs[good][..., None])[..., 0]
+    i = np.flatnonzero(good & square)
+    if i.size:
+        Ks, top, bottom = K[i], rhs[i, :q], rhs[i, q:]
+        x = np.linalg.solve(Ks[:, q:, :q], bottom[..., None])
+        y = np.linalg.solve(np.swapaxes(Ks[:, q:, :q], -1, -2), top[..., None] - Ks[:, :q, :q] @ x)
+        sol[i] = np.concatenate([x, y], axis=1)[..., 0]
+    i = np.flatnonzero(good & ~square)
+    if i.size:
+        sol[i] = np.linalg.solve(K[i], rhs[i][..., None])[..., 0]
     bad = ~good & np.all(np.isfinite(K), axis=(-1, -2))
     for r in np.unique(dim[bad]):
         i = np.flatnonzero(bad & (dim == r))
@@ -346,7 +360,7 @@ def qp_step(f, g, B, piece, use, radius):
     K[ci, q + ii, q + ii] = 1.0
     rhs = np.concatenate([np.zeros((ln.size, d)), np.full((ln.size, 1), -1.0), bS], -1)
     with np.errstate(all="ignore"):
-        sol = _linear_solve(K, rhs, np.sum(slots, axis=-1) + q)
+        sol = _linear_solve(K, rhs, np.sum(slots, axis=-1) + q, q)
         consistent = np.max(np.abs(np.einsum("cij,cj->ci", K, sol) - rhs), -1) <= 1e-9 * (
             1.0 + np.max(np.abs(rhs), axis=-1)
         )
