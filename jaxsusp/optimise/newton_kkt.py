@@ -249,7 +249,13 @@ def _linear_solve(K, rhs, dim=None, q=None):
     for r in np.unique(dim[bad]):
         i = np.flatnonzero(bad & (dim == r))
         sol[i] = 0.0
-        sol[i, :r] = np.einsum("kij,kj->ki", np.linalg.pinv(K[i, :r, :r]), rhs[i, :r])
+        Ki = K[i, :r, :r]
+        sym = np.all(Ki == np.swapaxes(Ki, -1, -2), axis=(-1, -2))  # a KKT matrix: eigh
+        for h in (True, False):
+            j = np.flatnonzero(sym == h)
+            if j.size:
+                P = np.linalg.pinv(Ki[j], hermitian=h)
+                sol[i[j], :r] = np.einsum("kij,kj->ki", P, rhs[i[j], :r])
     return sol
 
 
