@@ -452,7 +452,8 @@ def _fritz_john(f, g, H, piece, use, tol):
                 K[:, :k, k] = K[:, k, :k] = 1.0
                 rhs = np.zeros((n, k + 1))
                 rhs[:, k] = 1.0
-                mu = np.einsum("nij,nj->ni", np.linalg.pinv(K), rhs)[:, :k]
+                sym = bool(np.all(K == np.swapaxes(K, -1, -2)))  # Gram: symmetric, eigh
+                mu = np.einsum("nij,nj->ni", np.linalg.pinv(K, hermitian=sym), rhs)[:, :k]
                 point = np.einsum("ni,nid->nd", mu, G)
                 dist = np.max(np.abs(point), axis=-1)
                 fits = ok & np.all(mu >= -1e-12, axis=-1) & (np.abs(mu.sum(-1) - 1) < 1e-9)
