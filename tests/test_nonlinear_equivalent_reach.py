@@ -33,6 +33,8 @@ def _band(r):
     return mu, math.sqrt(float(r.travel_rms) ** 2 - mu**2)
 
 
+@pytest.mark.slow  # 47 s with an empty cache (the tabulated spring's programs); the
+# default suite checks the same flags on the Table 1 car in test_nonlinear_equivalent.py
 def test_band_against_the_table_ends_and_the_stops():
     """The issue's unflagged case (350 kg, 8 L, class C at 10 m/s, C = 3e-8): the flag is
     the band mean +- k std against the nearer of the stop and the table end, on both
