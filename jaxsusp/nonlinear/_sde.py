@@ -15,49 +15,16 @@ in the variances.
 it draws each step's ``W ~ N(0, h)`` and ``H ~ N(0, h / 12)`` (independent, as
 for a Brownian motion) from the path's key in blocks and hands each step's
 state to an observer, so nothing is saved per step. On the same increments it
-gives the states `diffrax.ShARK` gives (to rounding; `_TabulatedBrownian`
-hands such increments to diffrax, for the tests), at a small fraction of the
+gives the states `diffrax.ShARK` gives (to rounding; the tests hand the same
+increments to diffrax through their own tabulated Brownian path), at a small fraction of the
 cost of `diffrax.diffeqsolve`'s loop and of a `diffrax.VirtualBrownianTree`.
 """
 
 from __future__ import annotations
 
-import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.scipy.linalg as jsl
-
-
-class _TabulatedBrownian(diffrax.AbstractBrownianPath):
-    """Given increments W and space-time Lévy areas H of B on the steps of a grid.
-
-    Only valid for queries over one step ``[grid[i], grid[i + 1]]`` (what a
-    fixed-step solver on that grid, `diffrax.StepTo`, asks for).
-    """
-
-    grid: jax.Array
-    W: jax.Array
-    H: jax.Array
-    levy_area: type = eqx.field(static=True, default=diffrax.SpaceTimeLevyArea)
-
-    @property
-    def t0(self):
-        return self.grid[0]
-
-    @property
-    def t1(self):
-        return self.grid[-1]
-
-    def evaluate(self, t0, t1=None, left=True, use_levy=False):
-        del left
-        # The midpoint is robust to rounding of the step's end times.
-        i = jnp.searchsorted(self.grid, 0.5 * (t0 + t1)) - 1
-        i = jnp.clip(i, 0, self.W.shape[0] - 1)
-        if not use_levy:
-            return self.W[i]
-        return diffrax.SpaceTimeLevyArea(dt=t1 - t0, W=self.W[i], H=self.H[i])
-
 
 # ShARK's tableau (diffrax.ShARK, Foster, dos Reis and Strange 2023, eq. 6.1), additive noise:
 # stage 1 at y + g H, stage 2 at y + (5/6) h k1 + g ((5/6) W + H), y' = y + h (0.4 k1 + 0.6 k2) + g W.
