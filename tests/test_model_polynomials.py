@@ -3,9 +3,12 @@ limit frequencies, the car's fields and defaults, reachable loads and the spring
 
 Every check is against an independent reference: numpy.roots / numpy.polynomial,
 scipy.linalg.eigh, scipy's CubicSpline, closed forms of docs/model.md, or the
-documented ranges. The root finder's private pieces (the eigenvalue fallback, the
-Weierstrass certificate, the cubic and quadratic solvers) are tested on their own,
-because a wrong piece is otherwise hidden by the fallback that repairs it.
+documented ranges. The root finder's pieces (the eigenvalue path, the factorisation
+alone and its closed forms for degrees 2 and 3, Bairstow's factor, the Weierstrass
+certificate, the eigenvalue fallback of each batch tier) are tested on their own through
+the public `poly_roots_status` (``method="eig"``, ``method="factor"``), `certify_roots`
+and `limit_frequencies` (the starts' undamped limits), because a wrong piece is otherwise
+hidden by the fallback that repairs it.
 """
 
 import jax
@@ -20,7 +23,6 @@ from scipy.interpolate import CubicSpline
 
 import jaxsusp
 from jaxsusp import QuarterCar
-from jaxsusp.model import _roots  # the root finder's kernels, tested one by one
 from jaxsusp.model import polynomials as P
 from jaxsusp.model.car import FIELDS
 from jaxsusp.model.design import is_valid
@@ -72,9 +74,11 @@ def test_polyval_and_polyder_against_numpy():
     x = np.linspace(-2.0, 2.0, 7)
     np.testing.assert_allclose(P.polyval(jnp.asarray(c), jnp.asarray(x)), npp.polyval(x, c))
     np.testing.assert_allclose(P.polyder(jnp.asarray(c)), npp.polyder(c), rtol=1e-15)
+    # A batch with the coefficient axis first: (5, 3, 1) at points (3, 7), as the
+    # eigenvalue polish and the roots' JVP evaluate it.
     cc = RNG.normal(size=(3, 5))
     np.testing.assert_allclose(
-        _roots._horner(jnp.asarray(cc), jnp.asarray(np.tile(x, (3, 1)))),
+        P.polyval(jnp.asarray(cc.T[:, :, None]), jnp.asarray(np.tile(x, (3, 1)))),
         np.array([npp.polyval(x, ci) for ci in cc]),
         rtol=1e-13,
     )
@@ -95,7 +99,8 @@ def test_polynomials_of_both_designs_against_docs_model_4():
 def test_eig_roots_against_numpy(n):
     c = _from_roots(_random_roots(9, n)) * RNG.uniform(0.5, 3.0, (9, 1))
     ref = _np_roots(c)
-    z = _roots._eig_roots(jnp.asarray(c))
+    z, ok = P.poly_roots_status(jnp.asarray(c), method="eig")
+    assert not np.any(ok)  # the eigenvalues are never the certified path
     np.testing.assert_allclose(_match(z, ref), ref, rtol=1e-11, atol=0)
 
 
@@ -111,54 +116,63 @@ def test_other_degrees_take_the_eigenvalues_and_are_never_certified(n):
 def test_quadratic_roots_pairs_and_reals_without_cancellation():
     u = np.array([2.0, -3.0, 1e4, -1e4, 0.5, 3.0])
     v = np.array([5.0, 1.0, 1.0, 1.0, -2.0, 2.0])
-    z = np.stack(_roots._quadratic_roots(jnp.asarray(u), jnp.asarray(v)), axis=-1)
+    c = np.stack([v, u, np.ones_like(u)], axis=-1)  # s² + u s + v
+    z = np.asarray(P.poly_roots_status(jnp.asarray(c), method="factor")[0])
     ref = np.array([np.roots([1.0, a, b]) for a, b in zip(u, v)])
     np.testing.assert_allclose(_match(z, ref), ref, rtol=1e-13)
     assert np.all(z[1:5].imag == 0)  # real roots are exactly real
 
 
-def test_squared_limits_against_numpy():
-    c = np.array([[1.0, 5.0, 2.0], [3.0, 1e4, 1e-3], [0.2, 1.7, 1.1]])
-    lo, hi = _roots._squared_limits(*(jnp.asarray(c[:, k]) for k in range(3)))
-    for i, (a, b, h) in enumerate(c):
-        ref = np.sort(np.roots([h, -b, a]).real)
-        np.testing.assert_allclose([lo[i], hi[i]], ref, rtol=1e-13)
+@pytest.mark.parametrize(
+    "e1, e2, e3",
+    [(0.13, 2.7, 0.21), (1e-3, 20.0, 1e-2), (0.5, 1.02, 3.0), (1e-4, 1e4, 1e-4)],
+)
+def test_squared_limits_against_numpy(e1, e2, e3):
+    """The undamped limits (the Bairstow starts' quadratic, and `limit_frequencies`):
+    eps1 eps2 eps3 T² - (eps2 + eps3 + eps1 eps3) T + 1 = 0, both roots to 1e-13, also
+    where the low root cancels in the textbook formula (T_lo T_hi << T_hi²)."""
+    lf = jaxsusp.limit_frequencies(e1, e2, e3)
+    for k, got in [(1.0, lf.closed), (e2, lf.open)]:
+        ref = np.sort(np.roots([e1 * k * e3, -(k + e3 + e1 * e3), 1.0]).real)
+        np.testing.assert_allclose(np.asarray(got) ** 2, ref, rtol=1e-13)
 
 
 def test_cubic_real_root_one_real_root_and_three():
     # One real root x (Cardano): r > 0, r < 0, small r, roots on either side of zero.
     one = [(-0.3, -1.0, 4.0), (-7.0, -0.5, 0.3), (-0.05, -2.0, 9.0), (2.0, -1.0, 1.0)]
     three = [(-1.0, -2.0, -3.0), (-0.1, -5.0, -20.0), (-0.02, -0.5, -0.6)]
+    # The factorisation of a cubic returns the real root first (then the pair left).
     for x, b, c in one:  # (s - x)(s² + b s + c), b² < 4 c: the real root is x
         a = np.polynomial.polynomial.polymul([-x, 1.0], [c, b, 1.0])
-        got = _roots._cubic_real_root(*(jnp.asarray(a[k]) for k in (2, 1, 0)))
-        np.testing.assert_allclose(got, x, rtol=1e-13)
+        got = P.poly_roots_status(jnp.asarray(a), method="factor")[0][0]
+        assert float(got.imag) == 0.0
+        np.testing.assert_allclose(float(got.real), x, rtol=1e-13)
+        pair = np.sort_complex(np.roots([1.0, b, c]))
+        z = np.sort_complex(np.asarray(P.poly_roots_status(jnp.asarray(a), method="factor")[0]))
+        np.testing.assert_allclose(np.sort_complex(z[z.imag != 0]), pair, rtol=1e-12)
     for roots in three:  # three real roots: Newton from below reaches the lowest
         a = npp.polyfromroots(roots)
-        got = _roots._cubic_real_root(*(jnp.asarray(a[k]) for k in (2, 1, 0)))
-        np.testing.assert_allclose(got, min(roots), rtol=1e-12)
+        got = P.poly_roots_status(jnp.asarray(a), method="factor")[0][0]
+        np.testing.assert_allclose(float(got.real), min(roots), rtol=1e-12)
 
 
-def test_divide_is_polynomial_division():
-    a = RNG.normal(size=6)  # descending
-    u, v = 0.7, 2.3
-    b = [float(x) for x in _roots._divide(list(a), u, v)]
-    quo, rem = np.polydiv(a, [1.0, u, v])
-    np.testing.assert_allclose(b[:4], quo, rtol=1e-13)
-    r1, r0 = (list(rem) if len(rem) == 2 else [0.0, rem[0]])[-2:]
-    np.testing.assert_allclose([b[4], b[5]], [r1, r0 - u * r1], rtol=1e-12, atol=1e-13)
-
-
-def test_bairstow_finds_a_quadratic_factor():
+def test_bairstow_finds_the_wheel_factor_and_deflates_to_the_cubic():
+    """A quintic's factorisation, alone: Bairstow's quadratic factor (the last pair, here
+    s² + 6 s + 90) from the limit-frequency start, and the cubic it divides out (by the
+    synthetic division of each step) factored into its real root and pair."""
     roots = np.array([-0.4 + 1.1j, -0.4 - 1.1j, -3.0 + 9.0j, -3.0 - 9.0j, -2.0])
-    a = list(npp.polyfromroots(roots).real[::-1])
-    u, v, cubic = _roots._bairstow([jnp.asarray(x) for x in a], 6.3, 88.0, 8)
+    c = npp.polyfromroots(roots).real
+    z = np.asarray(P.poly_roots_status(jnp.asarray(c), method="factor", iterations=8)[0])
+    u, v = -(z[3] + z[4]).real, (z[3] * z[4]).real
     np.testing.assert_allclose([u, v], [6.0, 90.0], rtol=1e-12)
-    np.testing.assert_allclose(
-        np.sort_complex(np.roots([float(x) for x in cubic])),
-        np.sort_complex(roots[[0, 1, 4]]),
-        rtol=1e-11,
-    )
+    np.testing.assert_allclose(np.sort_complex(z[:3]), np.sort_complex(roots[[0, 1, 4]]), rtol=1e-11)
+    assert z[0].imag == 0.0  # the cubic's real root first
+    # No step: the factor is the start, and the cubic is the quotient of the division by it.
+    c = RNG.normal(size=6) + np.array([0, 0, 0, 0, 0, 3.0])
+    z = np.asarray(P.poly_roots_status(jnp.asarray(c), method="factor", iterations=0)[0])
+    start = np.real(np.poly(z[3:5]))  # s² + u0 s + v0
+    quo, rem = np.polydiv(c[::-1], start)
+    np.testing.assert_allclose(np.sort_complex(z[:3]), np.sort_complex(np.roots(quo)), rtol=1e-11)
 
 
 def _box(n, seed):
@@ -179,12 +193,11 @@ def test_factorisation_alone_gives_the_roots(kind):
     """The Bairstow factors before any certificate or fallback (which would hide them)."""
     if kind == "quintic":
         c = np.array([transfer_polys(*d)[0].coef for d in _box(40, 1)])
-        z = _roots._factor_quintic(jnp.asarray(c), _roots._ITERATIONS)
     else:
         designs = [(0.2, 0.3, 0.15), (1 / 3, 0.27, 0.05), (0.1, 0.9, 0.3), (0.15, 0.2, 0.6)]
         c = np.array([conventional_polys(*d)[0].coef for d in designs])
-        z = _roots._factor_quartic(jnp.asarray(c), _roots._ITERATIONS)
-    z, ref = np.stack(z, axis=-1), _np_roots(c)
+    z = np.asarray(P.poly_roots_status(jnp.asarray(c), method="factor")[0])  # default steps
+    ref = _np_roots(c)
     rel = np.abs(_match(z, ref) - ref) / np.abs(ref.real)
     assert np.median(rel.max(axis=1)) < 1e-9 and np.mean(rel.max(axis=1) < 1e-6) > 0.9
 
@@ -193,14 +206,29 @@ def test_certificate_polishes_close_iterates_and_refuses_far_ones():
     c = np.array([transfer_polys(*d)[0].coef for d in _box(12, 2)])
     ref = _np_roots(c)
     close = ref * (1.0 + 1e-7 * RNG.normal(size=ref.shape))
-    z, ok = _roots._certify(jnp.asarray(c), jnp.asarray(close), _roots._TOL)
+    z, ok = P.certify_roots(jnp.asarray(c), jnp.asarray(close))  # tol 1e-10, as poly_roots
     assert np.all(ok)  # Weierstrass converges quadratically: two steps from 1e-7 is exact
     np.testing.assert_allclose(_match(z, ref), ref, rtol=1e-12)
     far = ref * (1.0 + 0.2 * RNG.normal(size=ref.shape))
-    assert not np.any(_roots._certify(jnp.asarray(c), jnp.asarray(far), _roots._TOL)[1])
+    assert not np.any(P.certify_roots(jnp.asarray(c), jnp.asarray(far))[1])
     nan = close.copy()
     nan[:, 0] = np.nan
-    assert not np.any(_roots._certify(jnp.asarray(c), jnp.asarray(nan), _roots._TOL)[1])
+    assert not np.any(P.certify_roots(jnp.asarray(c), jnp.asarray(nan))[1])
+    # The factorisation's own verdict is this certificate, from its iterates.
+    zf, okf = P.poly_roots_status(jnp.asarray(c), method="factor")
+    np.testing.assert_array_equal(okf, P.certify_roots(jnp.asarray(c), zf)[1])
+
+
+def _on_the_axis(n, seed):
+    """n quintics with a pair on the imaginary axis, (s² + w²)(s + a)(s² + 2 z v s + v²):
+    well-conditioned roots that the certificate (radius <= 1e-10 abs(Re s)) never admits."""
+    rng = np.random.default_rng(seed)
+    w, a, v = (np.exp(rng.uniform(-1.0, 1.5, n)) for _ in range(3))
+    zeta = rng.uniform(0.05, 0.7, n)
+    return np.array(
+        [npp.polymul(npp.polymul([w_**2, 0.0, 1.0], [a_, 1.0]), [v_**2, 2 * z_ * v_, 1.0])
+         for w_, a_, v_, z_ in zip(w, a, v, zeta)]
+    )  # fmt: skip
 
 
 @pytest.mark.parametrize(
@@ -208,21 +236,28 @@ def test_certificate_polishes_close_iterates_and_refuses_far_ones():
     [(40, 0), (40, 3), (40, 40), (700, 5), (700, 600), (20000, 600), (20000, 700)],
 )
 def test_fallback_replaces_exactly_the_uncertified_rows(b, n_bad):
-    """Every tier of _with_fallback: rows flagged ok keep z bit for bit, the others get
-    the eigenvalue roots (numpy.roots as the reference)."""
+    """Every tier of the eigenvalue fallback (none, a gather of FALLBACK_SLOTS or B / 32
+    rows, the whole batch): the certified rows keep the factorisation's roots bit for bit
+    (those of the same batch with no uncertified row), the others get the eigenvalue roots
+    (numpy.roots as the reference)."""
     rng = np.random.default_rng(b + n_bad)
-    roots = _random_roots(50, 5)
-    c = _from_roots(roots)[rng.integers(0, 50, b)]
-    ok = np.ones(b, dtype=bool)
-    ok[rng.choice(b, n_bad, replace=False)] = False
-    junk = np.full((b, 5), 7.0 + 3.0j)
-    z = np.asarray(
-        jax.jit(_roots._with_fallback)(jnp.asarray(c), jnp.asarray(junk), jnp.asarray(ok))
-    )
-    np.testing.assert_array_equal(z[ok], junk[ok])
+    good = np.array([transfer_polys(*d)[0].coef for d in _box(50, 4)])[rng.integers(0, 50, b)]
+    bad = np.ones(b, dtype=bool)
+    bad[rng.choice(b, n_bad, replace=False)] = False
+    bad = ~bad
+    c = good.copy()
+    c[bad] = _on_the_axis(50, 5)[rng.integers(0, 50, n_bad)]
+    z_good, ok_good = (np.asarray(x) for x in P.poly_roots_status(jnp.asarray(good)))
+    assert np.all(ok_good)
+    z, ok = (np.asarray(x) for x in P.poly_roots_status(jnp.asarray(c)))
+    np.testing.assert_array_equal(ok, ~bad)
+    np.testing.assert_array_equal(z[~bad], z_good[~bad])
     if n_bad:
-        ref = _np_roots(c[~ok])
-        np.testing.assert_allclose(_match(z[~ok], ref), ref, rtol=1e-10)
+        ref = _np_roots(c[bad])
+        np.testing.assert_allclose(_match(z[bad], ref), ref, rtol=1e-10)
+        # the eigenvalue path's roots of those rows, bit for bit
+        eig = np.asarray(P.poly_roots_status(jnp.asarray(c[bad]), method="eig")[0])
+        np.testing.assert_array_equal(z[bad], eig)
 
 
 def test_poly_roots_status_under_vmap_of_a_batch_and_its_jvp():

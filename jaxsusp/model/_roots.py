@@ -21,6 +21,34 @@ def polyder(c: jax.Array) -> jax.Array:
     return c[..., 1:] * jnp.arange(1, c.shape[-1], dtype=c.dtype)
 
 
+def polyval(c: jax.Array, x: jax.Array) -> jax.Array:
+    """Horner evaluation of ascending coefficients `c` at `x`.
+
+    Parameters
+    ----------
+    c
+        coefficients, ascending powers along the *first* axis: shape (n + 1, *b), with b
+        broadcasting against x's shape.
+    x
+        points, any shape broadcasting with b.
+
+    Returns
+    -------
+    jax.Array
+        ``sum_k c[k] x^k``, of the broadcast shape of ``c[0]`` and ``x``.
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp
+    >>> float(polyval(jnp.array([2.0, 3.0, 1.0]), 2.0))  # 2 + 3 x + x², x = 2
+    12.0
+    """
+    out = jnp.zeros_like(x) + c[-1]
+    for k in range(c.shape[0] - 2, -1, -1):
+        out = out * x + c[k]
+    return out
+
+
 # Roots: Bairstow factors from the limit-frequency starts, certified by Weierstrass discs;
 # the companion-matrix eigenvalues only where the certificate fails (see `poly_roots`).
 
@@ -37,10 +65,7 @@ factorisation; smaller batches take the eigenvalues (less to compile, fast enoug
 
 def _horner(c, z):
     """Ascending coefficients c (..., n+1) evaluated at z (..., m): shape (..., m)."""
-    out = jnp.zeros_like(z) + c[..., -1:]
-    for k in range(c.shape[-1] - 2, -1, -1):
-        out = out * z + c[..., k : k + 1]
-    return out
+    return polyval(jnp.moveaxis(c, -1, 0)[..., None], z)
 
 
 def _eig_roots(c):
@@ -94,7 +119,8 @@ def _quadratic_roots(u, v):
 
 
 def _squared_limits(c_lo, c_mid, c_hi):
-    """Both roots T_lo <= T_hi of c_hi T² - c_mid T + c_lo (cf. `poles._pair`), no cancellation."""
+    """Both roots T_lo <= T_hi of c_hi T² - c_mid T + c_lo, without cancellation (also the
+    squared limit frequencies of `poles.limit_frequencies`)."""
     disc = jnp.sqrt(jnp.maximum(c_mid * c_mid - 4.0 * c_lo * c_hi, 0.0))
     hi = (c_mid + disc) / (2.0 * c_hi)
     return c_lo / (c_hi * hi), hi
@@ -135,14 +161,32 @@ def _factor_quintic(c, iterations):
     t_closed = _squared_limits(c[:, 1], c[:, 3], c[:, 5])[1]
     kappa = c[:, 5] / c[:, 4]  # eps4 / eps2, the orifice time constant at the wheel mode
     u, v, cubic = _bairstow(a, *_mode_start(t_open, t_closed, kappa), iterations)
+    return _monic_cubic_roots(cubic) + _quadratic_roots(u, v)
+
+
+def _monic_cubic_roots(cubic):
+    """Roots of the monic cubic with descending coefficients ``[1, a1, a2, a3]``: the real
+    root of `_cubic_real_root` first, then the quadratic left (the body mode, in a quintic)."""
     x = _cubic_real_root(*cubic[1:])
-    # The body mode s² + b1 s + b2 = cubic / (s - x): backward deflation when x is large.
+    # s² + b1 s + b2 = cubic / (s - x): backward deflation when x is large.
     b1, b2 = cubic[1] + x, cubic[2] + x * (cubic[1] + x)
     b2_back = -cubic[3] / x
     back = x * x > jnp.abs(b2_back)
     b1 = jnp.where(back, (b2_back - cubic[2]) / x, b1)
     body = _quadratic_roots(b1, jnp.where(back, b2_back, b2))
-    return [jax.lax.complex(x, 0.0 * x)] + body + _quadratic_roots(u, v)
+    return [jax.lax.complex(x, 0.0 * x)] + body
+
+
+def _factor_cubic(c, iterations):
+    """Roots of ascending cubics c (B, 4): the real root, then the quadratic left."""
+    del iterations  # closed forms
+    return _monic_cubic_roots([c[:, 3 - k] / c[:, 3] for k in range(4)])
+
+
+def _factor_quadratic(c, iterations):
+    """Roots of ascending quadratics c (B, 3), without cancellation."""
+    del iterations
+    return _quadratic_roots(c[:, 1] / c[:, 2], c[:, 0] / c[:, 2])
 
 
 def _factor_quartic(c, iterations):
@@ -154,6 +198,9 @@ def _factor_quartic(c, iterations):
     # Heavy damping splits the wheel mode into two real poles far from this start: more steps.
     u, v, body = _bairstow(a, jnp.abs(a2), t_wheel, 4 * iterations)
     return _quadratic_roots(body[1] / body[0], body[2] / body[0]) + _quadratic_roots(u, v)
+
+
+_FACTORS = {2: _factor_quadratic, 3: _factor_cubic, 4: _factor_quartic, 5: _factor_quintic}
 
 
 def _weierstrass(c, z):
@@ -229,9 +276,12 @@ def _batched(method, iterations):
         use = method
         if method == "auto":  # decided on the whole batch, as vmap hands it here
             use = "iterate" if c.shape[0] >= WIDE_BATCH else "eig"
+        if use == "factor":  # the factorisation alone, judged by the certificate
+            z = jnp.stack(_FACTORS[n](c, iterations), axis=-1)
+            return z, _certify(c, z, _TOL)[1]
         if use == "eig" or n not in (4, 5):
             return _eig_roots(c), jnp.zeros(c.shape[:1], dtype=bool)
-        factor = _factor_quintic if n == 5 else _factor_quartic
+        factor = _FACTORS[n]
 
         def certified(columns):
             c = jnp.stack(columns, axis=-1)
@@ -368,7 +418,14 @@ def poly_roots_status(
         ``"iterate"`` (default): the factorisation, certified, with the eigenvalue
         fallback for the polynomials it cannot certify (at most `FALLBACK_SLOTS` of a
         batch gathered, else the whole batch); ``"eig"``: companion-matrix eigenvalues
-        for every polynomial (the reference path, for tests and benchmarks).
+        for every polynomial (the reference path, for tests and benchmarks);
+        ``"factor"``: the factorisation alone, as it comes, neither polished nor
+        replaced (to see what the fast path gives before its certificate; degrees 2 to
+        5). Its roots come in factor order: for degree 5 the real root, the body-mode
+        pair, the wheel-hop pair (the Bairstow factor); for 4 the body pair, then the
+        wheel pair; for 3 the real root (Cardano's formula, or for three real roots the
+        lowest, by Newton steps from below), then the pair left; for 2 the two roots
+        of the quadratic formula without cancellation.
     iterations
         Bairstow steps for the wheel-hop factor (static; default 6, 5 suffice over the
         design box); fewer certify fewer polynomials (0: none, so every root comes
@@ -377,10 +434,13 @@ def poly_roots_status(
     Returns
     -------
     roots : jax.Array
-        complex, shape (..., n); never an uncertified iterate.
+        complex, shape (..., n); never an uncertified iterate, except with
+        ``method="factor"``.
     converged : jax.Array
         bool, shape (...): True where the factorisation passed the certificate, False
-        where the eigenvalue fallback gave the roots (always, for degrees not 4 or 5).
+        where the eigenvalue fallback gave the roots (always, for degrees not 4 or 5,
+        and for ``method="eig"``). With ``method="factor"``: whether the certificate
+        (`certify_roots`) holds from the roots returned.
 
     Examples
     --------
@@ -391,15 +451,85 @@ def poly_roots_status(
     >>> bool(P.poly_roots_status(jnp.array([1.0, 4.0, 6.0, 4.0, 1.0]))[1])  # (s + 1)^4
     False
 
+    >>> z, ok = P.poly_roots_status(jnp.array([2.0, 3.0, 1.0]), method="factor")
+    >>> [complex(x) for x in z], bool(ok)  # (s + 1)(s + 2), factored in closed form
+    ([(-2+0j), (-1+0j)], True)
+
     Raises
     ------
     ValueError
-        For a method other than "iterate" or "eig", or iterations not an integer >= 0.
+        For a method other than "iterate", "eig" or "factor", iterations not an integer
+        >= 0, or ``method="factor"`` with a degree not in 2 to 5.
     """
-    if method not in ("iterate", "eig"):
-        raise ValueError(f"method must be 'iterate' or 'eig'; got {method!r}")
+    if method not in ("iterate", "eig", "factor"):
+        raise ValueError(f"method must be 'iterate', 'eig' or 'factor'; got {method!r}")
     if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 0:
         raise ValueError(f"iterations must be an integer >= 0; got {iterations!r}")
+    if method == "factor" and jnp.shape(c)[-1] - 1 not in _FACTORS:
+        raise ValueError(
+            f"method='factor' takes degrees 2 to 5 (c's last axis of 3 to 6); got c of "
+            f"shape {jnp.shape(c)}"
+        )
     if method == "iterate" and iterations == _ITERATIONS:
         return _status_jit(c)
     return _status_options_jit(c, method=method, iterations=iterations)
+
+
+_certify_jit = LazyJit(lambda c, z, tol: _certify(c, z, tol))
+
+
+def certify_roots(c: jax.Array, z: jax.Array, *, tol: float = _TOL) -> tuple[jax.Array, jax.Array]:
+    """Certify approximate roots of real polynomials by Weierstrass inclusion discs.
+
+    Two Weierstrass (Durand-Kerner) corrections ``W_k = p(z_k) / (c_n prod_(j != k)
+    (z_k - z_j))`` are taken from ``z``: the first polishes it, the second gives the
+    discs of radius ``n (|p(z_k)| + rounding) / |c_n prod_(j != k) (z_k - z_j)|``
+    about the polished roots. Disjoint discs hold one root each (Braess and Hadeler);
+    the roots are certified when they are disjoint and each radius is at most
+    ``tol |Re z_k|`` (a fraction of a resonance's half-width, for a stable root).
+
+    Parameters
+    ----------
+    c
+        real coefficients, ascending powers, shape (..., n + 1), leading one non-zero.
+    z
+        complex approximate roots, shape (..., n), any order (e.g. from `numpy.roots`).
+    tol
+        certified error allowed, relative to abs(Re z_k); default 1e-10, the
+        certificate of `poly_roots`.
+
+    Returns
+    -------
+    roots : jax.Array
+        complex, shape (..., n): z after the two corrections.
+    certified : jax.Array
+        bool, shape (...): the discs are disjoint, each within the tolerance, and every
+        root finite. Iterates far from the roots, roots on the imaginary axis and
+        multiple roots are never certified.
+
+    Raises
+    ------
+    ValueError
+        For shapes that do not match, or tol not a finite number > 0.
+
+    Examples
+    --------
+    >>> import jax.numpy as jnp
+    >>> c = jnp.array([2.0, 3.0, 1.0])  # (s + 1)(s + 2)
+    >>> z, ok = certify_roots(c, jnp.array([-1.0000001, -1.9999999]))
+    >>> [round(float(x.real), 12) for x in z], bool(ok)
+    ([-1.0, -2.0], True)
+    >>> bool(certify_roots(c, jnp.array([-1.001, -1.998]))[1])  # not close enough
+    False
+    """
+    c, z = jnp.asarray(c), jnp.asarray(z)
+    if c.ndim < 1 or z.shape != c.shape[:-1] + (c.shape[-1] - 1,) or z.shape[-1] < 1:
+        raise ValueError(
+            f"z must have shape c.shape[:-1] + (n,) for c of shape (..., n + 1), n >= 1; got "
+            f"c {c.shape} and z {z.shape}"
+        )
+    if isinstance(tol, bool) or not (isinstance(tol, (int, float)) and 0 < tol < float("inf")):
+        raise ValueError(f"tol must be a finite number > 0; got {tol!r}")
+    zz = z.astype(jnp.result_type(c.dtype, jnp.complex64))
+    r, ok = _certify_jit(c.reshape(-1, c.shape[-1]), zz.reshape(-1, z.shape[-1]), float(tol))
+    return r.reshape(z.shape), ok.reshape(z.shape[:-1])

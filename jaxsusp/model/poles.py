@@ -10,6 +10,7 @@ import jax.numpy as jnp
 from .._jit import lazy_jit
 from .._validate import check_greater, check_positive
 from .design import broadcast_design, check_design, padded_design, sanitise
+from ._roots import _squared_limits
 from .polynomials import poly_roots, polynomials
 
 
@@ -92,10 +93,7 @@ def limit_frequencies(eps1, eps2, eps3) -> LimitFrequencies:
 
 
 def _pair(e1, e2, e3):
-    b = e2 + e3 + e1 * e3
-    disc = jnp.sqrt(b * b - 4.0 * e1 * e2 * e3)
-    den = 2.0 * e1 * e2 * e3
-    # Low root via the product of roots, avoiding cancellation in b - disc.
-    hi = (b + disc) / den
-    lo = (1.0 / den) / hi * 2.0
+    # r² solves eps1 eps2 eps3 T² - (eps2 + eps3 + eps1 eps3) T + 1 = 0: the same
+    # quadratic the root finder starts from (its undamped limits of Q).
+    lo, hi = _squared_limits(1.0, e2 + e3 + e1 * e3, e1 * e2 * e3)
     return jnp.sqrt(jnp.stack([lo, hi], axis=-1))

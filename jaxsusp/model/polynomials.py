@@ -1,8 +1,8 @@
 """Transfer-function polynomials of one design and their roots (docs/model.md §4-§5).
 
 Polynomials are coefficient arrays in *ascending* powers of the dimensionless
-Laplace variable ``s~ = s / omega_s``. Roots: `poly_roots`, `poly_roots_status`, and
-`traced_poly_roots` inside a caller's own program.
+Laplace variable ``s~ = s / omega_s``. Roots: `poly_roots`, `poly_roots_status`, `traced_poly_roots` inside a caller's
+own program, and the certificate of any approximate roots, `certify_roots`.
 """
 
 from __future__ import annotations
@@ -13,9 +13,11 @@ import jax.numpy as jnp
 # The roots live in _roots.py; these names are public from here.
 from ._roots import FALLBACK_SLOTS as FALLBACK_SLOTS
 from ._roots import WIDE_BATCH as WIDE_BATCH
+from ._roots import certify_roots as certify_roots
 from ._roots import poly_roots as poly_roots
 from ._roots import poly_roots_status as poly_roots_status
 from ._roots import polyder as polyder
+from ._roots import polyval as polyval
 from ._roots import traced_poly_roots as traced_poly_roots
 from .design import Design, fields
 
@@ -57,11 +59,3 @@ def _add(p, q):
     p = list(p) + [0.0] * (m - len(p))
     q = list(q) + [0.0] * (m - len(q))
     return [a + b for a, b in zip(p, q)]
-
-
-def polyval(c: jax.Array, x: jax.Array) -> jax.Array:
-    """Horner evaluation of ascending coefficients `c` at `x`."""
-    out = jnp.zeros_like(x) + c[-1]
-    for k in range(c.shape[0] - 2, -1, -1):
-        out = out * x + c[k]
-    return out
