@@ -165,7 +165,9 @@ def test_bairstow_finds_the_wheel_factor_and_deflates_to_the_cubic():
     z = np.asarray(P.poly_roots_status(jnp.asarray(c), method="factor", iterations=8)[0])
     u, v = -(z[3] + z[4]).real, (z[3] * z[4]).real
     np.testing.assert_allclose([u, v], [6.0, 90.0], rtol=1e-12)
-    np.testing.assert_allclose(np.sort_complex(z[:3]), np.sort_complex(roots[[0, 1, 4]]), rtol=1e-11)
+    np.testing.assert_allclose(
+        np.sort_complex(z[:3]), np.sort_complex(roots[[0, 1, 4]]), rtol=1e-11
+    )
     assert z[0].imag == 0.0  # the cubic's real root first
     # No step: the factor is the start, and the cubic is the quotient of the division by it.
     c = RNG.normal(size=6) + np.array([0, 0, 0, 0, 0, 3.0])

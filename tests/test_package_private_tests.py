@@ -61,7 +61,6 @@ ALLOWED = {
 # optimise/_common, _solve, minima, criteria/rms.py). Make the name public there, or test it through the
 # public entry point, then drop it here.
 PENDING = {
-    "tests/test_model_polynomials.py": ("jaxsusp.model._roots",),
     "tests/test_nonlinear_random_road.py": ("jaxsusp.nonlinear._sde",),
     "tests/test_nonlinear_road_contacts.py": (
         "jaxsusp.nonlinear._sde",

@@ -9,8 +9,8 @@ import jax.numpy as jnp
 
 from .._jit import lazy_jit
 from .._validate import check_greater, check_positive
-from .design import broadcast_design, check_design, padded_design, sanitise
 from ._roots import _squared_limits
+from .design import broadcast_design, check_design, padded_design, sanitise
 from .polynomials import poly_roots, polynomials
 
 
