@@ -13,7 +13,8 @@ with the first call's time (tracing and compilation included) beside it:
   the same box in (log(eps2 - 1), log eps4), with a jitted `jaxsusp.rms` evaluating
   each generation (compiled before the clock starts): its time, and a check that the
   exact front lies on or below every NSGA-II point to 1e-9 (the exact least U at each
-  point's Phi is solved for directly), with NSGA-II's largest and median gap above it.
+  point's Phi is solved for directly, by `alternatives`' equal-Phi point of that design),
+  with NSGA-II's largest and median gap above it.
 
 ``--baseline DIR`` also times the line and the front of another copy of the package
 (DIR holds its ``jaxsusp/``; e.g. the version before a change, from ``git archive``)
@@ -117,7 +118,8 @@ def scipy_line(e1, e3, eps2):
 
 
 def nsga2(seed=1):
-    """pymoo NSGA-II (100 x 200) on (U, Phi) over the box: (time s, U, Phi of its front)."""
+    """pymoo NSGA-II (100 x 200) on (U, Phi) over the box: (time s, U, Phi of its front,
+    and its points in (log(eps2 - 1), log eps4))."""
     import jax.numpy as jnp
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import Problem
@@ -144,37 +146,33 @@ def nsga2(seed=1):
     t = time.perf_counter()
     res = minimize(Ride(), NSGA2(pop_size=100), ("n_gen", 200), seed=seed, verbose=False)
     elapsed = time.perf_counter() - t
-    return elapsed, res.F[:, 0], res.F[:, 1]
+    return elapsed, res.F[:, 0], res.F[:, 1], res.X
 
 
-def exact_at(phi, front):
-    """The exact least U subject to Phi <= phi, solved for at each phi (one batch).
+def exact_at(phi, x, front):
+    """The exact least U subject to Phi <= phi, solved for at each NSGA-II point.
 
-    Each level starts from the front's design at the greatest front level <= phi
-    (feasible, and near the solution) and takes up to 30 of the front's Newton-KKT steps. f*(L)
-    does not increase with L, so where a solve does not converge (levels within
-    ~1e-7 of min Phi, where the constraint's gradient vanishes) the least converged
-    value at a level <= phi (the front's own levels included) bounds it from above.
+    Below the Phi of the least U (the front's last level) the constraint is active, so
+    the least U subject to Phi <= phi is the least U at Phi = phi: the paper's point 3
+    of that NSGA-II design (`alternatives`' ``same_Phi``: equal Phi, least criterion,
+    refined by the Newton-KKT core from its own grid start). Beyond it the least U
+    over the box is the front's last value. f*(L) does not increase with L, so where
+    a solve does not converge the least converged value at a level <= phi (the
+    front's own levels included) bounds it from above.
     """
-    from jaxsusp.optimise._common import _box, _split_criterion
-    from jaxsusp.optimise._solve import Mode, _solve
+    import jaxsusp
+    from jaxsusp.optimise import alternatives
 
-    lo, hi = _box((1.02, 20.0), (0.01, 50.0))
-    fn, idx = _split_criterion("ride")
-    xf = np.stack([np.log(np.asarray(front.eps2) - 1.0), np.log(np.asarray(front.eps4))], -1)
-    level = np.minimum(phi, float(front.Phi[-1]))
-    below = np.searchsorted(np.asarray(front.Phi), level, side="right") - 1
-    starts = xf[np.clip(below, 0, len(xf) - 1)]
-    m = len(level)
-    kw = dict(e1=E1, e3=E3, idx=idx, r1=0.0, r2=20.0, fn=fn, refine="newton")
-    # 30 steps (the front takes 10): levels just above min Phi start far from their
-    # solution (the constraint is flat there). n_steps is dynamic: the same program.
-    modes, swap = np.full(m, Mode.LE), np.zeros(m, bool)
-    out = _solve(level, starts, modes, swap, lo, hi, **kw, n_steps=30)
-    known_l = np.concatenate([np.asarray(front.Phi), level[out.converged]])
-    known_u = np.concatenate([np.asarray(front.value), out.value[out.converged, 0]])
+    top = float(front.Phi[-1])
+    value, converged = np.full(len(phi), float(front.value[-1])), np.ones(len(phi), bool)
+    for i in np.flatnonzero(phi < top):
+        d = jaxsusp.Design(E1, 1.0 + math.exp(x[i, 0]), E3, math.exp(x[i, 1]))
+        alt = alternatives(d, "ride")
+        value[i], converged[i] = float(alt.value[2]), bool(alt.converged[1])
+    known_l = np.concatenate([np.asarray(front.Phi), phi[converged]])
+    known_u = np.concatenate([np.asarray(front.value), value[converged]])
     bound = np.array([known_u[known_l <= p * (1 + 1e-15)].min() for p in phi])
-    return np.where(out.converged, out.value[:, 0], bound), out.converged
+    return np.where(converged, value, bound), converged
 
 
 def best_of(f, repeat=3):
@@ -246,8 +244,8 @@ def main():
         f"max rel. diff in eps4 {err:.1e}"
     )
 
-    t_nsga, u_n, phi_n = nsga2()
-    u_exact, ok = exact_at(phi_n, front)
+    t_nsga, u_n, phi_n, x_n = nsga2()
+    u_exact, ok = exact_at(phi_n, x_n, front)
     gap = u_n / u_exact - 1.0
     below = bool(np.all(u_exact <= u_n * (1.0 + 1e-9)))
     print(

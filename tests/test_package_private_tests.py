@@ -66,10 +66,6 @@ PENDING = {
         "jaxsusp.nonlinear._sde",
         "jaxsusp.nonlinear.random_road._road_system",
     ),
-    "benchmarks/optimise.py": (
-        "jaxsusp.optimise._common",
-        "jaxsusp.optimise._solve",
-    ),
 }
 _PENDING = {(f, u) for f, uses in PENDING.items() for u in uses}
 
