@@ -20,12 +20,13 @@ import jaxsusp
 from jaxsusp import Status, criteria
 from jaxsusp.nonlinear import (
     Orifice,
+    brownian_increments,
+    integrate_sde,
     random_road_response,
     road_step_bias,
     simulate_road,
     tangent_resistance,
 )
-from jaxsusp.nonlinear._sde import _increments, _shark_paths
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 ORIFICE = Orifice(5e-9)
@@ -168,10 +169,11 @@ def test_noise_scaling_closed_forms():
     def run(key):
         keys = jax.random.split(key, n_paths)
         return jax.vmap(
-            lambda k: _shark_paths(
-                _lag_drift, noise, jnp.zeros(2), h, i_b, n_steps, 1000, observe, (0.0, 0.0, 0.0), k
+            lambda k: integrate_sde(
+                _lag_drift, noise, jnp.zeros(2), dt=h, n_steps=n_steps, key=k,
+                observe=observe, obs0=(0.0, 0.0, 0.0), burn_in_steps=i_b,
             )
-        )(keys)
+        )(keys)  # fmt: skip
 
     dz2, e2, _ = (np.asarray(x) for x in run(jax.random.key(7)))
     m = n_paths * (n_steps - 1)
@@ -183,7 +185,8 @@ def test_noise_scaling_closed_forms():
 
 
 def test_scan_is_diffrax_shark_on_the_same_increments():
-    """`_shark_paths` takes the steps `diffrax.ShARK` takes on the same W and H."""
+    """`integrate_sde` (simulate_road's scan) takes the steps `diffrax.ShARK` takes on the
+    same W and H (`brownian_increments`)."""
     W, h, n_steps = 3.7e-4, 1e-3, 400
     noise = jnp.array([math.sqrt(W), 0.0])
     key = jax.random.key(5)
@@ -191,10 +194,11 @@ def test_scan_is_diffrax_shark_on_the_same_increments():
     def observe(obs, y, aux, in_window, counted):
         return jnp.where(counted > 0, y, obs)
 
-    last = _shark_paths(
-        _lag_drift, noise, jnp.zeros(2), h, 0, n_steps, 128, observe, jnp.zeros(2), key
-    )
-    dw, dh = _increments(key, h, n_steps, 128)
+    last = integrate_sde(
+        _lag_drift, noise, jnp.zeros(2), dt=h, n_steps=n_steps, key=key, observe=observe,
+        obs0=jnp.zeros(2), chunk=128,
+    )  # fmt: skip
+    dw, dh = brownian_increments(key, h, n_steps, chunk=128)
     grid = h * jnp.arange(n_steps + 1)
     bm = TabulatedBrownian(grid, dw, dh)
     terms = diffrax.MultiTerm(

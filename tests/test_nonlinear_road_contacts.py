@@ -1,7 +1,7 @@
 """End stops and tyre lift-off on random roads (simulate_road with contacts=).
 
-simulate_road's machinery (its vector field, ShARK scan and observer) run on a
-deterministic harmonic road, the road height carried by an added oscillator with no
+simulate_road's machinery (its vector field and observer, `road_sde`, and its ShARK
+scan, `integrate_sde`) run on a deterministic harmonic road, the road height carried by an added oscillator with no
 noise, against `simulate` (Dopri8, tight tolerances) with the same contacts on the
 same road: time off the ground, time on a stop, peak stop force, the stop's work and
 the mean squares, all over the same grid times. Then class C-E roads run through
@@ -17,9 +17,15 @@ import pytest
 
 import jaxsusp
 from jaxsusp import Status
-from jaxsusp.nonlinear import Contacts, Orifice, harmonic, simulate, simulate_road
-from jaxsusp.nonlinear._sde import _shark_paths
-from jaxsusp.nonlinear.random_road import _road_system
+from jaxsusp.nonlinear import (
+    Contacts,
+    Orifice,
+    harmonic,
+    integrate_sde,
+    road_sde,
+    simulate,
+    simulate_road,
+)
 
 CAR = jaxsusp.QuarterCar.paper_table1()
 ORIFICE = Orifice(1e-8)
@@ -37,29 +43,28 @@ def _through_the_sde(ct, Z, f):
     """simulate_road's observer sums on z = Z sin(2 pi f t): window means of the squares,
     fractions off the ground and on a stop, the peak stop force."""
     omega = 2.0 * math.pi * f
-    w = 1e-4  # sets the scales only: no noise here
-    ct_arr = jax.tree_util.tree_map(lambda v: jnp.asarray(v, float), ct)
-    drift, noise, observe, obs0, _ = _road_system(CAR, ORIFICE, ct_arr, w, None, H, False)
-    L = float(np.sqrt(w / CAR.omega_s))
+    # The road's class and speed set the scales only: no noise here.
+    sde = road_sde(CAR, ORIFICE, "A", 1.0, dt=H, contacts=ct)
 
-    def with_road(y):  # y[6] = t (integrated exactly): y[5] = z(t) / L
-        return y[:6].at[5].set(Z * jnp.sin(omega * y[6]) / L)
+    def with_road(y):  # y[6] = t (integrated exactly): y[5] = z(t), m
+        return y[:6].at[5].set(Z * jnp.sin(omega * y[6]))
 
     def drift_det(y):
-        d, aux = drift(with_road(y))
+        d, aux = sde.drift(with_road(y))
         return jnp.concatenate([d[:5], jnp.zeros(1), jnp.ones(1)]), aux
 
     def obs(o, y, aux, in_window, counted):
-        return observe(o, with_road(y), aux, in_window, counted)
+        return sde.observe(o, with_road(y), aux, in_window, counted)
 
     n = int(round(T_END / H))
     i_b = int(round(T_B / H))
     y0 = jnp.zeros(7)
     run = jax.jit(
-        lambda: _shark_paths(
-            drift_det, jnp.zeros(7), y0, H, i_b, n, 1000, obs, obs0, jax.random.key(0)
+        lambda: integrate_sde(
+            drift_det, jnp.zeros(7), y0, dt=H, n_steps=n, key=jax.random.key(0),
+            observe=obs, obs0=sde.obs0, burn_in_steps=i_b,
         )
-    )
+    )  # fmt: skip
     _, _, sums, peak, bad = run()
     assert float(bad) == 0
     return np.asarray(sums) / (n - i_b), float(peak)

@@ -13,9 +13,10 @@ jaxsusp below the top level with a part that starts with an underscore, reached 
 `tests/test_package_layout.py`. The namedtuple methods (``_replace``, ``_asdict``, ...)
 are public API despite their underscore.
 
-Every other private use must be in `ALLOWED` (kept for a stated reason) or in `PENDING`
-(to be made public or tested through the public API, in a module another piece of work
-owns for now). Both lists only shrink: an entry that no longer matches a use fails too.
+Every other private use must be in `ALLOWED`, kept for a stated reason (fault injection,
+or a program no public function lowers). The list only shrinks: an entry that no longer
+matches a use fails too. (The root finder's kernels, the random-road SDE and the
+optimisers' kernels, once used here, are tested through public entry points.)
 This file and `tests/test_package_layout.py` are not scanned: their toy packages name
 private modules on purpose.
 """
@@ -55,19 +56,6 @@ ALLOWED = {
     "(jax < 0.11 keeps none in its persistent cache); band_criterion is a host loop, so no "
     "public function lowers that program",
 }
-
-# file -> private paths it still uses, each a kernel tested one by one against a reference,
-# in a module that another piece of work owns this round (model/_roots.py, nonlinear/*,
-# optimise/_common, _solve, minima, criteria/rms.py). Make the name public there, or test it through the
-# public entry point, then drop it here.
-PENDING = {
-    "tests/test_nonlinear_random_road.py": ("jaxsusp.nonlinear._sde",),
-    "tests/test_nonlinear_road_contacts.py": (
-        "jaxsusp.nonlinear._sde",
-        "jaxsusp.nonlinear.random_road._road_system",
-    ),
-}
-_PENDING = {(f, u) for f, uses in PENDING.items() for u in uses}
 
 
 def _private(path: str) -> str | None:
@@ -134,7 +122,7 @@ FOUND = _scan(ROOT)
 
 
 def test_no_private_jaxsusp_use_in_tests_beyond_the_lists():
-    new = sorted(FOUND - set(ALLOWED) - _PENDING)
+    new = sorted(FOUND - set(ALLOWED))
     assert not new, (
         "private jaxsusp names or modules used in tests/benchmarks (use the public API, make "
         "the thing public in its subpackage, or test it through its public entry point):\n"
@@ -143,11 +131,10 @@ def test_no_private_jaxsusp_use_in_tests_beyond_the_lists():
 
 
 def test_the_lists_only_shrink():
-    stale = sorted((set(ALLOWED) | _PENDING) - FOUND)
+    stale = sorted(set(ALLOWED) - FOUND)
     assert not stale, "entries that no longer match a use; drop them:\n" + "\n".join(
         f"{f}: {u}" for f, u in stale
     )
-    assert not set(ALLOWED) & _PENDING
     assert len(ALLOWED) <= 5, "the allow-list is for a few justified cases, not a backlog"
 
 

@@ -1,7 +1,8 @@
 """The nonlinear quarter car of docs/model.md §7, integrated with diffrax.
 
 ISO 6358 orifice (`orifice`), road profiles (`profiles`), the vector field on
-scaled states (`field`), time histories (`simulate`), linearisations
+scaled states (`field`), time histories (`simulate`), random roads (`simulate_road`,
+and its SDE in SI with its ShARK integrator, `stochastic`), linearisations
 (`linearised`), periodic steady states (`periodic`) and a band criterion of them
 with its exact derivative in log C (`band`; `jaxsusp.optimise.optimum_orifice`
 minimises it). Every solve uses
@@ -45,6 +46,12 @@ from .simulate import Simulation as Simulation
 from .simulate import simulate as simulate
 from .simulate import simulate_step as simulate_step
 from .simulate import step_response as step_response  # deprecated: simulate_step
+from .stochastic import ROAD_SDE_STATE as ROAD_SDE_STATE
+from .stochastic import ROAD_SDE_SUMS as ROAD_SDE_SUMS
+from .stochastic import RoadSDE as RoadSDE
+from .stochastic import brownian_increments as brownian_increments
+from .stochastic import integrate_sde as integrate_sde
+from .stochastic import road_sde as road_sde
 
 __all__ = [
     "BandCriterion",
@@ -55,20 +62,26 @@ __all__ = [
     "LinearFrequencyResponse",
     "Orifice",
     "PeriodicState",
+    "ROAD_SDE_STATE",
+    "ROAD_SDE_SUMS",
     "RandomRoadResponse",
+    "RoadSDE",
     "RoadFunction",
     "SimulatedStep",
     "Simulation",
     "Step",
     "band_criterion",
+    "brownian_increments",
     "describing_resistance",
     "equivalent_road_response",
     "frequency_response",
     "harmonic",
+    "integrate_sde",
     "iso6358_flow",
     "linear_frequency_response",
     "periodic_state",
     "random_road_response",
+    "road_sde",
     "road_step_bias",
     "road_window_mean_square",
     "secant_resistance",
