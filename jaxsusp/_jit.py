@@ -331,10 +331,12 @@ def chunked(kernel, width: int, batched, *rest, **static):
     n = batched[0].shape[0]
     total = -(-n // width) * width
     full = [np.concatenate([x, np.repeat(x[-1:], total - n, axis=0)]) for x in batched]
-    outs = []
-    for k in range(0, total, width):
-        out = kernel(*(x[k : k + width] for x in full), *rest, **static)
-        outs.append(jax.tree_util.tree_map(np.asarray, out))
+    # Every chunk is dispatched before any is read back: the host's dispatch of the next
+    # chunks overlaps the device's work on the first (one wait, not one per chunk).
+    outs = [
+        kernel(*(x[k : k + width] for x in full), *rest, **static) for k in range(0, total, width)
+    ]
+    outs = [jax.tree_util.tree_map(np.asarray, out) for out in outs]
     return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs)[:n], *outs)
 
 
