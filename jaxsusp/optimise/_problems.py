@@ -141,15 +141,18 @@ def _evaluate(x, e1, e3, idx, r1, r2, fn):
 
 def _grid(e1, e3, idx, r1, r2, lo, hi, x1, fn, n_grid):
     """(criterion, Phi) on an n_grid x n_grid grid of the box (points (n_grid², 2)), and
-    (criterion, RMS) at x1; NumPy, by `_evaluate` (non-finite values as inf)."""
+    (criterion, RMS) at x1 (None, None without x1: an n_grid² that is a multiple of the
+    chunk then takes no padded chunk); NumPy, by `_evaluate` (non-finite values as inf)."""
     a = np.linspace(lo[0], hi[0], n_grid)
     b = np.linspace(lo[1], hi[1], n_grid)
     aa, bb = np.meshgrid(a, b, indexing="ij")
     xs = np.stack([aa.ravel(), bb.ravel()], axis=-1)
-    v, _, c = _evaluate(np.concatenate([xs, np.asarray(x1)[None, :]]), e1, e3, idx, r1, r2, fn)
-    one = jax.tree_util.tree_map(lambda t: t[-1], c)
-    fin = np.where(np.isfinite(v[:-1]), v[:-1], np.inf)
-    return xs, fin[:, 0], fin[:, 1], v[-1, 0], one
+    m = len(xs)
+    pts = xs if x1 is None else np.concatenate([xs, np.asarray(x1)[None, :]])
+    v, _, c = _evaluate(pts, e1, e3, idx, r1, r2, fn)
+    one = None if x1 is None else jax.tree_util.tree_map(lambda t: t[m], c)
+    fin = np.where(np.isfinite(v[:m]), v[:m], np.inf)
+    return xs, fin[:, 0], fin[:, 1], None if x1 is None else v[m, 0], one
 
 
 def _near_level(xs, value, con, level, fallback, band=0.02):

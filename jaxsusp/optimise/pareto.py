@@ -156,8 +156,7 @@ def pareto_front(
     r1, r2 = check_range("r_range", r_range)
     fn, idx = _split_criterion(criterion)
     rest = dict(e1=e1, e3=e3, idx=idx, r1=r1, r2=r2, fn=fn, refine=refine)
-    grid = jax.tree_util.tree_map(np.asarray, _grid(e1, e3, idx, r1, r2, lo, hi, lo, fn, n_grid))
-    xs, fg, pg = grid[:3]
+    xs, fg, pg, _, _ = _grid(e1, e3, idx, r1, r2, lo, hi, None, fn, n_grid)
     first = _solve(*_ends_and_line(xs, fg, pg, lo, hi, n, n_grid), **rest)
     line = _line_of(first, lo, hi)
     levels = np.linspace(first.value[0, 1], first.value[1, 1], n)
