@@ -51,7 +51,7 @@ import jaxsusp  # noqa: E402
 from jaxsusp.model import polynomials as P  # noqa: E402
 from jaxsusp.model.design import broadcast_design  # noqa: E402
 
-RMS = sys.modules["jaxsusp.criteria.rms"]
+RMS = sys.modules["jaxsusp.criteria.integrals"]
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from reference import rms_ref, transfer_polys  # noqa: E402
 
@@ -60,7 +60,7 @@ import json, sys, time
 import jax
 jax.config.update("jax_enable_x64", True)
 import jaxsusp
-rms_mod = sys.modules["jaxsusp.criteria.rms"]
+rms_mod = sys.modules["jaxsusp.criteria.integrals"]
 d = jaxsusp.Design(0.15, 5.0, 0.2, 0.3)
 if sys.argv[1] == "wide":
     import numpy as np

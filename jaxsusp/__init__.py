@@ -54,23 +54,23 @@ from . import optimise as optimise
 from ._deprecate import deprecated_attributes as _deprecated_attributes
 from ._jit import enable_compilation_cache as enable_compilation_cache
 from ._status import Status as Status
-from .criteria.rms import RMS as RMS
-from .criteria.rms import SquaredIntegrals as SquaredIntegrals
-from .criteria.rms import rms as rms
-from .criteria.rms import squared_integrals as squared_integrals
+from .criteria.integrals import RMS as RMS
+from .criteria.integrals import SquaredIntegrals as SquaredIntegrals
+from .criteria.integrals import rms as rms
+from .criteria.integrals import squared_integrals as squared_integrals
 from .model.car import QuarterCar as QuarterCar
 from .model.design import ConventionalDesign as ConventionalDesign
 from .model.design import Design as Design
-from .model.hardware import HardwareSizing as HardwareSizing
-from .model.hardware import ImplausibleHardwareWarning as ImplausibleHardwareWarning
-from .model.hardware import conductance as conductance
-from .model.hardware import hardware as hardware  # deprecated: size_hardware
-from .model.hardware import orifice_resistance as orifice_resistance
-from .model.hardware import physical_designs as physical_designs
-from .model.hardware import size_hardware as size_hardware
 from .model.poles import LimitFrequencies as LimitFrequencies
 from .model.poles import limit_frequencies as limit_frequencies
 from .model.poles import natural_frequencies as natural_frequencies
+from .model.sizing import HardwareSizing as HardwareSizing
+from .model.sizing import ImplausibleHardwareWarning as ImplausibleHardwareWarning
+from .model.sizing import conductance as conductance
+from .model.sizing import hardware as hardware  # deprecated: size_hardware
+from .model.sizing import orifice_resistance as orifice_resistance
+from .model.sizing import physical_designs as physical_designs
+from .model.sizing import size_hardware as size_hardware
 from .model.spring import AirSpring as AirSpring
 from .model.spring import ImplausibleSpringWarning as ImplausibleSpringWarning
 from .model.step import StepResponse as StepResponse

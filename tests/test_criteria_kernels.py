@@ -18,8 +18,8 @@ from scipy.integrate import quad
 import jaxsusp
 from jaxsusp.criteria.lyapunov import lyapunov_block
 
-# The module (jaxsusp.criteria.rms is the function of the same name).
-R = importlib.import_module("jaxsusp.criteria.rms")
+# The module of `jaxsusp.criteria.rms`.
+R = importlib.import_module("jaxsusp.criteria.integrals")
 
 
 def test_atan_unit_to_a_few_ulp():

@@ -222,7 +222,9 @@ def _batch(rows):
 _WIDE_ROWS = np.concatenate(
     [np.array(DESIGNS), _random_designs(jaxsusp.model.polynomials.WIDE_BATCH, seed=11)]
 )
-_wide_integrals = lazy_jit()(sys.modules["jaxsusp.criteria.rms"]._integrals_wide)  # rms' options
+_wide_integrals = lazy_jit()(
+    sys.modules["jaxsusp.criteria.integrals"]._integrals_wide
+)  # rms' options
 
 
 @pytest.mark.parametrize("r_range", RANGES)
@@ -230,7 +232,7 @@ def test_wide_batch_against_quad(r_range):
     """The quad designs inside a wide batch, against quad; every row against the compact
     layout with eigenvalue roots (1e-10: the narrow high range loses a few digits to
     cancellation in both); and `rms` is the wide layout, bit for bit."""
-    rms_mod = sys.modules["jaxsusp.criteria.rms"]
+    rms_mod = sys.modules["jaxsusp.criteria.integrals"]
     batch = _batch(_WIDE_ROWS)
     r1, r2 = (jnp.asarray(float(r)) for r in r_range)
     wide = _wide_integrals(batch, r1, r2)
@@ -269,7 +271,7 @@ def test_wide_batch_conventional_and_invalid_designs():
     """The wide layout on a batch of conventional designs (degree-4 Q, the tau
     numerator as long as Q) against the compact layout and the closed forms' quad
     reference, and an invalid design inside a wide batch gives NaN, never a number."""
-    rms_mod = sys.modules["jaxsusp.criteria.rms"]
+    rms_mod = sys.modules["jaxsusp.criteria.integrals"]
     n = jaxsusp.model.polynomials.WIDE_BATCH
     xi = jnp.geomspace(0.02, 2.0, n)
     d = ConventionalDesign(jnp.full(n, 0.2), jnp.full(n, 0.3), xi)

@@ -9,7 +9,7 @@ from tolerance import assert_close
 
 import jaxsusp
 from jaxsusp import QuarterCar
-from jaxsusp.model.hardware import ImplausibleHardwareWarning, physical_designs
+from jaxsusp.model.sizing import ImplausibleHardwareWarning, physical_designs
 
 
 def test_table1_derived_quantities():

@@ -389,7 +389,7 @@ def test_spring_laws_and_slopes_against_scipy_and_the_leaves():
 
 
 def test_physical_designs_name_the_orifice_argument_given():
-    from jaxsusp.model.hardware import physical_designs
+    from jaxsusp.model.sizing import physical_designs
 
     car = QuarterCar()
     with pytest.raises(ValueError, match=r"^C ") as exc:

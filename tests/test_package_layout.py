@@ -6,7 +6,7 @@
 - no top-level module that only re-exports (an alias module).
 
 The rules are those of the project's before-stop check, word for word in effect: a
-module's subpackage is its second dotted part (``jaxsusp.criteria.rms`` -> criteria);
+module's subpackage is its second dotted part (``jaxsusp.criteria.integrals`` -> criteria);
 top-level modules (``jaxsusp.cli``) belong to none, so they too import public names only.
 """
 
@@ -136,8 +136,8 @@ EDGES, PRIVATE, ALIASES = _walk(MODS)
 
 
 def test_the_walk_sees_the_package():
-    assert {"jaxsusp", "jaxsusp.criteria.rms", "jaxsusp.optimise"} <= set(MODS)
-    assert "jaxsusp.criteria.rms" in EDGES["jaxsusp.criteria"]  # `from .rms import ...`
+    assert {"jaxsusp", "jaxsusp.criteria.integrals", "jaxsusp.optimise"} <= set(MODS)
+    assert "jaxsusp.criteria.integrals" in EDGES["jaxsusp.criteria"]  # `from .integrals import ...`
 
 
 def test_no_import_cycle_counting_function_local_imports():

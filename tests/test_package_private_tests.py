@@ -58,7 +58,7 @@ ALLOWED = {
 
 # file -> private paths it still uses, each a kernel tested one by one against a reference,
 # in a module that another piece of work owns this round (model/_roots.py, nonlinear/*,
-# optimise/_common, _solve, minima, criteria/rms.py). Make the name public there, or test it through the
+# optimise/_common, _solve, minima, criteria/integrals.py). Make the name public there, or test it through the
 # public entry point, then drop it here.
 PENDING = {
     "tests/test_model_polynomials.py": ("jaxsusp.model._roots",),

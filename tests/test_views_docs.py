@@ -127,3 +127,66 @@ def test_model_page_maths_renders_offline_in_chromium(site):
     assert errors == []
     assert n_done == n_math > 0
     assert overflow == 0
+
+
+def _headings(site):
+    """{id: pages} of every object heading of the API pages."""
+    found = {}
+    for page in sorted(site.glob("api*/index.html")):
+        for name in re.findall(
+            r'<h\d id="(jaxsusp[\w.]*)" class="doc doc-heading"', page.read_text()
+        ):
+            found.setdefault(name, []).append(page.parent.name)
+    return found
+
+
+def _resolve(path):
+    """(object, parent) of a dotted path, importing the longest module prefix."""
+    parts = path.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        parent = None
+        for p in parts[i:]:
+            if not hasattr(obj, p):  # a dataclass field without a default
+                return None, None
+            parent, obj = obj, getattr(obj, p)
+        return obj, parent
+    raise ImportError(path)
+
+
+def test_api_pages_list_each_public_name_once_at_its_canonical_path(site):
+    import inspect
+
+    import jaxsusp
+
+    found = _headings(site)
+    assert len(found) > 200, len(found)
+    # No heading twice, on one page or across pages.
+    assert {k: v for k, v in found.items() if len(v) > 1} == {}
+    # Every public function and class of a subpackage is rendered at jaxsusp.<sub>.<name>.
+    missing, owners = [], {}
+    for sub in ("model", "criteria", "nonlinear", "optimise", "sweeps", "views"):
+        mod = importlib.import_module(f"jaxsusp.{sub}")
+        for name in getattr(mod, "__all__", dir(mod)):
+            obj = getattr(mod, name)
+            if name.startswith("_") or inspect.ismodule(obj):
+                continue
+            if inspect.isclass(obj) or inspect.isfunction(obj):
+                owners.setdefault(id(obj), f"jaxsusp.{sub}.{name}")
+                if f"jaxsusp.{sub}.{name}" not in found:
+                    missing.append(f"jaxsusp.{sub}.{name}")
+    assert missing == []
+    # No object under a second path (its module's, or the top level's).
+    seen = {}
+    for path in found:
+        obj, parent = _resolve(path)
+        if not (inspect.ismodule(parent) and (inspect.isclass(obj) or inspect.isfunction(obj))):
+            continue  # modules, constants and class members
+        seen.setdefault(id(obj), []).append(path)
+        if id(obj) in owners:
+            assert path == owners[id(obj)], (path, owners[id(obj)])
+    assert {k: v for k, v in seen.items() if len(v) > 1} == {}
+    assert jaxsusp.rms is _resolve("jaxsusp.criteria.rms")[0]

@@ -106,7 +106,7 @@ SUBSETS = [
         ],
     ),
     (
-        "jaxsusp/criteria/rms.py",
+        "jaxsusp/criteria/integrals.py",
         [
             _MC,
             "tests/test_package_properties.py::test_log_ratio_integrals_against_numpy",
@@ -121,7 +121,7 @@ SUBSETS = [
     ("jaxsusp/model/loads.py", [_MM, *_SPRING[::-1], "tests/test_model_car.py"]),
     ("jaxsusp/model/polynomials.py", [_MM, "tests/test_model_roots.py", *_MODEL]),
     (
-        "jaxsusp/model/hardware.py",
+        "jaxsusp/model/sizing.py",
         [
             _MM,
             *_CAR,
@@ -242,7 +242,7 @@ _POLY = (
 )
 QUICK = [
     (
-        "jaxsusp/criteria/rms.py",
+        "jaxsusp/criteria/integrals.py",
         [_MC]
         + _ids(_P, "test_log_ratio_integrals_against_numpy test_rms_positive_finite_and_additive")
         + _ids(_I, "test_reference_triples test_conventional_closed_forms")
@@ -261,7 +261,7 @@ QUICK = [
     ("jaxsusp/model/car.py", [_MM, *_CAR, _SPRING[1], _C]),
     ("jaxsusp/model/spring.py", [_MM, *_SPRING, "tests/test_model_car.py"]),
     ("jaxsusp/model/loads.py", [_MM, *_SPRING[::-1]]),
-    ("jaxsusp/model/hardware.py", [_MM, *_CAR, _C]),
+    ("jaxsusp/model/sizing.py", [_MM, *_CAR, _C]),
     ("jaxsusp/model/", _POLY),
     (
         _STORE,

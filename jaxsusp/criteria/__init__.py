@@ -2,14 +2,14 @@
 response to ISO 8608 random roads with the ISO 2631-1 Wk weighting (docs/model.md §6, §9)."""
 
 from .._deprecate import deprecated_attributes as _deprecated_attributes
+from .integrals import RMS as RMS
+from .integrals import SquaredIntegrals as SquaredIntegrals
+from .integrals import log_ratio_integrals as log_ratio_integrals
+from .integrals import rms as rms
+from .integrals import squared_integrals as squared_integrals
+from .integrals import traced_rms as traced_rms
+from .integrals import traced_squared_integrals as traced_squared_integrals
 from .lyapunov import lyapunov_block as lyapunov_block
-from .rms import RMS as RMS
-from .rms import SquaredIntegrals as SquaredIntegrals
-from .rms import log_ratio_integrals as log_ratio_integrals
-from .rms import rms as rms
-from .rms import squared_integrals as squared_integrals
-from .rms import traced_rms as traced_rms
-from .rms import traced_squared_integrals as traced_squared_integrals
 from .road import N0 as N0
 from .road import ROAD_CLASSES as ROAD_CLASSES
 from .road import ROAD_CRITERIA as ROAD_CRITERIA

@@ -8,16 +8,6 @@ from .car_mapping import car_from_mapping as car_from_mapping
 from .car_mapping import parse_car as parse_car
 from .design import ConventionalDesign as ConventionalDesign
 from .design import Design as Design
-from .hardware import B_STAR as B_STAR
-from .hardware import MAX_VOLUME_RATIO as MAX_VOLUME_RATIO
-from .hardware import HardwareSizing as HardwareSizing
-from .hardware import ImplausibleHardwareWarning as ImplausibleHardwareWarning
-from .hardware import conductance as conductance
-from .hardware import hardware as hardware  # deprecated: size_hardware
-from .hardware import orifice_resistance as orifice_resistance
-from .hardware import physical_designs as physical_designs
-from .hardware import size_hardware as size_hardware
-from .hardware import volume_check as volume_check
 from .loads import reachable_loads as reachable_loads
 from .loads import spring_force as spring_force
 from .loads import static_height as static_height
@@ -25,6 +15,16 @@ from .poles import LimitFrequencies as LimitFrequencies
 from .poles import limit_frequencies as limit_frequencies
 from .poles import natural_frequencies as natural_frequencies
 from .polynomials import poly_roots as poly_roots
+from .sizing import B_STAR as B_STAR
+from .sizing import MAX_VOLUME_RATIO as MAX_VOLUME_RATIO
+from .sizing import HardwareSizing as HardwareSizing
+from .sizing import ImplausibleHardwareWarning as ImplausibleHardwareWarning
+from .sizing import conductance as conductance
+from .sizing import hardware as hardware  # deprecated: size_hardware
+from .sizing import orifice_resistance as orifice_resistance
+from .sizing import physical_designs as physical_designs
+from .sizing import size_hardware as size_hardware
+from .sizing import volume_check as volume_check
 from .spring import VOLUME_SLOPE_RANGE as VOLUME_SLOPE_RANGE
 from .spring import AirSpring as AirSpring
 from .spring import DatasheetFit as DatasheetFit
@@ -41,6 +41,7 @@ __all__ = [
     "AirSpring",
     "B_STAR",
     "CRITERIA_NUMERATORS",
+    "CarDescription",
     "ConventionalDesign",
     "DatasheetFit",
     "Design",
@@ -55,10 +56,12 @@ __all__ = [
     "TabulatedAirSpring",
     "Transmissibility",
     "VOLUME_SLOPE_RANGE",
+    "car_from_mapping",
     "conductance",
     "limit_frequencies",
     "natural_frequencies",
     "orifice_resistance",
+    "parse_car",
     "physical_designs",
     "poly_roots",
     "reachable_loads",

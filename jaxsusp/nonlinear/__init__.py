@@ -13,7 +13,7 @@ case) and ``ok``. One bad case never aborts a batch.
 import importlib as _importlib
 
 from .._deprecate import deprecated_attributes as _deprecated_attributes
-from ..model.hardware import B_STAR as B_STAR
+from ..model.sizing import B_STAR as B_STAR
 from ._steady import FrequencyResponse as FrequencyResponse
 from .band import BandCriterion as BandCriterion
 from .band import band_criterion as band_criterion
@@ -40,11 +40,11 @@ from .random_road import random_road_response as random_road_response
 from .random_road import simulate_road as simulate_road
 from .road_linear import road_step_bias as road_step_bias
 from .road_linear import road_window_mean_square as road_window_mean_square
-from .simulate import SimulatedStep as SimulatedStep
-from .simulate import Simulation as Simulation
-from .simulate import simulate as simulate
-from .simulate import simulate_step as simulate_step
-from .simulate import step_response as step_response  # deprecated: simulate_step
+from .time_histories import SimulatedStep as SimulatedStep
+from .time_histories import Simulation as Simulation
+from .time_histories import simulate as simulate
+from .time_histories import simulate_step as simulate_step
+from .time_histories import step_response as step_response  # deprecated: simulate_step
 
 __all__ = [
     "BandCriterion",

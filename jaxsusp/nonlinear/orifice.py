@@ -13,7 +13,7 @@ import numpy as np
 
 from .._validate import check_positive, is_traced
 from ..model.car import QuarterCar
-from ..model.hardware import B_STAR
+from ..model.sizing import B_STAR
 
 _P_0 = float(QuarterCar().P_0)
 

@@ -35,8 +35,8 @@ from ._common import CRITERIA as CRITERIA
 from ._common import GRAD_TOL as GRAD_TOL
 from ._secant import Minimum1D as Minimum1D
 from ._secant import minimise_1d as minimise_1d
-from .alternatives import Alternatives as Alternatives
-from .alternatives import alternatives as alternatives
+from .alternative_designs import Alternatives as Alternatives
+from .alternative_designs import alternatives as alternatives
 from .comfort import ComfortOptimum as ComfortOptimum
 from .comfort import comfort_optimum as comfort_optimum
 from .conventional import ConventionalOptimum as ConventionalOptimum

@@ -14,8 +14,8 @@ import numpy as np
 
 from .._jit import CHUNK, lazy_jit
 from .._validate import check_greater, check_positive
-from ..criteria.rms import RMS
-from ..criteria.rms import traced_squared_integrals as _integrals_one
+from ..criteria.integrals import RMS
+from ..criteria.integrals import traced_squared_integrals as _integrals_one
 from ..model.design import Design
 
 CRITERIA = {"ride": "U", "handling": "gamma", "travel": "Phi"}

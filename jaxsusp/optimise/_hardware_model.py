@@ -18,8 +18,8 @@ import numpy as np
 
 from .._jit import LazyJit, batch_width, chunked
 from ..criteria.road import RoadResponse, road_response
-from ..model.hardware import orifice_resistance
 from ..model.poles import natural_frequencies
+from ..model.sizing import orifice_resistance
 from ._hardware_setup import _FIELDS, _nonlinear
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from .._status import Status
 from ..criteria.road import RoadResponse
-from ..model.hardware import orifice_resistance, volume_check
+from ..model.sizing import orifice_resistance, volume_check
 from ._hardware_setup import _LIMITS, _describe, _flat, _hardware_of, _index_labels, _where
 
 C_CATALOGUE = 1e8

@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._status import Status
-from ..model.hardware import orifice_resistance
+from ..model.sizing import orifice_resistance
 from ._hardware_result import NonlinearCheck
 from ._hardware_setup import _FIELDS, _LIMITS, _flat, _hardware_of, _nonlinear
 

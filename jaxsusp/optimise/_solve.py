@@ -24,7 +24,7 @@ import numpy as np
 
 from .._jit import chunked
 from .._status import Status
-from ..criteria.rms import RMS
+from ..criteria.integrals import RMS
 from . import newton_kkt
 from ._common import _SOLVE_CHUNK, CON_TOL, GRAD_TOL
 from ._optax import _al_kernel

@@ -12,7 +12,7 @@ from .. import _xarray
 from .._cache import first_call_notice
 from .._status import nan_where_failed
 from .._validate import check_range
-from ..criteria.rms import RMS
+from ..criteria.integrals import RMS
 from ..model.design import ConventionalDesign
 from ._common import (
     _LINE_GRID,

@@ -61,7 +61,7 @@ import numpy as np
 
 from ..criteria.road import ROAD_CLASSES
 from ..model.car import QuarterCar
-from ..model.hardware import MAX_VOLUME_RATIO
+from ..model.sizing import MAX_VOLUME_RATIO
 from ._hardware_result import C_CATALOGUE as C_CATALOGUE
 from ._hardware_result import HardwareDesign as HardwareDesign
 from ._hardware_result import NonlinearCheck as NonlinearCheck

@@ -14,7 +14,7 @@ from .._cache import first_call_notice
 from .._jit import chunked
 from .._status import nan_where_failed
 from .._validate import check_greater, check_range
-from ..criteria.rms import RMS
+from ..criteria.integrals import RMS
 from ..model.design import Design
 from ._common import (
     _LINE_CHUNK,

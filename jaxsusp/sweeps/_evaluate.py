@@ -19,9 +19,9 @@ import numpy as np
 
 from .._jit import LazyJit, piece_width
 from .._status import Status
-from ..criteria.rms import traced_rms
+from ..criteria.integrals import traced_rms
 from ..model.design import Design
-from ..model.hardware import physical_designs
+from ..model.sizing import physical_designs
 from .spec import SweepSpec, spec_car, spec_orifice
 from .store import stored
 

@@ -67,7 +67,7 @@ MODELS = {
 """The kinds of sweep: their variables (bounds, default, unit), outputs and options.
 
 ``linear_si`` is a linear sweep over the hardware of a car (docs/model.md §3, §11):
-its designs come from `jaxsusp.model.hardware.physical_designs`."""
+its designs come from `jaxsusp.model.sizing.physical_designs`."""
 
 SI_NAMES = tuple(MODELS["linear_si"].variables)
 """The variables that make a linear spec a sweep in SI units (``linear_si``)."""

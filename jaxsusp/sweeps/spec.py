@@ -24,7 +24,7 @@ import numpy as np
 from .._validate import check_range
 from ..model.car import QuarterCar
 from ..model.car_mapping import car_from_mapping, parse_car
-from ..model.hardware import conductance, orifice_resistance, physical_designs
+from ..model.sizing import conductance, orifice_resistance, physical_designs
 from ._kinds import EPS as EPS
 from ._kinds import MODELS, SI_FORMAT, SI_NAMES, _check_names, _number, _resolve
 

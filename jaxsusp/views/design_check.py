@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..criteria.road import road_response
-from ..model.hardware import orifice_resistance
+from ..model.sizing import orifice_resistance
 from ..nonlinear import Orifice, equivalent_road_response
 from .plots._base import DisplayFigure
 

@@ -12,7 +12,7 @@ import numpy as np
 from .. import _xarray
 from .._cache import first_call_notice
 from .._validate import check_range
-from ..criteria.rms import RMS
+from ..criteria.integrals import RMS
 from ..model.design import Design
 from ._common import (
     _box,

@@ -208,7 +208,7 @@ def volume_check(V_20, V_10, max_volume_ratio: float = MAX_VOLUME_RATIO):
 
     Examples
     --------
-    >>> from jaxsusp.model.hardware import volume_check
+    >>> from jaxsusp.model.sizing import volume_check
     >>> ratio, ok = volume_check(0.012, 0.00292)
     >>> round(float(ratio), 2), bool(ok)
     (4.11, True)
@@ -271,7 +271,7 @@ def physical_designs(
     Examples
     --------
     >>> import jaxsusp
-    >>> from jaxsusp.model.hardware import physical_designs
+    >>> from jaxsusp.model.sizing import physical_designs
     >>> car = jaxsusp.QuarterCar.paper_table1()
     >>> d, xy = physical_designs(car, V_20=[0.006, 0.012], C=[5e-9], m_s=[285.0, 400.0])
     >>> d.eps4.shape, round(float(d.eps4[1, 0, 0]), 4)
