@@ -11,6 +11,9 @@ criterion with SciPy ``minimize_scalar`` polishing its best point, and closed fo
   (1/16, 16) is xi = 1) must still be minimised: (xi - 1)(xi - 14) has its least value
   -42.25 at xi = 7.5, and the grid point xi = 1 sits in its concave part (in log xi),
   2 log-units away.
+- Uncertified answers are still honest: for a criterion with a kink at its minimum (no
+  curvature anywhere) the optax path cannot certify, and the value and grad it reports
+  are the criterion's at the xi it returns.
 """
 
 import jax.numpy as jnp
@@ -84,3 +87,18 @@ def test_optax_path_minimises_a_criterion_that_is_zero_at_its_least_grid_point()
     assert bool(opt.converged) and not bool(opt.on_bound), opt
     assert_close(float(opt.xi), xi_star, rtol=1e-8, what="minimiser")
     assert_close(float(opt.value), _zero_at_one(xi_star), rtol=1e-12, what="least value")
+
+
+KINK = 0.37  # log xi of the kink
+
+
+@pytest.mark.slow
+def test_optax_path_value_and_grad_belong_to_the_xi_returned_when_not_certified():
+    # |log xi - KINK| has no curvature anywhere (a kink at its minimum): no point can be
+    # certified (the test asks for curvature > 0), and whatever point is returned, the
+    # value and grad reported must be the criterion's there (fields "value", "grad")
+    opt = conventional_optimum(E1, E3, lambda d: jnp.abs(jnp.log(d.xi) - KINK), refine="optax")
+    assert not bool(opt.converged) and int(opt.status) != 0, opt
+    t = np.log(float(opt.xi))
+    assert_close(float(opt.value), abs(t - KINK), rtol=0.0, atol=1e-12, what="value at xi")
+    assert abs(float(opt.grad)) == 1.0, opt
