@@ -11,9 +11,9 @@ criterion with SciPy ``minimize_scalar`` polishing its best point, and closed fo
   (1/16, 16) is xi = 1) must still be minimised: (xi - 1)(xi - 14) has its least value
   -42.25 at xi = 7.5, and the grid point xi = 1 sits in its concave part (in log xi),
   2 log-units away.
-- Uncertified answers are still honest: for a criterion with a kink at its minimum (no
-  curvature anywhere) the optax path cannot certify, and the value and grad it reports
-  are the criterion's at the xi it returns.
+- Uncertified answers are still honest: for a criterion with a kink at its minimum the
+  optax path cannot certify; the value and grad it reports are the criterion's at the
+  xi it returns (closed forms), and that xi is no worse than the best grid point.
 """
 
 import jax.numpy as jnp
@@ -89,16 +89,35 @@ def test_optax_path_minimises_a_criterion_that_is_zero_at_its_least_grid_point()
     assert_close(float(opt.value), _zero_at_one(xi_star), rtol=1e-12, what="least value")
 
 
-KINK = 0.37  # log xi of the kink
+def _kinked(t, m, c, xp):
+    """|t - m| + c (t - m)^2: a kink at its minimum m, where no curvature test can hold."""
+    return xp.abs(t - m) + c * (t - m) ** 2
+
+
+LINE_GRID = np.linspace(*np.log(XI_BOUNDS), N_GRID)  # the default grid in log xi
+KINKS = [
+    # near the 7th grid point, with a convex part: the polish's steps are clipped
+    pytest.param(XI_BOUNDS, N_GRID, LINE_GRID[6] - 0.2, 0.5, id="convex-part"),
+    # no convex part, in a box 0.5 wide in log xi: the fallback step of a flat curvature
+    pytest.param((1.0, float(np.exp(0.5))), 3, 0.3, 0.0, id="narrow-box"),
+]
 
 
 @pytest.mark.slow
-def test_optax_path_value_and_grad_belong_to_the_xi_returned_when_not_certified():
-    # |log xi - KINK| has no curvature anywhere (a kink at its minimum): no point can be
-    # certified (the test asks for curvature > 0), and whatever point is returned, the
-    # value and grad reported must be the criterion's there (fields "value", "grad")
-    opt = conventional_optimum(E1, E3, lambda d: jnp.abs(jnp.log(d.xi) - KINK), refine="optax")
+@pytest.mark.parametrize("bounds, n_grid, m, c", KINKS)
+def test_optax_path_is_honest_when_it_cannot_certify(bounds, n_grid, m, c):
+    # No point can be certified (the test asks for curvature > 0 where f' = 0; at the
+    # kink f' jumps), and whatever point is returned, the value and grad reported are
+    # the criterion's there, and it is no worse than the best point of the grid
+    grid = np.linspace(*np.log(bounds), n_grid)
+    least = float(np.min(_kinked(grid, m, c, np)))
+    assert np.argmin(_kinked(grid, m, c, np)) not in (0, n_grid - 1)  # premise: interior
+    crit = lambda d: _kinked(jnp.log(d.xi), m, c, jnp)  # noqa: E731
+    opt = conventional_optimum(E1, E3, crit, xi_bounds=bounds, n_grid=n_grid, refine="optax")
     assert not bool(opt.converged) and int(opt.status) != 0, opt
     t = np.log(float(opt.xi))
-    assert_close(float(opt.value), abs(t - KINK), rtol=0.0, atol=1e-12, what="value at xi")
-    assert abs(float(opt.grad)) == 1.0, opt
+    assert_close(float(opt.value), _kinked(t, m, c, np), rtol=0.0, atol=1e-12, what="value")
+    slope = np.sign(t - m) * (1.0 + 2 * c * abs(t - m))
+    if abs(t - m) > 1e-9:  # at the kink itself f' is one of the two one-sided slopes
+        assert_close(float(opt.grad), slope, rtol=1e-9, what="grad at xi")
+    assert float(opt.value) <= least, "no worse than the grid"
