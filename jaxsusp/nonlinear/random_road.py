@@ -34,7 +34,6 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import jax.scipy.linalg as jsl
 import numpy as np
 
 from .. import _xarray
@@ -47,6 +46,7 @@ from ._sde import _foh, _shark_paths
 from .contacts import Contacts, _stop_force, _tyre_force
 from .field import _physical, _scales, _vector_field
 from .orifice import Orifice, _orifice_valid, secant_resistance, tangent_resistance
+from .road_linear import _step_bias, _window_mean
 
 _FIELDS = ("acc_rms", "acc_wk_rms", "travel_rms", "tyre_force_rms")
 # Observed per step: squares of the 4 outputs (nonlinear, then linear), time off the
@@ -131,71 +131,6 @@ def _intensity(road_class, speed):
         raise ValueError(f"road_class must be a str or an array of str; got {road_class!r}")
     per = np.vectorize(lambda c: float(road_velocity_psd(str(c), 1.0)), otypes=[float])(classes)
     return 0.5 * jnp.asarray(per) * road_velocity_psd("A", speed) / road_velocity_psd("A", 1.0)
-
-
-def _expm_long(a, t, squarings=24):
-    """e^{a t} for long times: `expm` at t / 2^squarings, squared (jax's expm loses
-    finiteness at large norms)."""
-    e = jsl.expm(a * (t / 2.0**squarings))
-    return jax.lax.fori_loop(0, squarings, lambda _, x: x @ x, e)
-
-
-def _window_mean(ss, w, t_b, h, m):
-    """E of the average over the m grid times t_b + k h of each output's square, linear car
-    from rest: the rows of ``ss.c`` on ``P(t) = P_inf - e^{At} P_inf e^{A't}``."""
-    a, b, c = ss
-    n = a.shape[0]
-    eye = jnp.eye(n)
-    q = w * jnp.outer(b, b)
-    p_inf = jnp.linalg.solve(jnp.kron(a, eye) + jnp.kron(eye, a), -q.reshape(-1)).reshape(n, n)
-    e_b = _expm_long(a, t_b)
-    e0 = e_b @ p_inf @ e_b.T
-    phi = jsl.expm(a * h)
-    phi_m = _expm_long(a, m * h)
-    rhs = e0 - phi_m @ e0 @ phi_m.T
-    s = jnp.linalg.solve(jnp.eye(n * n) - jnp.kron(phi, phi), rhs.reshape(-1)).reshape(n, n)
-    p_mean = p_inf - s / m
-    return jnp.einsum("ij,jk,ik->i", c, p_mean, c)
-
-
-def _step_bias(ss, h, foh, wk):
-    """Relative bias of the four RMS outputs of the linear car ``ss`` from the step h, exact.
-
-    ShARK on the linear SDE ``dx = A x dt + g dB`` is the recurrence
-    ``x' = M x + nu``, ``M = I + h A + (h A)² / 2``,
-    ``nu = (g + h A g / 2) W + (h A g + h² A² g / 2) H``; with the Wk filter's step
-    (``foh``) on the sampled acceleration, a linear recurrence whose stationary covariance
-    solves a Stein equation. Returns ``rms_discrete / rms_exact - 1`` (4,), unit noise.
-    """
-    a, b, c = ss
-    A, g = a[:5, :5], b[:5]
-    n = wk.a.shape[0]
-    c_acc = c[0, :5]
-    M = jnp.eye(5) + h * A + 0.5 * h * h * A @ A
-    va = g + 0.5 * h * A @ g
-    vb = h * A @ g + 0.5 * h * h * A @ (A @ g)
-    q = h * jnp.outer(va, va) + (h / 12.0) * jnp.outer(vb, vb)
-    g1c = jnp.outer(foh[2], c_acc)
-    F = jnp.block([[M, jnp.zeros((5, n))], [jnp.outer(foh[1], c_acc) + g1c @ M, foh[0]]])
-    B = jnp.concatenate([jnp.eye(5), g1c])
-    m = 5 + n
-    rhs = (B @ q @ B.T).reshape(-1)
-    P = jnp.linalg.solve(jnp.eye(m * m) - jnp.kron(F, F), rhs).reshape(m, m)
-    pad = jnp.zeros(n)
-    rows = jnp.stack(
-        [
-            jnp.concatenate([c_acc, pad]),
-            jnp.concatenate([wk.d * c_acc, wk.c]),
-            jnp.concatenate([c[2, :5], pad]),
-            jnp.concatenate([c[3, :5], pad]),
-        ]
-    )
-    disc = jnp.einsum("ij,jk,ik->i", rows, P, rows)
-    eye = jnp.eye(a.shape[0])
-    q_c = jnp.outer(b, b)
-    p_c = jnp.linalg.solve(jnp.kron(a, eye) + jnp.kron(eye, a), -q_c.reshape(-1))
-    cont = jnp.einsum("ij,jk,ik->i", c, p_c.reshape(a.shape), c)
-    return jnp.sqrt(disc / cont) - 1.0
 
 
 def _mv(m, x):

@@ -12,13 +12,111 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import jax.scipy.linalg as jsl
 
 from .._jit import lazy_jit
 from .._validate import check_positive
 from ..criteria import road_state_space, road_velocity_psd, wk_state_space
 from ..model.car import QuarterCar
 from ._sde import _foh
-from .random_road import _step_bias, _window_mean
+
+# Doublings of the Stein sums: X_k holds the first 2^k terms, so 64 reach 2^64 steps, past
+# any stable mode's decay (the remainder F^(2^k) underflows to zero).
+_DOUBLINGS = 64
+
+
+def _stein(f, q):
+    """The solution of ``x = f x f' + q`` for a stable f (spectral radius < 1), (n, n).
+
+    ``x = sum_k f^k q f'^k``, summed by doubling: ``x <- x + F x F'``, ``F <- F²``
+    (Smith's method), with matrix products only. A Kronecker-sum solve of the same
+    equation is an n² x n² LU, which on the CPU goes to the threaded LAPACK and costs
+    more than the whole simulation for n = 13.
+    """
+
+    def double(_, c):
+        x, fk = c
+        return x + fk @ x @ fk.T, fk @ fk
+
+    return jax.lax.fori_loop(0, _DOUBLINGS, double, (q, f))[0]
+
+
+def _lyapunov(a, q):
+    """The solution of ``a p + p a' + q = 0`` for a Hurwitz a, (n, n).
+
+    ``p = int_0^inf e^{a t} q e^{a' t} dt`` is the Stein sum over steps of tau =
+    1 / ||a||_inf of ``Phi = e^{a tau}`` and ``Q_tau = int_0^tau e^{a t} q e^{a' t} dt``,
+    both from one exponential (Van Loan: ``exp([[-a, q], [0, a']] tau)`` has
+    ``e^{a' tau}`` and ``e^{-a tau} Q_tau`` in its second block column).
+    """
+    n = a.shape[0]
+    tau = 1.0 / jnp.max(jnp.sum(jnp.abs(a), axis=1))
+    m = jnp.block([[-a, q], [jnp.zeros_like(a), a.T]])
+    e = jsl.expm(m * tau)
+    phi = e[n:, n:].T
+    p = _stein(phi, phi @ e[:n, n:])
+    return 0.5 * (p + p.T)
+
+
+def _expm_long(a, t, squarings=24):
+    """e^{a t} for long times: `expm` at t / 2^squarings, squared (jax's expm loses
+    finiteness at large norms)."""
+    e = jsl.expm(a * (t / 2.0**squarings))
+    return jax.lax.fori_loop(0, squarings, lambda _, x: x @ x, e)
+
+
+def _window_mean(ss, w, t_b, h, m):
+    """E of the average over the m grid times t_b + k h of each output's square, linear car
+    from rest: the rows of ``ss.c`` on ``P(t) = P_inf - e^{At} P_inf e^{A't}``.
+
+    The sum over the window is ``sum_{k<m} Phi^k E_0 Phi'^k = S`` with ``Phi = e^{A h}``,
+    ``E_0 = e^{A t_b} P_inf e^{A' t_b}``: the Stein equation ``S = Phi S Phi' + E_0 -
+    Phi^m E_0 Phi'^m``.
+    """
+    a, b, c = ss
+    p_inf = _lyapunov(a, w * jnp.outer(b, b))
+    e_b = _expm_long(a, t_b)
+    e0 = e_b @ p_inf @ e_b.T
+    phi = jsl.expm(a * h)
+    phi_m = _expm_long(a, m * h)
+    s = _stein(phi, e0 - phi_m @ e0 @ phi_m.T)
+    p_mean = p_inf - s / m
+    return jnp.einsum("ij,jk,ik->i", c, p_mean, c)
+
+
+def _step_bias(ss, h, foh, wk):
+    """Relative bias of the four RMS outputs of the linear car ``ss`` from the step h, exact.
+
+    ShARK on the linear SDE ``dx = A x dt + g dB`` is the recurrence
+    ``x' = M x + nu``, ``M = I + h A + (h A)² / 2``,
+    ``nu = (g + h A g / 2) W + (h A g + h² A² g / 2) H``; with the Wk filter's step
+    (``foh``) on the sampled acceleration, a linear recurrence whose stationary covariance
+    solves a Stein equation. Returns ``rms_discrete / rms_exact - 1`` (4,), unit noise.
+    """
+    a, b, c = ss
+    A, g = a[:5, :5], b[:5]
+    n = wk.a.shape[0]
+    c_acc = c[0, :5]
+    M = jnp.eye(5) + h * A + 0.5 * h * h * A @ A
+    va = g + 0.5 * h * A @ g
+    vb = h * A @ g + 0.5 * h * h * A @ (A @ g)
+    q = h * jnp.outer(va, va) + (h / 12.0) * jnp.outer(vb, vb)
+    g1c = jnp.outer(foh[2], c_acc)
+    F = jnp.block([[M, jnp.zeros((5, n))], [jnp.outer(foh[1], c_acc) + g1c @ M, foh[0]]])
+    B = jnp.concatenate([jnp.eye(5), g1c])
+    P = _stein(F, B @ q @ B.T)
+    pad = jnp.zeros(n)
+    rows = jnp.stack(
+        [
+            jnp.concatenate([c_acc, pad]),
+            jnp.concatenate([wk.d * c_acc, wk.c]),
+            jnp.concatenate([c[2, :5], pad]),
+            jnp.concatenate([c[3, :5], pad]),
+        ]
+    )
+    disc = jnp.einsum("ij,jk,ik->i", rows, P, rows)
+    cont = jnp.einsum("ij,jk,ik->i", c, _lyapunov(a, jnp.outer(b, b)), c)
+    return jnp.sqrt(disc / cont) - 1.0
 
 
 @lazy_jit()
