@@ -62,7 +62,9 @@ def _physical(car, sc, y):
     A = _area(car, h)
     dV = V_1 - _volume(car, car.h_0)
     dA = A - _area(car, car.h_0)
-    valid = (V_1 > 0) & (A > 0) & (m10 + dm > 0) & (m20 - dm > 0) & jnp.all(jnp.isfinite(y))
+    valid = (V_1 > 0) & (A > 0) & (m10 + dm > 0) & (m20 - dm > 0)
+    for i in range(y.shape[0]):  # elementwise, not a reduction: it fuses with the rest
+        valid = valid & jnp.isfinite(y[i])
     # Guards keep the right-hand side finite; the event then stops an invalid case.
     r1 = jnp.where(valid, dm / m10, 0.0)
     r2 = jnp.where(valid, -dm / m20, 0.0)

@@ -134,9 +134,21 @@ def _intensity(road_class, speed):
 
 
 def _mv(m, x):
-    """m @ x for a small matrix, as a product and a sum (fuses on the CPU; a tiny `dot`
-    under vmap does not)."""
-    return jnp.sum(m * x[..., None, :], axis=-1)
+    """m @ x for a small matrix (k, n) and x (..., n), column by column: elementwise
+    products and sums that fuse into the step's loop on the CPU (a sum over a product, or a
+    tiny `dot`, becomes a separate matrix kernel per step, slower than the rest of the step)."""
+    out = m[:, 0] * x[..., 0:1]
+    for j in range(1, m.shape[1]):
+        out = out + m[:, j] * x[..., j : j + 1]
+    return out
+
+
+def _dot(v, x):
+    """v . x over the last axis of x, term by term (see `_mv`)."""
+    out = v[0] * x[..., 0]
+    for j in range(1, v.shape[0]):
+        out = out + v[j] * x[..., j]
+    return out
 
 
 def _road_system(car, orifice, contacts, w, r_c, h, control):
@@ -166,7 +178,7 @@ def _road_system(car, orifice, contacts, w, r_c, h, control):
         aux = [d[1] * sc.L * sc.w]
         if control:
             parts.append(_mv(a_lin, y[6:11]))
-            aux.append(jnp.sum(c_lin[0] * y[6:11]))
+            aux.append(_dot(c_lin[0], y[6:11]))
         valid = _physical(car, sc, y[:5])["valid"]
         return jnp.concatenate(parts), (jnp.stack(aux), valid)
 
@@ -174,14 +186,14 @@ def _road_system(car, orifice, contacts, w, r_c, h, control):
         u, valid = aux
         x_wk, u_prev, sums, peak, bad = obs
         x_wk = _mv(foh[0], x_wk) + u_prev[:, None] * foh[1] + u[:, None] * foh[2]
-        a_w = jnp.sum(x_wk * wk.c, axis=-1) + wk.d * u
+        a_w = _dot(wk.c, x_wk) + wk.d * u
         travel = sc.L * (y[0] - y[2])
         tyre, off = _tyre_force(car, contacts, car.k_t * (sc.L * (y[5] - y[2])))
         stop = jnp.abs(_stop_force(contacts, travel))
         sq = [u[0] ** 2, a_w[0] ** 2, travel**2, tyre**2]
         if control:
             xl = y[6:11]
-            sq += [u[1] ** 2, a_w[1] ** 2, jnp.sum(c_lin[2] * xl) ** 2, jnp.sum(c_lin[3] * xl) ** 2]
+            sq += [u[1] ** 2, a_w[1] ** 2, _dot(c_lin[2], xl) ** 2, _dot(c_lin[3], xl) ** 2]
         sq += [off, (stop > 0).astype(y.dtype)]
         sums = sums + in_window * jnp.stack(sq)
         peak = jnp.maximum(peak, in_window * stop)
