@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -155,41 +156,72 @@ def _figure(rows):
 
 
 BASELINE_REF = "ff24fe6"  # main before simulate_road (random_road_response, diffrax loop)
-COST_CASE = dict(C=3e-8, road_class="B", speed=20.0, n_paths=16, duration=12.0, burn_in=2.0)
+MAIN_REF = "36e2164"  # main before issue 26's SDE speed work (simulate_road, Kronecker solves)
+# The cost cases. "plain": one case, no contacts or control (all three trees run it);
+# "verify": design_hardware's verification shape, 2 loads x 2 road cases with end stops,
+# a unilateral tyre and the control variate, as one call (simulate_road's trees only).
+COST_CASES = {
+    "plain": dict(C=3e-8, road_class="B", speed=20.0, n_paths=16, duration=12.0, burn_in=2.0),
+    "verify": dict(C=3e-8, loads=[350.0, 650.0], roads=[["B", 20.0], ["C", 12.0]], n_paths=16,
+                   duration=20.0, burn_in=5.0, control=4e6),
+}  # fmt: skip
 
-_BASELINE_SCRIPT = """
+_COST_SCRIPT = """
 import json, sys, time, jax
 jax.config.update("jax_enable_x64", True)
-import jaxsusp
-from jaxsusp.nonlinear import Orifice, random_road_response
-c = json.loads(sys.argv[1])
+import numpy as np, jaxsusp
+from jaxsusp import nonlinear as nl
+cfg = json.loads(sys.argv[1])
 car = jaxsusp.QuarterCar.paper_table1()
-kw = dict(duration=c["duration"], n_paths=c["n_paths"], burn_in=c["burn_in"])
-def run():
-    r = random_road_response(car, Orifice(c["C"]), c["road_class"], c["speed"],
-                             key=jax.random.key(0), **kw)
-    jax.block_until_ready(r.acc_wk_rms)
-    return r
-t = time.perf_counter(); run(); first = time.perf_counter() - t
-warm = []
-for _ in range(3):
-    t = time.perf_counter(); r = run(); warm.append(time.perf_counter() - t)
-print(json.dumps(dict(file=jaxsusp.__file__, first=first, warm=min(warm), a_w=float(r.acc_wk_rms),
-                      a_w_se=float(r.acc_wk_rms_se))))
+new = hasattr(nl, "simulate_road")
+out = dict(file=jaxsusp.__file__)
+for name, c in cfg["cases"].items():
+    kw = dict(duration=c["duration"], n_paths=c["n_paths"], burn_in=c["burn_in"], dt=cfg["dt"])
+    if "loads" in c:
+        if not new:
+            continue
+        cars = car.with_load(np.array(c["loads"])[:, None])
+        cls = np.array([r[0] for r in c["roads"]]); spd = np.array([r[1] for r in c["roads"]])
+        ct = nl.Contacts(unilateral_tyre=True, bump_travel=0.05, rebound_travel=0.06)
+        args, kw = (cars, nl.Orifice(c["C"]), cls, spd), dict(kw, contacts=ct, control=c["control"])
+        n_cases = len(c["loads"]) * len(c["roads"])
+    else:
+        args, n_cases = (car, nl.Orifice(c["C"]), c["road_class"], c["speed"]), 1
+    fn = nl.simulate_road if new else nl.random_road_response
+    def run():
+        r = fn(*args, key=jax.random.key(0), **kw)
+        jax.block_until_ready(r.acc_wk_rms)
+        return r
+    t = time.perf_counter(); run(); first = time.perf_counter() - t
+    wall, cpu = [], []
+    for _ in range(cfg["repeat"]):
+        t, p = time.perf_counter(), time.process_time(); r = run()
+        wall.append(time.perf_counter() - t); cpu.append(time.process_time() - p)
+    out[name] = dict(first=first, wall=min(wall), cpu=min(cpu),
+                     path_s=n_cases * c["n_paths"] * c["duration"],
+                     a_w=np.asarray(r.acc_wk_rms).ravel().tolist(),
+                     a_w_se=np.asarray(r.acc_wk_rms_se).ravel().tolist())
+print(json.dumps(out))
 """
 
 
-def _baseline(ref):
-    """The baseline's first-call and warm seconds, run on commit ``ref``'s tree."""
+def _run_tree(ref, dt, repeat):
+    """The cost cases on commit ``ref``'s tree (None: this checkout), in a fresh process with
+    no compilation cache (the first call compiles)."""
     root = Path(__file__).resolve().parents[1]
+    cfg = json.dumps(dict(cases=COST_CASES, dt=dt, repeat=repeat))
+    env = {"PATH": "/usr/bin:/bin", "TF_CPP_MIN_LOG_LEVEL": "3"}
     with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(
-            ["git", "-C", str(root), "archive", ref, "jaxsusp"], check=True, capture_output=True
-        ).stdout
-        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        tree = str(root)
+        if ref:
+            archive = subprocess.run(
+                ["git", "-C", str(root), "archive", ref, "jaxsusp"], check=True, capture_output=True
+            ).stdout
+            subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+            tree = tmp
         out = subprocess.run(
-            [sys.executable, "-c", _BASELINE_SCRIPT, json.dumps(COST_CASE)],
-            env={"PYTHONPATH": tmp, "PATH": "/usr/bin:/bin"},
+            [sys.executable, "-c", _COST_SCRIPT, cfg],
+            env=dict(env, PYTHONPATH=tree),
             cwd=tmp,  # not this checkout: python -c puts the working directory first
             check=True,
             capture_output=True,
@@ -198,96 +230,49 @@ def _baseline(ref):
     return json.loads(out.strip().splitlines()[-1])
 
 
-def _timed(fn, repeat=3):
-    t = time.perf_counter()
-    r = fn()
-    jax.block_until_ready(r.acc_wk_rms)
-    first = time.perf_counter() - t
-    warm = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        r = fn()
-        jax.block_until_ready(r.acc_wk_rms)
-        warm.append(time.perf_counter() - t)
-    return r, first, min(warm)
-
-
-def _cost(car, ref):
-    c = COST_CASE
-    path_s = c["n_paths"] * c["duration"]
-    kw = dict(duration=c["duration"], n_paths=c["n_paths"], burn_in=c["burn_in"])
-    args = (car, Orifice(c["C"]), c["road_class"], c["speed"])
+def _cost(refs, dt, repeat, rounds):
+    """Cost per path-second of each tree on the cost cases, trees interleaved over rounds."""
     print(
-        f"1. Cost per path-second: C = {c['C']:g}, class {c['road_class']} at {c['speed']} m/s, "
-        f"{c['n_paths']} paths of {c['duration']} s (warm: best of 3)"
+        f"1. Cost per path-second at dt = {1e3 * dt:g} ms, uptime: {os.popen('uptime').read().strip()}"
     )
-    print(f"{'':34s} {'first s':>8s} {'warm s':>8s} {'ms/path-s':>10s} {'a_w':>8s} {'SE':>7s}")
-    base = None
-    if ref:
-        base = _baseline(ref)
-        print(f"(baseline imported from {base['file']})")
-        print(
-            f"{'baseline ' + ref + ' (dt 1 ms)':34s} {base['first']:8.2f} {base['warm']:8.3f} "
-            f"{1e3 * base['warm'] / path_s:10.3f} {base['a_w']:8.4f} {base['a_w_se']:7.4f}"
-        )
-    rows = {}
-    for name, extra in (
-        ("simulate_road (dt 2 ms)", {}),
-        ("simulate_road, control R_c = 4e6", dict(control=4e6)),
-    ):
-        r, first, warm = _timed(
-            lambda extra=extra: simulate_road(*args, key=jax.random.key(0), **kw, **extra)
-        )
-        rows[name] = warm
-        print(
-            f"{name:34s} {first:8.2f} {warm:8.3f} {1e3 * warm / path_s:10.3f} "
-            f"{float(r.acc_wk_rms):8.4f} {float(r.acc_wk_rms_se):7.4f}"
-        )
-    if base:
-        for name, warm in rows.items():
-            print(f"   speed-up of {name}: {base['warm'] / warm:.1f}x")
-    # 2 loads x 2 road cases x 64 paths: one program against one call per case
-    loads = np.array([350.0, 650.0])
-    cars = car.with_load(loads[:, None])
-    cls, spd = np.array([["B", "C"]]), np.array([[20.0, 12.0]])
-    kw64 = dict(duration=12.0, n_paths=64, burn_in=2.0, control=4e6)
-    r, first, warm = _timed(
-        lambda: simulate_road(cars, Orifice(c["C"]), cls, spd, key=jax.random.key(0), **kw64),
-        repeat=2,
-    )
-    one = dict(key=jax.random.key(0), **kw64)
-    jax.block_until_ready(
-        simulate_road(car.with_load(loads[0]), Orifice(c["C"]), "B", 20.0, **one).acc_wk_rms
-    )  # compile the one-case program first
-    t = time.perf_counter()
-    for i in range(2):
-        for j in range(2):
-            rr = simulate_road(
-                car.with_load(loads[i]),
-                Orifice(c["C"]),
-                cls[0, j],
-                spd[0, j],
-                key=jax.random.key(0),
-                **kw64,
-            )
-            jax.block_until_ready(rr.acc_wk_rms)
-    seq = time.perf_counter() - t
-    total = 4 * 64 * 12.0
-    print(
-        f"2 loads x 2 cases x 64 paths of 12 s with the control, one program: first {first:.1f} s, "
-        f"warm {warm:.2f} s ({1e3 * warm / total:.3f} ms/path-s); one call per case, warm: "
-        f"{seq:.2f} s"
-    )
-    print(
-        "   status",
-        np.asarray(r.status).tolist(),
-        " a_w SE / a_w (%):",
-        np.round(100 * np.asarray(r.acc_wk_rms_se / r.acc_wk_rms), 2).tolist(),
-    )
+    for name, c in COST_CASES.items():
+        print(f"   {name}: {json.dumps(c)}")
+    trees = [("old " + refs[0], refs[0]), ("main " + refs[1], refs[1]), ("this tree", None)]
+    trees = [(label, ref) for label, ref in trees if ref != ""]
+    best = {}
+    for _ in range(rounds):
+        for label, ref in trees:
+            res = _run_tree(ref, dt, repeat)
+            for name in COST_CASES:
+                if name not in res:
+                    continue
+                prev = best.get((label, name))
+                keep = dict(res[name])
+                if prev:  # least over rounds of the warm times; first call of the first round
+                    keep = dict(keep, wall=min(keep["wall"], prev["wall"]),
+                                cpu=min(keep["cpu"], prev["cpu"]), first=prev["first"])  # fmt: skip
+                best[label, name] = keep
+    head = f"{'case':7s} {'tree':22s} {'first s':>8s} {'warm s':>8s} {'cpu s':>8s}"
+    print(head + f" {'ms/path-s':>10s} {'cpu ms/path-s':>13s}  a_w (SE)")
+    for name in COST_CASES:
+        for label, _ in trees:
+            r = best.get((label, name))
+            if r is None:
+                continue
+            aw = ", ".join(f"{a:.4f} ({s:.4f})" for a, s in zip(r["a_w"], r["a_w_se"]))
+            print(f"{name:7s} {label:22s} {r['first']:8.2f} {r['wall']:8.3f} {r['cpu']:8.3f} "
+                  f"{1e3 * r['wall'] / r['path_s']:10.3f} {1e3 * r['cpu'] / r['path_s']:13.3f}  {aw}")  # fmt: skip
+        new = best.get(("this tree", name))
+        for label, _ in trees[:-1]:
+            r = best.get((label, name))
+            if r and new:
+                print(f"        speed-up of this tree over {label}: {r['wall'] / new['wall']:.1f}x "
+                      f"wall, {r['cpu'] / new['cpu']:.1f}x CPU; first call "
+                      f"{r['first']:.1f} -> {new['first']:.1f} s")  # fmt: skip
 
 
 def _control(car, run):
-    c = COST_CASE
+    c = COST_CASES["plain"]
     args = (car, Orifice(c["C"]), c["road_class"], c["speed"])
     orifice = Orifice(c["C"])
     r_t, r_s = float(tangent_resistance(car, orifice)), float(secant_resistance(car, orifice))
@@ -370,11 +355,18 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--paths", type=int, default=16)
     p.add_argument("--duration", type=float, default=12.0)
-    p.add_argument("--baseline-ref", default=BASELINE_REF, help="'' to skip the baseline")
+    p.add_argument("--baseline-ref", default=BASELINE_REF, help="old tree; '' to skip it")
+    p.add_argument("--main-ref", default=MAIN_REF, help="main before the speed work; '' skips")
+    p.add_argument("--dt", type=float, default=1e-3, help="step of the cost cases, s")
+    p.add_argument("--repeat", type=int, default=3, help="warm calls per process (least kept)")
+    p.add_argument("--rounds", type=int, default=1, help="processes per tree, interleaved")
+    p.add_argument("--cost-only", action="store_true", help="only part 1")
     p.add_argument("--skip-table", action="store_true", help="only parts 1-3")
     a = p.parse_args()
     car = jaxsusp.QuarterCar.paper_table1()
-    _cost(car, a.baseline_ref)
+    _cost((a.baseline_ref, a.main_ref), a.dt, a.repeat, a.rounds)
+    if a.cost_only:
+        return
     _control(car, dict(duration=a.duration, n_paths=a.paths, burn_in=2.0))
     _step(car)
     if a.skip_table:
