@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
-import jax.scipy.linalg as jsl
 
 # ShARK's tableau (diffrax.ShARK, Foster, dos Reis and Strange 2023, eq. 6.1), additive noise:
 # stage 1 at y + g H, stage 2 at y + (5/6) h k1 + g ((5/6) W + H), y' = y + h (0.4 k1 + 0.6 k2) + g W.
@@ -85,6 +84,24 @@ def _increments(key, h, n_steps, chunk, dtype=float):
     return jnp.sqrt(h) * z[:n_steps, 0], jnp.sqrt(h / 12.0) * z[:n_steps, 1]
 
 
+_TAYLOR = 18  # terms of the exponential's series at norm <= 1/2: truncation below 1e-22
+
+
+def _expm(a):
+    """e^a for a small square matrix, by scaling and squaring of its Taylor series.
+
+    ``a / 2^s`` with ``||a / 2^s||_inf <= 1/2``, the series to degree 18 by Horner's rule,
+    then s squarings: matrix products only, a fraction of the program of
+    `jax.scipy.linalg.expm` (its Pade approximants of several orders and their solve).
+    """
+    norm = jnp.max(jnp.sum(jnp.abs(a), axis=-1))
+    s = jnp.maximum(jnp.ceil(jnp.log2(jnp.maximum(norm, 1e-300) / 0.5)), 0.0)
+    x = a * 2.0**-s
+    eye = jnp.eye(a.shape[0], dtype=a.dtype)
+    e = jax.lax.fori_loop(0, _TAYLOR, lambda k, e: eye + (x @ e) / (_TAYLOR - k), eye)
+    return jax.lax.fori_loop(0, s.astype(jnp.int32), lambda _, e: e @ e, e)
+
+
 def _foh(a, b, h):
     """Exact discretisation of ``x' = a x + b u`` over a step h for u linear in the step.
 
@@ -93,6 +110,6 @@ def _foh(a, b, h):
     n = a.shape[0]
     m = jnp.zeros((n + 2, n + 2))
     m = m.at[:n, :n].set(a).at[:n, n].set(b).at[n, n + 1].set(1.0)
-    e = jsl.expm(m * h)
+    e = _expm(m * h)
     f1, f2 = e[:n, n], e[:n, n + 1]
     return e[:n, :n], f1 - f2 / h, f2 / h

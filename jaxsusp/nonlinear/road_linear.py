@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
-import jax.scipy.linalg as jsl
 
 from .._jit import lazy_jit
 from .._validate import check_positive
 from ..criteria import road_state_space, road_velocity_psd, wk_state_space
 from ..model.car import QuarterCar
-from ._sde import _foh
+from ._sde import _expm, _foh
 
 # Doublings of the Stein sums: X_k holds the first 2^k terms, so 64 reach 2^64 steps, past
 # any stable mode's decay (the remainder F^(2^k) underflows to zero).
@@ -52,17 +51,10 @@ def _lyapunov(a, q):
     n = a.shape[0]
     tau = 1.0 / jnp.max(jnp.sum(jnp.abs(a), axis=1))
     m = jnp.block([[-a, q], [jnp.zeros_like(a), a.T]])
-    e = jsl.expm(m * tau)
+    e = _expm(m * tau)
     phi = e[n:, n:].T
     p = _stein(phi, phi @ e[:n, n:])
     return 0.5 * (p + p.T)
-
-
-def _expm_long(a, t, squarings=24):
-    """e^{a t} for long times: `expm` at t / 2^squarings, squared (jax's expm loses
-    finiteness at large norms)."""
-    e = jsl.expm(a * (t / 2.0**squarings))
-    return jax.lax.fori_loop(0, squarings, lambda _, x: x @ x, e)
 
 
 def _window_mean(ss, w, t_b, h, m):
@@ -75,10 +67,10 @@ def _window_mean(ss, w, t_b, h, m):
     """
     a, b, c = ss
     p_inf = _lyapunov(a, w * jnp.outer(b, b))
-    e_b = _expm_long(a, t_b)
+    e_b = _expm(a * t_b)
     e0 = e_b @ p_inf @ e_b.T
-    phi = jsl.expm(a * h)
-    phi_m = _expm_long(a, m * h)
+    phi = _expm(a * h)
+    phi_m = _expm(a * (m * h))
     s = _stein(phi, e0 - phi_m @ e0 @ phi_m.T)
     p_mean = p_inf - s / m
     return jnp.einsum("ij,jk,ik->i", c, p_mean, c)
