@@ -1,13 +1,17 @@
 """The nonlinear SDE on random roads: its cost, its control variate, its step, and where the
 linear result stops holding.
 
-1. Cost per path-second (warm, best of 3) on the Table 1 car, C = 3e-8, class B at
-   20 m/s, 16 paths of 12 s: the baseline (``--baseline-ref``, default the commit
-   before `simulate_road`: `random_road_response` with diffrax's loop and a
-   VirtualBrownianTree, dt = 1 ms), run in a subprocess on that commit's tree in the
-   same run, against `simulate_road` plain (dt = 2 ms) and with the control variate;
-   then 2 loads x 2 road cases x 64 paths as one compiled program against one call per
-   case.
+1. Cost per path-second, three trees in one run: the old tree (``--baseline-ref``,
+   default the commit before `simulate_road`: `random_road_response` with diffrax's loop
+   and a VirtualBrownianTree), main before the SDE speed work (``--main-ref``) and this
+   checkout, each in a fresh process with no compilation cache (``--rounds N``
+   processes per tree, interleaved), at the same step (``--dt``, default 1 ms) on the
+   same cases: "plain" (Table 1 car, C = 3e-8, class B at 20 m/s, 16 paths of 12 s, no
+   contacts or control; all three trees) and "verify" (design_hardware's verification
+   shape: 2 loads x 2 road cases x 16 paths of 20 s with end stops, a unilateral tyre
+   and the control variate, one call; simulate_road's trees). Warm wall and CPU seconds
+   (least of ``--repeat`` calls), ms per path-second, the first call (its compile), the
+   estimates with their SEs (the same paths on main and this tree), and the ratios.
 2. The control variate: per-field variance-reduction factors over the control
    resistance R_c, and the path-seconds each estimate needs for a 1 % standard error.
 3. The step: its exact bias of the RMS values for the linear car at several
@@ -18,6 +22,7 @@ linear result stops holding.
    resistance; the agreement at small roughness; docs/gallery/nonlinear_random_road.png.
 
     python benchmarks/nonlinear_random_road.py [--paths 16] [--duration 12] [--skip-table]
+        [--cost-only] [--dt 1e-3] [--rounds 1] [--repeat 3] [--baseline-ref REF] [--main-ref REF]
 """
 
 from __future__ import annotations
