@@ -289,14 +289,22 @@ def _simulate_road(car, orifice, w, contacts, r_c, key, steps, cfg):
     return _broadcast_vmap(one, car, orifice, w, contacts, r_c)
 
 
+def _as_float(x):
+    """x as a float array: NumPy for concrete numbers (no device dispatch per leaf on each
+    call), JAX for everything else (arrays already on the device, tracers)."""
+    if isinstance(x, (int, float, np.number, np.ndarray)) and not isinstance(x, (bool, np.bool_)):
+        return np.asarray(x, dtype=float)
+    return jnp.asarray(x, dtype=float)
+
+
 def _as_arrays(tree):
-    """Every number leaf of ``tree`` as a JAX array (filter_jit makes Python and NumPy
+    """Every number leaf of ``tree`` as an array (filter_jit makes Python and NumPy
     scalars static: a new program for every value)."""
 
     def f(x):
         if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.number)):
             return x
-        return jnp.asarray(x, dtype=float)
+        return np.asarray(x, dtype=float)
 
     return jax.tree_util.tree_map(f, tree)
 
@@ -460,17 +468,17 @@ def simulate_road(
         dt = _default_dt(contacts)
     check_interval("dt (s)", dt, 0.0, float(burn_in), unit="s")
     contacts = Contacts() if contacts is None else contacts
-    contacts = jax.tree_util.tree_map(lambda v: jnp.asarray(v, float), contacts)
+    contacts = jax.tree_util.tree_map(_as_float, contacts)
     w = _intensity(road_class, speed)
     n_steps = max(2, math.ceil(duration / float(dt)))
     h = duration / n_steps
     i_b = min(n_steps - 1, math.ceil(float(burn_in) / h - 1e-9))
     chunk = min(_CHUNK, n_steps)
     cfg = (n_paths, n_steps, chunk, r_c is not None)  # static: sizes and the control
-    steps = (jnp.asarray(h), jnp.asarray(i_b))
+    steps = (np.asarray(h), np.asarray(i_b))
     # Numbers as arrays: runtime inputs of the one compiled program, whatever their values.
     car, orifice = _as_arrays(car), _as_arrays(orifice)
-    r_c = jnp.asarray(jnp.nan if r_c is None else r_c, dtype=float)
+    r_c = _as_float(np.nan if r_c is None else r_c)
     vals, result, physical, ok, status = _simulate_road(
         car, orifice, w, contacts, r_c, key, steps, cfg
     )
