@@ -11,6 +11,7 @@ and the window's sum term by term.
 
 import math
 
+import jax
 import numpy as np
 import pytest
 import scipy.linalg as sl
@@ -73,3 +74,13 @@ def test_window_mean_over_a_long_window_of_a_slow_car():
         e = phi @ e
     got = road_window_mean_square(CAR, R, "C", 12.0, start=t_b, dt=h, n_times=m)
     np.testing.assert_allclose(np.asarray(got), acc / m, rtol=1e-7)
+
+
+@pytest.mark.slow
+def test_step_bias_is_reverse_differentiable():
+    # The exponentials and Stein sums are loops of static length: jax.grad goes through.
+    R, h = 4e6, 1e-3
+    g = float(jax.grad(lambda r: road_step_bias(CAR, r, h)[1])(R))
+    d = 1e-3 * R
+    fd = (_bias(R + d, h)[1] - _bias(R - d, h)[1]) / (2 * d)
+    assert g == pytest.approx(fd, rel=1e-3)

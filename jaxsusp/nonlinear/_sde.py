@@ -85,6 +85,7 @@ def _increments(key, h, n_steps, chunk, dtype=float):
 
 
 _TAYLOR = 18  # terms of the exponential's series at norm <= 1/2: truncation below 1e-22
+_SQUARINGS = 64  # enough for norms up to 2^63
 
 
 def _expm(a):
@@ -99,7 +100,9 @@ def _expm(a):
     x = a * 2.0**-s
     eye = jnp.eye(a.shape[0], dtype=a.dtype)
     e = jax.lax.fori_loop(0, _TAYLOR, lambda k, e: eye + (x @ e) / (_TAYLOR - k), eye)
-    return jax.lax.fori_loop(0, s.astype(jnp.int32), lambda _, e: e @ e, e)
+    # A fixed number of passes, the first s of them squaring: a loop of static length,
+    # so reverse-mode differentiation works (as through `jax.scipy.linalg.expm`).
+    return jax.lax.fori_loop(0, _SQUARINGS, lambda k, e: jnp.where(k < s, e @ e, e), e)
 
 
 def _foh(a, b, h):
