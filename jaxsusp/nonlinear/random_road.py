@@ -34,7 +34,6 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import jax.scipy.linalg as jsl
 import numpy as np
 
 from .. import _xarray
@@ -47,6 +46,7 @@ from ._sde import _foh, _shark_paths
 from .contacts import Contacts, _stop_force, _tyre_force
 from .field import _physical, _scales, _vector_field
 from .orifice import Orifice, _orifice_valid, secant_resistance, tangent_resistance
+from .road_linear import _step_bias, _window_mean
 
 _FIELDS = ("acc_rms", "acc_wk_rms", "travel_rms", "tyre_force_rms")
 # Observed per step: squares of the 4 outputs (nonlinear, then linear), time off the
@@ -133,75 +133,22 @@ def _intensity(road_class, speed):
     return 0.5 * jnp.asarray(per) * road_velocity_psd("A", speed) / road_velocity_psd("A", 1.0)
 
 
-def _expm_long(a, t, squarings=24):
-    """e^{a t} for long times: `expm` at t / 2^squarings, squared (jax's expm loses
-    finiteness at large norms)."""
-    e = jsl.expm(a * (t / 2.0**squarings))
-    return jax.lax.fori_loop(0, squarings, lambda _, x: x @ x, e)
-
-
-def _window_mean(ss, w, t_b, h, m):
-    """E of the average over the m grid times t_b + k h of each output's square, linear car
-    from rest: the rows of ``ss.c`` on ``P(t) = P_inf - e^{At} P_inf e^{A't}``."""
-    a, b, c = ss
-    n = a.shape[0]
-    eye = jnp.eye(n)
-    q = w * jnp.outer(b, b)
-    p_inf = jnp.linalg.solve(jnp.kron(a, eye) + jnp.kron(eye, a), -q.reshape(-1)).reshape(n, n)
-    e_b = _expm_long(a, t_b)
-    e0 = e_b @ p_inf @ e_b.T
-    phi = jsl.expm(a * h)
-    phi_m = _expm_long(a, m * h)
-    rhs = e0 - phi_m @ e0 @ phi_m.T
-    s = jnp.linalg.solve(jnp.eye(n * n) - jnp.kron(phi, phi), rhs.reshape(-1)).reshape(n, n)
-    p_mean = p_inf - s / m
-    return jnp.einsum("ij,jk,ik->i", c, p_mean, c)
-
-
-def _step_bias(ss, h, foh, wk):
-    """Relative bias of the four RMS outputs of the linear car ``ss`` from the step h, exact.
-
-    ShARK on the linear SDE ``dx = A x dt + g dB`` is the recurrence
-    ``x' = M x + nu``, ``M = I + h A + (h A)² / 2``,
-    ``nu = (g + h A g / 2) W + (h A g + h² A² g / 2) H``; with the Wk filter's step
-    (``foh``) on the sampled acceleration, a linear recurrence whose stationary covariance
-    solves a Stein equation. Returns ``rms_discrete / rms_exact - 1`` (4,), unit noise.
-    """
-    a, b, c = ss
-    A, g = a[:5, :5], b[:5]
-    n = wk.a.shape[0]
-    c_acc = c[0, :5]
-    M = jnp.eye(5) + h * A + 0.5 * h * h * A @ A
-    va = g + 0.5 * h * A @ g
-    vb = h * A @ g + 0.5 * h * h * A @ (A @ g)
-    q = h * jnp.outer(va, va) + (h / 12.0) * jnp.outer(vb, vb)
-    g1c = jnp.outer(foh[2], c_acc)
-    F = jnp.block([[M, jnp.zeros((5, n))], [jnp.outer(foh[1], c_acc) + g1c @ M, foh[0]]])
-    B = jnp.concatenate([jnp.eye(5), g1c])
-    m = 5 + n
-    rhs = (B @ q @ B.T).reshape(-1)
-    P = jnp.linalg.solve(jnp.eye(m * m) - jnp.kron(F, F), rhs).reshape(m, m)
-    pad = jnp.zeros(n)
-    rows = jnp.stack(
-        [
-            jnp.concatenate([c_acc, pad]),
-            jnp.concatenate([wk.d * c_acc, wk.c]),
-            jnp.concatenate([c[2, :5], pad]),
-            jnp.concatenate([c[3, :5], pad]),
-        ]
-    )
-    disc = jnp.einsum("ij,jk,ik->i", rows, P, rows)
-    eye = jnp.eye(a.shape[0])
-    q_c = jnp.outer(b, b)
-    p_c = jnp.linalg.solve(jnp.kron(a, eye) + jnp.kron(eye, a), -q_c.reshape(-1))
-    cont = jnp.einsum("ij,jk,ik->i", c, p_c.reshape(a.shape), c)
-    return jnp.sqrt(disc / cont) - 1.0
-
-
 def _mv(m, x):
-    """m @ x for a small matrix, as a product and a sum (fuses on the CPU; a tiny `dot`
-    under vmap does not)."""
-    return jnp.sum(m * x[..., None, :], axis=-1)
+    """m @ x for a small matrix (k, n) and x (..., n), column by column: elementwise
+    products and sums that fuse into the step's loop on the CPU (a sum over a product, or a
+    tiny `dot`, becomes a separate matrix kernel per step, slower than the rest of the step)."""
+    out = m[:, 0] * x[..., 0:1]
+    for j in range(1, m.shape[1]):
+        out = out + m[:, j] * x[..., j : j + 1]
+    return out
+
+
+def _dot(v, x):
+    """v . x over the last axis of x, term by term (see `_mv`)."""
+    out = v[0] * x[..., 0]
+    for j in range(1, v.shape[0]):
+        out = out + v[j] * x[..., j]
+    return out
 
 
 def _road_system(car, orifice, contacts, w, r_c, h, control):
@@ -231,7 +178,7 @@ def _road_system(car, orifice, contacts, w, r_c, h, control):
         aux = [d[1] * sc.L * sc.w]
         if control:
             parts.append(_mv(a_lin, y[6:11]))
-            aux.append(jnp.sum(c_lin[0] * y[6:11]))
+            aux.append(_dot(c_lin[0], y[6:11]))
         valid = _physical(car, sc, y[:5])["valid"]
         return jnp.concatenate(parts), (jnp.stack(aux), valid)
 
@@ -239,14 +186,14 @@ def _road_system(car, orifice, contacts, w, r_c, h, control):
         u, valid = aux
         x_wk, u_prev, sums, peak, bad = obs
         x_wk = _mv(foh[0], x_wk) + u_prev[:, None] * foh[1] + u[:, None] * foh[2]
-        a_w = jnp.sum(x_wk * wk.c, axis=-1) + wk.d * u
+        a_w = _dot(wk.c, x_wk) + wk.d * u
         travel = sc.L * (y[0] - y[2])
         tyre, off = _tyre_force(car, contacts, car.k_t * (sc.L * (y[5] - y[2])))
         stop = jnp.abs(_stop_force(contacts, travel))
         sq = [u[0] ** 2, a_w[0] ** 2, travel**2, tyre**2]
         if control:
             xl = y[6:11]
-            sq += [u[1] ** 2, a_w[1] ** 2, jnp.sum(c_lin[2] * xl) ** 2, jnp.sum(c_lin[3] * xl) ** 2]
+            sq += [u[1] ** 2, a_w[1] ** 2, _dot(c_lin[2], xl) ** 2, _dot(c_lin[3], xl) ** 2]
         sq += [off, (stop > 0).astype(y.dtype)]
         sums = sums + in_window * jnp.stack(sq)
         peak = jnp.maximum(peak, in_window * stop)
@@ -342,14 +289,22 @@ def _simulate_road(car, orifice, w, contacts, r_c, key, steps, cfg):
     return _broadcast_vmap(one, car, orifice, w, contacts, r_c)
 
 
+def _as_float(x):
+    """x as a float array: NumPy for concrete numbers (no device dispatch per leaf on each
+    call), JAX for everything else (arrays already on the device, tracers)."""
+    if isinstance(x, (int, float, np.number, np.ndarray)) and not isinstance(x, (bool, np.bool_)):
+        return np.asarray(x, dtype=float)
+    return jnp.asarray(x, dtype=float)
+
+
 def _as_arrays(tree):
-    """Every number leaf of ``tree`` as a JAX array (filter_jit makes Python and NumPy
+    """Every number leaf of ``tree`` as an array (filter_jit makes Python and NumPy
     scalars static: a new program for every value)."""
 
     def f(x):
         if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.number)):
             return x
-        return jnp.asarray(x, dtype=float)
+        return np.asarray(x, dtype=float)
 
     return jax.tree_util.tree_map(f, tree)
 
@@ -513,17 +468,17 @@ def simulate_road(
         dt = _default_dt(contacts)
     check_interval("dt (s)", dt, 0.0, float(burn_in), unit="s")
     contacts = Contacts() if contacts is None else contacts
-    contacts = jax.tree_util.tree_map(lambda v: jnp.asarray(v, float), contacts)
+    contacts = jax.tree_util.tree_map(_as_float, contacts)
     w = _intensity(road_class, speed)
     n_steps = max(2, math.ceil(duration / float(dt)))
     h = duration / n_steps
     i_b = min(n_steps - 1, math.ceil(float(burn_in) / h - 1e-9))
     chunk = min(_CHUNK, n_steps)
     cfg = (n_paths, n_steps, chunk, r_c is not None)  # static: sizes and the control
-    steps = (jnp.asarray(h), jnp.asarray(i_b))
+    steps = (np.asarray(h), np.asarray(i_b))
     # Numbers as arrays: runtime inputs of the one compiled program, whatever their values.
     car, orifice = _as_arrays(car), _as_arrays(orifice)
-    r_c = jnp.asarray(jnp.nan if r_c is None else r_c, dtype=float)
+    r_c = _as_float(np.nan if r_c is None else r_c)
     vals, result, physical, ok, status = _simulate_road(
         car, orifice, w, contacts, r_c, key, steps, cfg
     )
