@@ -31,6 +31,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.custom_derivatives import SymbolicZero
 
 from .. import _xarray_base
 from .._jit import lazy_jit, pad_batch
@@ -273,28 +274,17 @@ def _solve_log_r(car, orifice, speed_a, u0, n0, tol, max_iterations):
     return s[0], s[1], s[4], s[5], s[7]
 
 
-def _solve(params, x0, tol, max_iterations):
-    """Solve the four equations of `_residuals` from x0; returns x and aux (the
-    residuals at x, steps taken, stalled).
-
-    The equations are triangular, so they are solved in turn. log R at rest does not
-    depend on the means: `_solve_log_r` (secant steps). Then the means, at the covariance
-    of that log R: Newton steps with a forward-difference Jacobian taken once at x0
-    (batched with the point itself) and Broyden updates after it (one mean-equation
-    evaluation a pass), Newton steps with a fresh Jacobian for what they leave. Then log
-    R on the car linearised at the mean ride height, from log R at rest. Each loop stops
-    when its test holds at its current point (so the returned point is the tested one),
-    on a non-finite or vanishing step, or when the three together have taken
-    ``max_iterations`` steps. The steps only steer: the test is on the residuals
-    themselves, and gradients come from the implicit function theorem (`_fixed_point`).
-    """
-    car, orifice, speed_a = params
-    h = _difference_steps(car)[1:3]
+def _solve_means(car, orifice, P, u, y0, h, n, tol, max_iterations):
+    """The mean equations at the covariance P (5, 5) of the car linearised at rest with
+    log R = u, from y0 (the means in units of their difference steps h): Newton steps
+    with a forward-difference Jacobian taken at y0 (batched with the point itself) and
+    Broyden updates after it (one mean-equation evaluation a pass), Newton steps with a
+    fresh Jacobian for what they leave. Returns (y, f(y), steps, stalled), the step
+    count starting at n."""
     zero = jnp.zeros((), jnp.int32)
-    u, r, P, n_r, stalled_r = _solve_log_r(car, orifice, speed_a, x0[0], zero, tol, max_iterations)
-
     # The means in units of their difference steps (Broyden's update is not scale-free).
     mean = _mean_equations(car, orifice, P[:2, :2], jnp.exp(u))
+    false = jnp.zeros((), bool)
     basis = jnp.concatenate([jnp.zeros((1, 2)), jnp.eye(2)])
 
     def jacobian(y):
@@ -331,10 +321,8 @@ def _solve(params, x0, tol, max_iterations):
 
         return body
 
-    y0 = x0[1:3] / h
     m0, J0 = jacobian(y0)
-    false = jnp.zeros((), bool)
-    s0 = (y0, m0, J0, n_r, zero, false, false, (y0, m0, J0))
+    s0 = (y0, m0, J0, n, zero, false, false, (y0, m0, J0))
     # Broyden passes; a case they leave unsolved (strongly nonlinear: a travel far out of
     # the spring's range) goes on by Newton steps with a fresh difference Jacobian each
     # pass, from the best point seen. In a batch where every case is solved, that loop
@@ -344,13 +332,52 @@ def _solve(params, x0, tol, max_iterations):
     done = (jnp.max(jnp.abs(m)) < tol) | (s[3] >= max_iterations)
     s = jax.lax.while_loop(lambda s: ~s[5], m_body(False), (y, m, J, *s[3:5], done, false, s[7]))
     y, m, _, n, _, _, stalled_m, _ = s
-    # log R again, on the car linearised at the mean ride height, from log R at rest.
-    u_1, r_1, _, n, stalled_1 = _solve_log_r(
-        _at_mean(car, h[0] * y[0]), orifice, speed_a, u, n, tol, max_iterations
-    )
+    return y, m, n, stalled_m
+
+
+def _solve(params, x0, tol, max_iterations):
+    """Solve the four equations of `_residuals` from x0; returns x and aux (the
+    residuals at x, steps taken, stalled).
+
+    The equations are triangular, so they are solved in turn. log R at rest does not
+    depend on the means: `_solve_log_r` (secant steps). Then the means, at the covariance
+    of that log R (`_solve_means`, Newton-Broyden). Then log R on the car linearised at
+    the mean ride height, from log R at rest. Each loop stops when its test holds at its
+    current point (so the returned point is the tested one), on a non-finite or vanishing
+    step, or when the three together have taken ``max_iterations`` steps. The steps only
+    steer: the test is on the residuals themselves, and gradients come from the implicit
+    function theorem (`_fixed_point`).
+
+    The two log R solves are one loop of two stages, the car linearised at rest (a mean
+    of 0: the car itself) and then at the mean ride height, the means solved in the
+    first only (a `jax.lax.cond` on the stage, which `jax.vmap` keeps a branch): one copy
+    of each solve in the program, which compiles in about half the time of three.
+    """
+    car, orifice, speed_a = params
+    h = _difference_steps(car)[1:3]
+    zero = jnp.zeros((), jnp.int32)
+    false = jnp.zeros((), bool)
+
+    def stage(k, s):
+        u_rest, r_rest, y, m, _, _, n, stalled = s
+        first = k == 0
+        lin = _at_mean(car, jnp.where(first, 0.0, h[0] * y[0]))
+        u, r, P, n, stalled_r = _solve_log_r(
+            lin, orifice, speed_a, jnp.where(first, x0[0], u_rest), n, tol, max_iterations
+        )
+        y, m, n, stalled_m = jax.lax.cond(
+            first,
+            lambda: _solve_means(car, orifice, P, u, y, h, n, tol, max_iterations),
+            lambda: (y, m, n, false),
+        )
+        u_rest, r_rest = jnp.where(first, u, u_rest), jnp.where(first, r, r_rest)
+        return u_rest, r_rest, y, m, u, r, n, stalled | stalled_r | stalled_m
+
+    f0 = jnp.zeros_like(x0[0])
+    s = (x0[0], f0, x0[1:3] / h, jnp.zeros(2), x0[3], f0, zero, false)
+    u, r, y, m, u_1, r_1, n, stalled = jax.lax.fori_loop(0, 2, stage, s)
     x = jnp.concatenate([u[None], h * y, u_1[None]])
     f = jnp.concatenate([r[None], m, r_1[None]])
-    stalled = stalled_r | stalled_m | stalled_1
     return x, (f, n.astype(f.dtype), stalled.astype(f.dtype))
 
 
@@ -365,12 +392,14 @@ def _difference_steps(car):
     return jnp.stack([one, 1e-6 * car.m_s * car.g / car.k_sv, 1e-7 * rho0 * car.V_10, one])
 
 
-def _central_jacobian(f, x, h):
-    """Jacobian of f at x by central differences of steps 10 h (one batched evaluation)."""
-    H = 10.0 * jnp.diag(h)
-    vals = jax.vmap(f)(jnp.concatenate([x + H, x - H]))
-    n = x.shape[0]
-    return (vals[:n] - vals[n:]).T / (2.0 * jnp.diag(H))
+_FD_ELEMENTS = 8
+"""Most tangent elements of the parameters whose F_p columns `_fixed_point_jvp` takes by
+central differences (in the batch of F_x's); with more it takes F_p p' by forward mode."""
+
+
+def _param_steps(p):
+    """Central-difference steps of parameter values p: 1e-5 relative (1e-5 at 0)."""
+    return 1e-5 * jnp.where(p != 0, jnp.abs(p), 1.0)
 
 
 @jax.custom_jvp
@@ -381,21 +410,71 @@ def _fixed_point(params, x0, tol, max_iterations):
     return _solve(params, x0, tol, max_iterations)
 
 
-@_fixed_point.defjvp
 def _fixed_point_jvp(primals, tangents):
     """The implicit function theorem at the returned point, F(x(p), p) = 0:
-    x' = -F_x^-1 F_p p'. F_p p' is a forward-mode derivative (exact, and linear in p', so
-    reverse mode transposes it); F_x, a 4 x 4 matrix of primal values only, is taken by
-    central differences (relative error about 1e-10 here), which compiles as one batched
-    copy of the residuals instead of the four of a forward-mode Jacobian."""
+    x' = -F_x^-1 F_p p'.
+
+    F_x (4 x 4) is taken by central differences (steps 10 times `_difference_steps`,
+    relative error about 1e-10 here). So is F_p, column by column, for the parameters'
+    elements that carry a tangent, when they are at most `_FD_ELEMENTS` (steps
+    `_param_steps`; a design's V_20 and C, a load, a speed): both come from one batched
+    evaluation of the residuals, values only, which compiles as one copy of them (a
+    forward-mode F_p p' would add a copy of the residuals and one of their tangents).
+    F_p p' is then a matrix of primal values times p': linear in p', so reverse mode
+    transposes it. With more tangent elements (a gradient in every field of a tabulated
+    spring, say), F_p p' is a forward-mode derivative instead."""
     params, x0, tol, max_iterations = primals
     out = _fixed_point(params, x0, tol, max_iterations)
     x = out[0]
-    J = _central_jacobian(lambda y: _residuals(*params, y), x, _difference_steps(params[0]))
-    _, F_dot = jax.jvp(lambda p: _residuals(*p, x), (params,), (tangents[0],))
+    zero = lambda t: isinstance(t, SymbolicZero)  # noqa: E731
+    p_leaves, treedef = jax.tree_util.tree_flatten(params)
+    t_leaves = treedef.flatten_up_to(tangents[0])
+    live = [i for i, t in enumerate(t_leaves) if not zero(t)]
+    n_t = sum(int(np.size(p_leaves[i])) for i in live)
+    h_x = 10.0 * _difference_steps(params[0])
+    if n_t > _FD_ELEMENTS:
+        J = _central_jacobian(lambda y: _residuals(*params, y), x, h_x)
+        t_in = [
+            jnp.zeros(t.aval.shape, t.aval.dtype) if zero(t) else t for t in t_leaves
+        ]
+        _, F_dot = jax.jvp(
+            lambda p: _residuals(*p, x), (params,), (treedef.unflatten(t_in),)
+        )
+    else:
+        p_live = [jnp.asarray(p_leaves[i], float) for i in live]
+        flat = jnp.concatenate([p.reshape(-1) for p in p_live]) if live else jnp.zeros(0)
+        h_p = _param_steps(flat)
+
+        def F(y, d):
+            leaves, k = list(p_leaves), 0
+            for i, p in zip(live, p_live):
+                leaves[i] = p + d[k : k + p.size].reshape(p.shape)
+                k += p.size
+            return _residuals(*treedef.unflatten(leaves), y)
+
+        # F_x and F_p from one batch: x +- 10 h e_i at p, then p +- h_p e_j at x.
+        H_x, H_p = jnp.diag(h_x), jnp.diag(h_p)
+        ys = jnp.concatenate([x + H_x, x - H_x, jnp.broadcast_to(x, (2 * n_t, 4))])
+        ds = jnp.concatenate([jnp.zeros((8, n_t)), H_p, -H_p])
+        vals = jax.vmap(F)(ys, ds)
+        J = (vals[:4] - vals[4:8]).T / (2.0 * h_x)
+        F_p = (vals[8 : 8 + n_t] - vals[8 + n_t :]).T / (2.0 * h_p)
+        t_flat = [t_leaves[i].reshape(-1) for i in live]
+        F_dot = F_p @ jnp.concatenate(t_flat) if live else jnp.zeros(4)
     x_dot = -jnp.linalg.solve(J, F_dot)
     aux_dot = jax.tree_util.tree_map(jnp.zeros_like, out[1])
     return out, (x_dot, aux_dot)
+
+
+_fixed_point.defjvp(_fixed_point_jvp, symbolic_zeros=True)
+
+
+def _central_jacobian(f, x, h):
+    """Jacobian of f at x by central differences of steps h (one batched evaluation)."""
+    H = jnp.diag(h)
+    vals = jax.vmap(f)(jnp.concatenate([x + H, x - H]))
+    n = x.shape[0]
+    return (vals[:n] - vals[n:]).T / (2.0 * h)
 
 
 # The ISO 2631-1 Wk filter x_f' = A_f x_f + b_f a_s, y = c_f x_f + d_f a_s, diagonalised

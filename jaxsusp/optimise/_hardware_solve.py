@@ -17,7 +17,7 @@ import numpy as np
 
 from ..criteria.road import RoadResponse
 from . import newton_kkt
-from ._hardware_model import _grid_points, _Model
+from ._hardware_model import _grid_points, _Model, _body_frequency_of
 from ._hardware_setup import _FIELDS, _LIMITS, _index_labels, _nonlinear
 
 
@@ -228,7 +228,8 @@ class _Solver:
         self.index = _index_labels(s)
         contacts = _nonlinear().Contacts() if s.contacts is None else s.contacts
         self.model = _Model(s.car, s.loads, s.v_eff, self.lo, self.width, contacts,
-                            levelled=s.levelled, model=s.model)  # fmt: skip
+                            levelled=s.levelled, model=s.model,
+                            with_freq=s.freq is not None)  # fmt: skip
         self._responses = {}
         self.U = _grid_points(s.grid)
         self.R = self.model(self.U)[1]
@@ -275,10 +276,12 @@ class _Solver:
         key = (float(V), float(C))
         if key not in self._responses:
             u = (np.log([V, C]) - self.lo) / self.width
-            _, raw, (R, status, stops) = self.model(u[None])
+            _, raw, (R, status, stops, poles) = self.model(u[None])
             K, N = self.s.loads.size, len(self.s.cases)
             parts = raw[0].reshape(6, K, N)
-            self._responses[key] = (RoadResponse(*parts[:5]), R[0], parts[5], status[0], stops[0])
+            # Without frequency bounds the program leaves the body frequency out.
+            f = parts[5] if self.model.with_freq else _body_frequency_of(poles[0])
+            self._responses[key] = (RoadResponse(*parts[:5]), R[0], f, status[0], stops[0])
         return self._responses[key]
 
     @property
