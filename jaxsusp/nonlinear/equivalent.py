@@ -254,23 +254,28 @@ def _solve_log_r(car, orifice, speed_a, u0, n0, tol, max_iterations):
     starting at n0, reaches max_iterations. Returns (u, r, P, steps, stalled)."""
 
     def body(s):
-        u, r, u_prev, r_prev, P, n, _, _ = s
-        ok = jnp.abs(jnp.expm1(r)) < tol
+        u, r, u_prev, r_prev, P, n, _, _, fresh = s
+        ok = ~fresh & (jnp.abs(jnp.expm1(r)) < tol)
         du_u = u - u_prev
         dr = (r - r_prev) / jnp.where(du_u != 0, du_u, 1.0)
         secant = (du_u != 0) & (dr < -0.1)
         du = jnp.clip(jnp.where(secant, -r / jnp.where(secant, dr, -1.0), r), -2.0, 2.0)
         u_new = u + du
-        go = ~ok & (n < max_iterations) & jnp.isfinite(r) & jnp.isfinite(u_new) & (u_new != u)
+        go = ~fresh & ~ok & (n < max_iterations) & jnp.isfinite(r) & jnp.isfinite(u_new)
+        go = go & (u_new != u)
         r_new, P_new = _log_r(car, orifice, speed_a, jnp.where(go, u_new, u))
         keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
-        stalled = ~ok & (n < max_iterations) & ~go
-        return keep(u_new, u), keep(r_new, r), keep(u, u_prev), keep(r, r_prev), \
-            keep(P_new, P), n + go, ~go, stalled  # fmt: skip
+        take = lambda a, b: jnp.where(go | fresh, a, b)  # noqa: E731
+        stalled = ~fresh & ~ok & (n < max_iterations) & ~go
+        return keep(u_new, u), take(r_new, r), keep(u, u_prev), \
+            keep(r, jnp.where(fresh, r_new, r_prev)), take(P_new, P), n + go, ~go & ~fresh, \
+            stalled, jnp.zeros_like(fresh)  # fmt: skip
 
-    r0, P0 = _log_r(car, orifice, speed_a, u0)
+    # The first pass evaluates r(u0) (the loop's one copy of the Lyapunov solve).
     false = jnp.zeros((), bool)
-    s = jax.lax.while_loop(lambda s: ~s[6], body, (u0, r0, u0, r0, P0, n0, false, false))
+    r0, P0 = jnp.zeros_like(u0), jnp.zeros((5, 5), u0.dtype)
+    s0 = (u0, r0, u0, r0, P0, n0, false, false, ~false)
+    s = jax.lax.while_loop(lambda s: ~s[6], body, s0)
     return s[0], s[1], s[4], s[5], s[7]
 
 
