@@ -281,63 +281,80 @@ def _solve_log_r(car, orifice, speed_a, u0, n0, tol, max_iterations):
 
 def _solve_means(car, orifice, P, u, y0, h, n, tol, max_iterations):
     """The mean equations at the covariance P (5, 5) of the car linearised at rest with
-    log R = u, from y0 (the means in units of their difference steps h): Newton steps
-    with a forward-difference Jacobian taken at y0 (batched with the point itself) and
-    Broyden updates after it (one mean-equation evaluation a pass), Newton steps with a
-    fresh Jacobian for what they leave. Returns (y, f(y), steps, stalled), the step
-    count starting at n."""
-    zero = jnp.zeros((), jnp.int32)
-    # The means in units of their difference steps (Broyden's update is not scale-free).
+    log R = u, from y0 (the means in units of their difference steps h). Returns
+    (y, f(y), steps, stalled), the step count starting at n.
+
+    Newton steps with a forward-difference Jacobian taken at y0, Broyden updates after
+    it (up to `_BROYDEN_PASSES`), then, for a case they leave unsolved (strongly
+    nonlinear: a travel far out of the spring's range), Newton steps from the best point
+    seen, the first with Broyden's Jacobian and each after with a fresh difference
+    Jacobian. One loop of one mean-equation evaluation a pass does it all: a pass is a
+    step (or, first, the start itself) or one difference column (``col`` 1, 2), so the
+    program holds one copy of the equations. In a batch where every case is solved by
+    Broyden's passes, no Newton pass is taken.
+    """
     mean = _mean_equations(car, orifice, P[:2, :2], jnp.exp(u))
-    false = jnp.zeros((), bool)
-    basis = jnp.concatenate([jnp.zeros((1, 2)), jnp.eye(2)])
+    zero, false = jnp.zeros((), jnp.int32), jnp.zeros((), bool)
+    eye = jnp.eye(2)
+    INIT, BROYDEN, NEWTON = 0, 1, 2
 
-    def jacobian(y):
-        ms = jax.vmap(mean)(h * (y + basis))
-        return ms[0], ms[1:] - ms[0]  # J[j] = df/dy_j, a column of the Jacobian
+    def body(s):
+        y, m, J, n, k, mode, col, _, stalled, best = s
+        ok = jnp.max(jnp.abs(m)) < tol
+        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+        dy = -jnp.stack([J[1, 1] * m[0] - J[1, 0] * m[1], J[0, 0] * m[1] - J[0, 1] * m[0]])
+        y_new = y + dy / det
+        stepping = (col == 0) & (mode != INIT)
+        go = stepping & ~ok & (n < max_iterations) & jnp.all(jnp.isfinite(m))
+        go = go & jnp.all(jnp.isfinite(y_new)) & jnp.any(y_new != y)
+        y_new = jnp.where(go, y_new, y)
+        z = jnp.where(col == 0, y_new, y + eye[jnp.maximum(col - 1, 0)])
+        f = mean(h * z)
+        # A difference column, or the start's value.
+        column = J.at[jnp.maximum(col - 1, 0)].set(f - m)
+        J_col = jnp.where(col > 0, column, J)
+        m_col = jnp.where((col == 0) & (mode == INIT), f, m)
+        # A Broyden step: J <- J + dy (df - J dy)^T / |dy|².
+        d = y_new - y
+        jdy = J[0] * d[0] + J[1] * d[1]
+        J_b = J + jnp.outer(d, f - m - jdy) / jnp.maximum(d @ d, 1e-300)
+        broyden = stepping & (mode == BROYDEN)
+        keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
+        m_b = keep(f, m)
+        better = broyden & (jnp.max(jnp.abs(m_b)) < jnp.max(jnp.abs(best[1])))
+        best = jax.tree_util.tree_map(
+            lambda a, b: jnp.where(better, a, b), (y_new, m_b, J_b), best
+        )
+        start = (col == 2) & (mode == INIT)  # J0 complete: best starts there
+        best = jax.tree_util.tree_map(
+            lambda a, b: jnp.where(start, a, b), (y, m, J_col), best
+        )
+        # Broyden stops: on to Newton from the best point seen (done there if solved).
+        switch = broyden & ~(go & (k < _BROYDEN_PASSES))
+        done_at_best = (jnp.max(jnp.abs(best[1])) < tol) | (n + go >= max_iterations)
+        newton = stepping & (mode == NEWTON)
+        # After a Newton step the next two passes take a fresh Jacobian, unless no step
+        # would follow (solved or out of steps).
+        m_n = keep(f, m)
+        more = go & ~(jnp.max(jnp.abs(m_n)) < tol) & (n + 1 < max_iterations)
+        y_out = jnp.where(switch, best[0], y_new)
+        m_out = jnp.where(switch, best[1], jnp.where(broyden, m_b, jnp.where(newton, m_n, m_col)))
+        J_out = jnp.where(switch, best[2], jnp.where(broyden, keep(J_b, J), J_col))
+        mode_out = jnp.where(start, BROYDEN, jnp.where(switch, NEWTON, mode))
+        col_out = jnp.where(
+            (mode == INIT) | (col > 0), (col + 1) % 3, jnp.where(newton & more, 1, 0)
+        )
+        done = jnp.where(switch, done_at_best, newton & ~more)
+        stalled = jnp.where(
+            switch, false, jnp.where(newton, ~ok & (n < max_iterations) & ~go, stalled)
+        )
+        return (y_out, m_out, J_out, n + go, k + broyden, mode_out, col_out, done, stalled,
+                best)  # fmt: skip
 
-    def m_body(broyden):
-        def body(s):
-            y, m, J, n, k, _, _, best = s
-            ok = jnp.max(jnp.abs(m)) < tol
-            det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
-            dy = -jnp.stack([J[1, 1] * m[0] - J[1, 0] * m[1], J[0, 0] * m[1] - J[0, 1] * m[0]])
-            y_new = y + dy / det
-            go = ~ok & (n < max_iterations) & jnp.all(jnp.isfinite(m))
-            go = go & jnp.all(jnp.isfinite(y_new)) & jnp.any(y_new != y)
-            y_new = jnp.where(go, y_new, y)
-            if broyden:  # one evaluation; J <- J + dy (df - J dy)^T / |dy|²
-                m_new = mean(h * y_new)
-                dy = y_new - y
-                jdy = J[0] * dy[0] + J[1] * dy[1]
-                J_new = J + jnp.outer(dy, m_new - m - jdy) / jnp.maximum(dy @ dy, 1e-300)
-                go_on = go & (k < _BROYDEN_PASSES)
-            else:
-                m_new, J_new = jacobian(y_new)
-                go_on = go
-            keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
-            m_new = keep(m_new, m)
-            better = jnp.max(jnp.abs(m_new)) < jnp.max(jnp.abs(best[1]))
-            best = jax.tree_util.tree_map(
-                lambda a, b: jnp.where(better, a, b), (y_new, m_new, J_new), best
-            )
-            stalled = ~ok & (n < max_iterations) & ~go
-            return y_new, m_new, keep(J_new, J), n + go, k + 1, ~go_on, stalled, best
-
-        return body
-
-    m0, J0 = jacobian(y0)
-    s0 = (y0, m0, J0, n, zero, false, false, (y0, m0, J0))
-    # Broyden passes; a case they leave unsolved (strongly nonlinear: a travel far out of
-    # the spring's range) goes on by Newton steps with a fresh difference Jacobian each
-    # pass, from the best point seen. In a batch where every case is solved, that loop
-    # takes no pass.
-    s = jax.lax.while_loop(lambda s: ~s[5], m_body(True), s0)
-    y, m, J = s[7]
-    done = (jnp.max(jnp.abs(m)) < tol) | (s[3] >= max_iterations)
-    s = jax.lax.while_loop(lambda s: ~s[5], m_body(False), (y, m, J, *s[3:5], done, false, s[7]))
-    y, m, _, n, _, _, stalled_m, _ = s
-    return y, m, n, stalled_m
+    m0, J0 = jnp.zeros(2), jnp.zeros((2, 2))
+    s0 = (y0, m0, J0, n, zero, zero + INIT, zero, false, false, (y0, m0, J0))
+    y, m, _, n, _, _, _, _, stalled, _ = jax.lax.while_loop(lambda s: ~s[7], body, s0)
+    return y, m, n, stalled
 
 
 def _solve(params, x0, tol, max_iterations):
