@@ -19,7 +19,11 @@ Each result also counts the calls of the design's compiled model program (one ch
 rows a call: the Python-level round trips; `HardwareDesign.evaluations`) and the seconds
 spent in the SDE verification (its `jaxsusp.nonlinear.simulate_road` calls); the first
 call of a fresh process is split into JAX's tracing, lowering, XLA compilation and
-compilation-cache loads (`jax.monitoring` events), with the SDE's share of the call.
+compilation-cache loads (`jax.monitoring` events: wall seconds, summed over threads), with
+the SDE's share of the call (the verification's own `simulate_road` calls, not the
+background head start that compiles its program while the model is solved), and the
+process CPU seconds to the first result are printed beside the wall seconds (on a loaded
+machine they move much less).
 ``--tree DIR`` runs another checkout's jaxsusp (say the main branch, for before and
 after in one run); ``--no-cold`` skips the empty-cache process; ``--cache DIR`` keeps
 the filled cache between runs.
@@ -39,7 +43,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 CASE = r"""
-import collections, json, sys, time
+import collections, json, sys, threading, time
 t0 = time.perf_counter()
 import jax
 events = collections.defaultdict(float)
@@ -72,8 +76,9 @@ def timed(*a, **k):
     t = time.perf_counter()
     try:
         return _simulate_road(*a, **k)
-    finally:
-        counts["sde_s"] += time.perf_counter() - t
+    finally:  # the verification's own calls (not the background head start's)
+        if threading.current_thread() is threading.main_thread():
+            counts["sde_s"] += time.perf_counter() - t
 
 
 nl_api.simulate_road = timed  # design_hardware's verification calls it through the module
@@ -99,8 +104,8 @@ for i in range(cfg["calls"]):
     counts.update(events)
     per_call.append(dict(counts))
     if i == 0:
-        first = time.perf_counter() - t0
-out = dict(process_to_result=first, calls=times, counts=per_call, V_20=r.V_20, C=r.C, status=int(r.status),
+        first, first_cpu = time.perf_counter() - t0, time.process_time()
+out = dict(process_to_result=first, process_cpu=first_cpu, calls=times, counts=per_call, V_20=r.V_20, C=r.C, status=int(r.status),
            verified=bool(r.verified), message=r.message, rounds=r.rounds)
 if r.nonlinear is not None:
     nl = r.nonlinear
@@ -163,11 +168,13 @@ def main():
         splits = [("empty cache", cold), ("filled cache", cached)]
         if cold is not None:
             print(f"  fresh process, empty cache: {cold['wall']:.1f} s wall "
-                  f"(call {cold['calls'][0]:.1f} s)")  # fmt: skip
+                  f"(call {cold['calls'][0]:.1f} s; process CPU to the result "
+                  f"{cold['process_cpu']:.1f} s)")  # fmt: skip
         else:
             cold = cached
         print(f"  fresh process, filled cache: {cached['process_to_result']:.1f} s to the "
-              f"result (call {cached['calls'][0]:.1f} s)")  # fmt: skip
+              f"result (call {cached['calls'][0]:.1f} s; process CPU "
+              f"{cached['process_cpu']:.1f} s)")  # fmt: skip
         for label, run_ in splits:
             if run_ is not None:
                 c = run_["counts"][0]

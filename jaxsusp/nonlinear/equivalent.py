@@ -322,13 +322,9 @@ def _solve_means(car, orifice, P, u, y0, h, n, tol, max_iterations):
         keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
         m_b = keep(f, m)
         better = broyden & (jnp.max(jnp.abs(m_b)) < jnp.max(jnp.abs(best[1])))
-        best = jax.tree_util.tree_map(
-            lambda a, b: jnp.where(better, a, b), (y_new, m_b, J_b), best
-        )
+        best = jax.tree_util.tree_map(lambda a, b: jnp.where(better, a, b), (y_new, m_b, J_b), best)
         start = (col == 2) & (mode == INIT)  # J0 complete: best starts there
-        best = jax.tree_util.tree_map(
-            lambda a, b: jnp.where(start, a, b), (y, m, J_col), best
-        )
+        best = jax.tree_util.tree_map(lambda a, b: jnp.where(start, a, b), (y, m, J_col), best)
         # Broyden stops: on to Newton from the best point seen (done there if solved).
         switch = broyden & ~(go & (k < _BROYDEN_PASSES))
         done_at_best = (jnp.max(jnp.abs(best[1])) < tol) | (n + go >= max_iterations)
@@ -456,12 +452,8 @@ def _fixed_point_jvp(primals, tangents):
     h_x = 10.0 * _difference_steps(params[0])
     if n_t > _FD_ELEMENTS:
         J = _central_jacobian(lambda y: _residuals(*params, y), x, h_x)
-        t_in = [
-            jnp.zeros(t.aval.shape, t.aval.dtype) if zero(t) else t for t in t_leaves
-        ]
-        _, F_dot = jax.jvp(
-            lambda p: _residuals(*p, x), (params,), (treedef.unflatten(t_in),)
-        )
+        t_in = [jnp.zeros(t.aval.shape, t.aval.dtype) if zero(t) else t for t in t_leaves]
+        _, F_dot = jax.jvp(lambda p: _residuals(*p, x), (params,), (treedef.unflatten(t_in),))
     else:
         p_live = [jnp.asarray(p_leaves[i], float) for i in live]
         flat = jnp.concatenate([p.reshape(-1) for p in p_live]) if live else jnp.zeros(0)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..criteria.road import RoadResponse
 from . import newton_kkt
-from ._hardware_model import _grid_points, _Model, _body_frequency_of
+from ._hardware_model import _body_frequency_of, _grid_points, _Model
 from ._hardware_setup import _FIELDS, _LIMITS, _index_labels, _nonlinear
 
 

@@ -5,7 +5,9 @@
 from __future__ import annotations
 
 import math
+import threading
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -60,6 +62,67 @@ def _fallback_dt(contacts):
     return min(dt, 5e-4 * math.sqrt(2e5 / float(np.max(contacts.k_stop))))
 
 
+_AHEAD_SEEN = set()
+"""The verification programs `_ahead` has started in this process (their shapes and
+settings): a later call finds them compiled."""
+
+
+class _Ahead:
+    """A `simulate_road` call run in a background thread; `wait` joins it."""
+
+    def __init__(self, call):
+        self._thread = threading.Thread(target=self._run, args=(call,), daemon=True)
+        self._thread.start()
+
+    @staticmethod
+    def _run(call):
+        try:
+            jax.block_until_ready(call())
+        except Exception:  # noqa: BLE001 - only a head start: the real call raises
+            pass
+
+    def wait(self):
+        self._thread.join()
+
+
+def _first_dt(sim):
+    """The step of the verification's first run, s."""
+    return sim["dt"] if sim["dt"] is not None else min(VERIFY_DT, 0.5 * sim["burn_in"])
+
+
+def _ahead(s, sim):
+    """Start the verification's SDE program compiling while the model is solved, or None.
+
+    The program depends on the loads, road cases, paths, duration, step and stops, not on
+    the hardware, so it can be built before the design is known: `simulate_road` runs in
+    a background thread at a provisional design (the bounds' geometric middle), the
+    first time a process meets these settings. XLA compiles without Python's lock, so on
+    a machine with a free core the SDE program's compile (about a third of a fresh
+    process's compile time on the benchmark) overlaps the model program's. The thread
+    is joined before the verification (`_Ahead.wait`), so nothing outlives the call; its
+    result is discarded (the cost: one extra SDE run, in parallel)."""
+    K, N = s.loads.size, len(s.cases)
+    c = s.contacts
+    key = (K, N, s.levelled, sim["n_paths"], sim["duration"], sim["burn_in"], _first_dt(sim),
+           None if c is None else tuple(np.asarray(x).tobytes() for x in jax.tree_util.tree_leaves(c)),
+           jax.tree_util.tree_structure(s.car))  # fmt: skip
+    if key in _AHEAD_SEEN:
+        return None
+    _AHEAD_SEEN.add(key)
+    V, C = (math.sqrt(lo * hi) for lo, hi in (s.bounds["V_20_bounds"], s.bounds["C_bounds"]))
+    car = s.car.with_reservoir(V).with_load(jnp.asarray(s.loads)[:, None], levelled=s.levelled)
+    classes = np.array([c for c, _ in s.cases])
+    speeds = np.array([v for _, v in s.cases])
+    control = np.full((K, N), float(orifice_resistance(C, rho_ANR=s.car.rho_ANR)))
+    opts = dict(duration=sim["duration"], n_paths=sim["n_paths"], key=sim["key"],
+                burn_in=sim["burn_in"], contacts=s.contacts, dt=_first_dt(sim))  # fmt: skip
+    return _Ahead(
+        lambda: _nonlinear().simulate_road(
+            car, _nonlinear().Orifice(C), classes, speeds, control=control, **opts
+        )
+    )
+
+
 def _simulate(s, sol, sim, k_se):
     """The SDE responses (NonlinearCheck) of every load and case at the solution's hardware.
 
@@ -90,7 +153,7 @@ def _simulate(s, sol, sim, k_se):
     if sim["dt"] is not None:
         r = run(dt=sim["dt"])
     else:
-        r = run(dt=min(VERIFY_DT, 0.5 * sim["burn_in"]))
+        r = run(dt=_first_dt(sim))
         if not _step_resolves(r, s.car, s.contacts, float(r.dt)):
             r = run(dt=min(_fallback_dt(s.contacts), 0.5 * sim["burn_in"]))
     names = [*_FIELDS, *(f + "_se" for f in _FIELDS)]

@@ -70,7 +70,7 @@ from ._hardware_setup import MODELS as MODELS
 from ._hardware_setup import _check_inputs, _check_weights, _nonlinear, _road_cases, _Setup
 from ._hardware_solve import _Solver
 from ._hardware_verify import VERIFY_DT as VERIFY_DT
-from ._hardware_verify import _excess, _simulate, _tighten
+from ._hardware_verify import _ahead, _excess, _simulate, _tighten
 
 __all__ = [
     "C_CATALOGUE",
@@ -247,15 +247,25 @@ def design_hardware(
         levelled=bool(levelled), freq=freq, w=w, limits=limits, bounds=bounds, grid=int(grid),
         max_volume_ratio=max_volume_ratio, contacts=contacts,
     )  # fmt: skip
-    solver = _Solver(setup)
-    setup.solver = solver
-    lim = {k: None if v is None else np.full(K * N, float(v)) for k, v in limits.items()}
-    sol = solver.solve(lim)
+    ahead = None
+    if verify:
+        key = (
+            jax.random.key(verify_key) if isinstance(verify_key, (int, np.integer)) else verify_key
+        )
+        sim = dict(n_paths=int(verify_paths), duration=float(verify_duration),
+                   burn_in=float(verify_burn_in), dt=verify_opts[3], key=key)  # fmt: skip
+        # The SDE program compiles in the background while the model is solved.
+        ahead = _ahead(setup, sim)
+    try:
+        solver = _Solver(setup)
+        setup.solver = solver
+        lim = {k: None if v is None else np.full(K * N, float(v)) for k, v in limits.items()}
+        sol = solver.solve(lim)
+    finally:
+        if ahead is not None:
+            ahead.wait()
     if sol.infeasible or not verify:
         return _result(setup, sol, None, 0, "")
-    key = jax.random.key(verify_key) if isinstance(verify_key, (int, np.integer)) else verify_key
-    sim = dict(n_paths=int(verify_paths), duration=float(verify_duration),
-               burn_in=float(verify_burn_in), dt=verify_opts[3], key=key)  # fmt: skip
     history = []
     for rounds in range(int(max_rounds) + 1):
         check = _simulate(setup, sol, sim, float(k_se))
