@@ -369,7 +369,9 @@ def _solve(params, x0, tol, max_iterations):
     The two log R solves are one loop of two stages, the car linearised at rest (a mean
     of 0: the car itself) and then at the mean ride height, the means solved in the
     first only (a `jax.lax.cond` on the stage, which `jax.vmap` keeps a branch): one copy
-    of each solve in the program, which compiles in about half the time of three.
+    of each solve in the program, where there were two of the log R solve (XLA's compile
+    time grows with the copies: design_hardware's model program compiled in 78 CPU s with
+    the copies of before, 40 with one of each and the differences of `_fixed_point_jvp`).
     """
     car, orifice, speed_a = params
     h = _difference_steps(car)[1:3]
