@@ -370,8 +370,8 @@ def _solve(params, x0, tol, max_iterations):
     of 0: the car itself) and then at the mean ride height, the means solved in the
     first only (a `jax.lax.cond` on the stage, which `jax.vmap` keeps a branch): one copy
     of each solve in the program, where there were two of the log R solve (XLA's compile
-    time grows with the copies: design_hardware's model program compiled in 78 CPU s with
-    the copies of before, 40 with one of each and the differences of `_fixed_point_jvp`).
+    time grows with the copies; the solve alone, vmapped over 16 cases, compiled in 22.6
+    CPU s with two and 16.1 with one on jax 0.12.1).
     """
     car, orifice, speed_a = params
     h = _difference_steps(car)[1:3]
