@@ -106,21 +106,25 @@ def _ahead(s, sim):
     key = (K, N, s.levelled, sim["n_paths"], sim["duration"], sim["burn_in"], _first_dt(sim),
            None if c is None else tuple(np.asarray(x).tobytes() for x in jax.tree_util.tree_leaves(c)),
            jax.tree_util.tree_structure(s.car))  # fmt: skip
-    if key in _AHEAD_SEEN:
+    try:
+        if key in _AHEAD_SEEN:
+            return None
+    except TypeError:  # settings that do not hash: no head start
         return None
     _AHEAD_SEEN.add(key)
     V, C = (math.sqrt(lo * hi) for lo, hi in (s.bounds["V_20_bounds"], s.bounds["C_bounds"]))
-    car = s.car.with_reservoir(V).with_load(jnp.asarray(s.loads)[:, None], levelled=s.levelled)
-    classes = np.array([c for c, _ in s.cases])
-    speeds = np.array([v for _, v in s.cases])
-    control = np.full((K, N), float(orifice_resistance(C, rho_ANR=s.car.rho_ANR)))
-    opts = dict(duration=sim["duration"], n_paths=sim["n_paths"], key=sim["key"],
-                burn_in=sim["burn_in"], contacts=s.contacts, dt=_first_dt(sim))  # fmt: skip
-    return _Ahead(
-        lambda: _nonlinear().simulate_road(
-            car, _nonlinear().Orifice(C), classes, speeds, control=control, **opts
-        )
-    )
+
+    def call():  # in the thread: whatever it raises is dropped (the real call raises)
+        car = s.car.with_reservoir(V).with_load(jnp.asarray(s.loads)[:, None], levelled=s.levelled)
+        control = np.full((K, N), float(orifice_resistance(C, rho_ANR=s.car.rho_ANR)))
+        return _nonlinear().simulate_road(
+            car, _nonlinear().Orifice(C), np.array([c for c, _ in s.cases]),
+            np.array([v for _, v in s.cases]), control=control, duration=sim["duration"],
+            n_paths=sim["n_paths"], key=sim["key"], burn_in=sim["burn_in"],
+            contacts=s.contacts, dt=_first_dt(sim),
+        )  # fmt: skip
+
+    return _Ahead(call)
 
 
 def _simulate(s, sol, sim, k_se):
