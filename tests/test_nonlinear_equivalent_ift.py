@@ -40,8 +40,13 @@ def test_forward_mode_and_differenced_F_p_agree():
             return _fields([t if i == j else float(v) for i, v in enumerate(THETA)])
 
         one = jax.jacfwd(only)(float(THETA[j]))
-        assert_close(one, full[:, j], rtol=1e-7, atol=1e-12, what=f"d/d{NAMES[j]}")
+        # Elasticities d f / d log theta_j: a difference step of 1e-5 relative leaves a
+        # round-off of about 1e-10 in them, whatever the size of the derivative.
+        el, el_full = np.asarray(one) * THETA[j], full[:, j] * THETA[j]
+        assert_close(el, el_full, rtol=1e-7, atol=1e-9, what=f"d/dlog {NAMES[j]}")
         h = 1e-4 * abs(THETA[j])
         fd = (np.asarray(_fields(THETA + h * np.eye(9)[j]))
               - np.asarray(_fields(THETA - h * np.eye(9)[j]))) / (2 * h)  # fmt: skip
-        assert_close(full[:, j], fd, rtol=1e-5, atol=1e-9, what=f"central d/d{NAMES[j]}")
+        assert_close(
+            el_full, fd * THETA[j], rtol=1e-5, atol=1e-8, what=f"central d/dlog {NAMES[j]}"
+        )
