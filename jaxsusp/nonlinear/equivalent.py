@@ -31,6 +31,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.custom_derivatives import SymbolicZero
 
 from .. import _xarray_base
 from .._jit import lazy_jit, pad_batch
@@ -253,24 +254,103 @@ def _solve_log_r(car, orifice, speed_a, u0, n0, tol, max_iterations):
     starting at n0, reaches max_iterations. Returns (u, r, P, steps, stalled)."""
 
     def body(s):
-        u, r, u_prev, r_prev, P, n, _, _ = s
-        ok = jnp.abs(jnp.expm1(r)) < tol
+        u, r, u_prev, r_prev, P, n, _, _, fresh = s
+        ok = ~fresh & (jnp.abs(jnp.expm1(r)) < tol)
         du_u = u - u_prev
         dr = (r - r_prev) / jnp.where(du_u != 0, du_u, 1.0)
         secant = (du_u != 0) & (dr < -0.1)
         du = jnp.clip(jnp.where(secant, -r / jnp.where(secant, dr, -1.0), r), -2.0, 2.0)
         u_new = u + du
-        go = ~ok & (n < max_iterations) & jnp.isfinite(r) & jnp.isfinite(u_new) & (u_new != u)
+        go = ~fresh & ~ok & (n < max_iterations) & jnp.isfinite(r) & jnp.isfinite(u_new)
+        go = go & (u_new != u)
         r_new, P_new = _log_r(car, orifice, speed_a, jnp.where(go, u_new, u))
         keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
-        stalled = ~ok & (n < max_iterations) & ~go
-        return keep(u_new, u), keep(r_new, r), keep(u, u_prev), keep(r, r_prev), \
-            keep(P_new, P), n + go, ~go, stalled  # fmt: skip
+        take = lambda a, b: jnp.where(go | fresh, a, b)  # noqa: E731
+        stalled = ~fresh & ~ok & (n < max_iterations) & ~go
+        return keep(u_new, u), take(r_new, r), keep(u, u_prev), \
+            keep(r, jnp.where(fresh, r_new, r_prev)), take(P_new, P), n + go, ~go & ~fresh, \
+            stalled, jnp.zeros_like(fresh)  # fmt: skip
 
-    r0, P0 = _log_r(car, orifice, speed_a, u0)
+    # The first pass evaluates r(u0) (the loop's one copy of the Lyapunov solve).
     false = jnp.zeros((), bool)
-    s = jax.lax.while_loop(lambda s: ~s[6], body, (u0, r0, u0, r0, P0, n0, false, false))
+    r0, P0 = jnp.zeros_like(u0), jnp.zeros((5, 5), u0.dtype)
+    s0 = (u0, r0, u0, r0, P0, n0, false, false, ~false)
+    s = jax.lax.while_loop(lambda s: ~s[6], body, s0)
     return s[0], s[1], s[4], s[5], s[7]
+
+
+def _solve_means(car, orifice, P, u, y0, h, n, tol, max_iterations):
+    """The mean equations at the covariance P (5, 5) of the car linearised at rest with
+    log R = u, from y0 (the means in units of their difference steps h). Returns
+    (y, f(y), steps, stalled), the step count starting at n.
+
+    Newton steps with a forward-difference Jacobian taken at y0, Broyden updates after
+    it (up to `_BROYDEN_PASSES`), then, for a case they leave unsolved (strongly
+    nonlinear: a travel far out of the spring's range), Newton steps from the best point
+    seen, the first with Broyden's Jacobian and each after with a fresh difference
+    Jacobian. One loop of one mean-equation evaluation a pass does it all: a pass is a
+    step (or, first, the start itself) or one difference column (``col`` 1, 2), so the
+    program holds one copy of the equations. In a batch where every case is solved by
+    Broyden's passes, no Newton pass is taken.
+    """
+    mean = _mean_equations(car, orifice, P[:2, :2], jnp.exp(u))
+    zero, false = jnp.zeros((), jnp.int32), jnp.zeros((), bool)
+    eye = jnp.eye(2)
+    INIT, BROYDEN, NEWTON = 0, 1, 2
+
+    def body(s):
+        y, m, J, n, k, mode, col, _, stalled, best = s
+        ok = jnp.max(jnp.abs(m)) < tol
+        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+        dy = -jnp.stack([J[1, 1] * m[0] - J[1, 0] * m[1], J[0, 0] * m[1] - J[0, 1] * m[0]])
+        y_new = y + dy / det
+        stepping = (col == 0) & (mode != INIT)
+        go = stepping & ~ok & (n < max_iterations) & jnp.all(jnp.isfinite(m))
+        go = go & jnp.all(jnp.isfinite(y_new)) & jnp.any(y_new != y)
+        y_new = jnp.where(go, y_new, y)
+        z = jnp.where(col == 0, y_new, y + eye[jnp.maximum(col - 1, 0)])
+        f = mean(h * z)
+        # A difference column, or the start's value.
+        column = J.at[jnp.maximum(col - 1, 0)].set(f - m)
+        J_col = jnp.where(col > 0, column, J)
+        m_col = jnp.where((col == 0) & (mode == INIT), f, m)
+        # A Broyden step: J <- J + dy (df - J dy)^T / |dy|².
+        d = y_new - y
+        jdy = J[0] * d[0] + J[1] * d[1]
+        J_b = J + jnp.outer(d, f - m - jdy) / jnp.maximum(d @ d, 1e-300)
+        broyden = stepping & (mode == BROYDEN)
+        keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
+        m_b = keep(f, m)
+        better = broyden & (jnp.max(jnp.abs(m_b)) < jnp.max(jnp.abs(best[1])))
+        best = jax.tree_util.tree_map(lambda a, b: jnp.where(better, a, b), (y_new, m_b, J_b), best)
+        start = (col == 2) & (mode == INIT)  # J0 complete: best starts there
+        best = jax.tree_util.tree_map(lambda a, b: jnp.where(start, a, b), (y, m, J_col), best)
+        # Broyden stops: on to Newton from the best point seen (done there if solved).
+        switch = broyden & ~(go & (k < _BROYDEN_PASSES))
+        done_at_best = (jnp.max(jnp.abs(best[1])) < tol) | (n + go >= max_iterations)
+        newton = stepping & (mode == NEWTON)
+        # After a Newton step the next two passes take a fresh Jacobian, unless no step
+        # would follow (solved or out of steps).
+        m_n = keep(f, m)
+        more = go & ~(jnp.max(jnp.abs(m_n)) < tol) & (n + 1 < max_iterations)
+        y_out = jnp.where(switch, best[0], y_new)
+        m_out = jnp.where(switch, best[1], jnp.where(broyden, m_b, jnp.where(newton, m_n, m_col)))
+        J_out = jnp.where(switch, best[2], jnp.where(broyden, keep(J_b, J), J_col))
+        mode_out = jnp.where(start, BROYDEN, jnp.where(switch, NEWTON, mode))
+        col_out = jnp.where(
+            (mode == INIT) | (col > 0), (col + 1) % 3, jnp.where(newton & more, 1, 0)
+        )
+        done = jnp.where(switch, done_at_best, newton & ~more)
+        stalled = jnp.where(
+            switch, false, jnp.where(newton, ~ok & (n < max_iterations) & ~go, stalled)
+        )
+        return (y_out, m_out, J_out, n + go, k + broyden, mode_out, col_out, done, stalled,
+                best)  # fmt: skip
+
+    m0, J0 = jnp.zeros(2), jnp.zeros((2, 2))
+    s0 = (y0, m0, J0, n, zero, zero + INIT, zero, false, false, (y0, m0, J0))
+    y, m, _, n, _, _, _, _, stalled, _ = jax.lax.while_loop(lambda s: ~s[7], body, s0)
+    return y, m, n, stalled
 
 
 def _solve(params, x0, tol, max_iterations):
@@ -279,78 +359,45 @@ def _solve(params, x0, tol, max_iterations):
 
     The equations are triangular, so they are solved in turn. log R at rest does not
     depend on the means: `_solve_log_r` (secant steps). Then the means, at the covariance
-    of that log R: Newton steps with a forward-difference Jacobian taken once at x0
-    (batched with the point itself) and Broyden updates after it (one mean-equation
-    evaluation a pass), Newton steps with a fresh Jacobian for what they leave. Then log
-    R on the car linearised at the mean ride height, from log R at rest. Each loop stops
-    when its test holds at its current point (so the returned point is the tested one),
-    on a non-finite or vanishing step, or when the three together have taken
-    ``max_iterations`` steps. The steps only steer: the test is on the residuals
-    themselves, and gradients come from the implicit function theorem (`_fixed_point`).
+    of that log R (`_solve_means`, Newton-Broyden). Then log R on the car linearised at
+    the mean ride height, from log R at rest. Each loop stops when its test holds at its
+    current point (so the returned point is the tested one), on a non-finite or vanishing
+    step, or when the three together have taken ``max_iterations`` steps. The steps only
+    steer: the test is on the residuals themselves, and gradients come from the implicit
+    function theorem (`_fixed_point`).
+
+    The two log R solves are one loop of two stages, the car linearised at rest (a mean
+    of 0: the car itself) and then at the mean ride height, the means solved in the
+    first only (a `jax.lax.cond` on the stage, which `jax.vmap` keeps a branch): one copy
+    of each solve in the program, where there were two of the log R solve (XLA's compile
+    time grows with the copies; the solve alone, vmapped over 16 cases, compiled in 22.6
+    CPU s with two and 16.1 with one on jax 0.12.1).
     """
     car, orifice, speed_a = params
     h = _difference_steps(car)[1:3]
     zero = jnp.zeros((), jnp.int32)
-    u, r, P, n_r, stalled_r = _solve_log_r(car, orifice, speed_a, x0[0], zero, tol, max_iterations)
-
-    # The means in units of their difference steps (Broyden's update is not scale-free).
-    mean = _mean_equations(car, orifice, P[:2, :2], jnp.exp(u))
-    basis = jnp.concatenate([jnp.zeros((1, 2)), jnp.eye(2)])
-
-    def jacobian(y):
-        ms = jax.vmap(mean)(h * (y + basis))
-        return ms[0], ms[1:] - ms[0]  # J[j] = df/dy_j, a column of the Jacobian
-
-    def m_body(broyden):
-        def body(s):
-            y, m, J, n, k, _, _, best = s
-            ok = jnp.max(jnp.abs(m)) < tol
-            det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
-            dy = -jnp.stack([J[1, 1] * m[0] - J[1, 0] * m[1], J[0, 0] * m[1] - J[0, 1] * m[0]])
-            y_new = y + dy / det
-            go = ~ok & (n < max_iterations) & jnp.all(jnp.isfinite(m))
-            go = go & jnp.all(jnp.isfinite(y_new)) & jnp.any(y_new != y)
-            y_new = jnp.where(go, y_new, y)
-            if broyden:  # one evaluation; J <- J + dy (df - J dy)^T / |dy|²
-                m_new = mean(h * y_new)
-                dy = y_new - y
-                jdy = J[0] * dy[0] + J[1] * dy[1]
-                J_new = J + jnp.outer(dy, m_new - m - jdy) / jnp.maximum(dy @ dy, 1e-300)
-                go_on = go & (k < _BROYDEN_PASSES)
-            else:
-                m_new, J_new = jacobian(y_new)
-                go_on = go
-            keep = lambda a, b: jnp.where(go, a, b)  # noqa: E731
-            m_new = keep(m_new, m)
-            better = jnp.max(jnp.abs(m_new)) < jnp.max(jnp.abs(best[1]))
-            best = jax.tree_util.tree_map(
-                lambda a, b: jnp.where(better, a, b), (y_new, m_new, J_new), best
-            )
-            stalled = ~ok & (n < max_iterations) & ~go
-            return y_new, m_new, keep(J_new, J), n + go, k + 1, ~go_on, stalled, best
-
-        return body
-
-    y0 = x0[1:3] / h
-    m0, J0 = jacobian(y0)
     false = jnp.zeros((), bool)
-    s0 = (y0, m0, J0, n_r, zero, false, false, (y0, m0, J0))
-    # Broyden passes; a case they leave unsolved (strongly nonlinear: a travel far out of
-    # the spring's range) goes on by Newton steps with a fresh difference Jacobian each
-    # pass, from the best point seen. In a batch where every case is solved, that loop
-    # takes no pass.
-    s = jax.lax.while_loop(lambda s: ~s[5], m_body(True), s0)
-    y, m, J = s[7]
-    done = (jnp.max(jnp.abs(m)) < tol) | (s[3] >= max_iterations)
-    s = jax.lax.while_loop(lambda s: ~s[5], m_body(False), (y, m, J, *s[3:5], done, false, s[7]))
-    y, m, _, n, _, _, stalled_m, _ = s
-    # log R again, on the car linearised at the mean ride height, from log R at rest.
-    u_1, r_1, _, n, stalled_1 = _solve_log_r(
-        _at_mean(car, h[0] * y[0]), orifice, speed_a, u, n, tol, max_iterations
-    )
+
+    def stage(k, s):
+        u_rest, r_rest, y, m, _, _, n, stalled = s
+        first = k == 0
+        lin = _at_mean(car, jnp.where(first, 0.0, h[0] * y[0]))
+        u, r, P, n, stalled_r = _solve_log_r(
+            lin, orifice, speed_a, jnp.where(first, x0[0], u_rest), n, tol, max_iterations
+        )
+        y, m, n, stalled_m = jax.lax.cond(
+            first,
+            lambda: _solve_means(car, orifice, P, u, y, h, n, tol, max_iterations),
+            lambda: (y, m, n, false),
+        )
+        u_rest, r_rest = jnp.where(first, u, u_rest), jnp.where(first, r, r_rest)
+        return u_rest, r_rest, y, m, u, r, n, stalled | stalled_r | stalled_m
+
+    f0 = jnp.zeros_like(x0[0])
+    s = (x0[0], f0, x0[1:3] / h, jnp.zeros(2), x0[3], f0, zero, false)
+    u, r, y, m, u_1, r_1, n, stalled = jax.lax.fori_loop(0, 2, stage, s)
     x = jnp.concatenate([u[None], h * y, u_1[None]])
     f = jnp.concatenate([r[None], m, r_1[None]])
-    stalled = stalled_r | stalled_m | stalled_1
     return x, (f, n.astype(f.dtype), stalled.astype(f.dtype))
 
 
@@ -365,12 +412,14 @@ def _difference_steps(car):
     return jnp.stack([one, 1e-6 * car.m_s * car.g / car.k_sv, 1e-7 * rho0 * car.V_10, one])
 
 
-def _central_jacobian(f, x, h):
-    """Jacobian of f at x by central differences of steps 10 h (one batched evaluation)."""
-    H = 10.0 * jnp.diag(h)
-    vals = jax.vmap(f)(jnp.concatenate([x + H, x - H]))
-    n = x.shape[0]
-    return (vals[:n] - vals[n:]).T / (2.0 * jnp.diag(H))
+_FD_ELEMENTS = 8
+"""Most tangent elements of the parameters whose F_p columns `_fixed_point_jvp` takes by
+central differences (in the batch of F_x's); with more it takes F_p p' by forward mode."""
+
+
+def _param_steps(p):
+    """Central-difference steps of parameter values p: 1e-5 relative (1e-5 at 0)."""
+    return 1e-5 * jnp.where(p != 0, jnp.abs(p), 1.0)
 
 
 @jax.custom_jvp
@@ -381,21 +430,67 @@ def _fixed_point(params, x0, tol, max_iterations):
     return _solve(params, x0, tol, max_iterations)
 
 
-@_fixed_point.defjvp
 def _fixed_point_jvp(primals, tangents):
     """The implicit function theorem at the returned point, F(x(p), p) = 0:
-    x' = -F_x^-1 F_p p'. F_p p' is a forward-mode derivative (exact, and linear in p', so
-    reverse mode transposes it); F_x, a 4 x 4 matrix of primal values only, is taken by
-    central differences (relative error about 1e-10 here), which compiles as one batched
-    copy of the residuals instead of the four of a forward-mode Jacobian."""
+    x' = -F_x^-1 F_p p'.
+
+    F_x (4 x 4) is taken by central differences (steps 10 times `_difference_steps`,
+    relative error about 1e-10 here). So is F_p, column by column, for the parameters'
+    elements that carry a tangent, when they are at most `_FD_ELEMENTS` (steps
+    `_param_steps`; a design's V_20 and C, a load, a speed): both come from one batched
+    evaluation of the residuals, values only, which compiles as one copy of them (a
+    forward-mode F_p p' would add a copy of the residuals and one of their tangents).
+    F_p p' is then a matrix of primal values times p': linear in p', so reverse mode
+    transposes it. With more tangent elements (a gradient in every field of a tabulated
+    spring, say), F_p p' is a forward-mode derivative instead."""
     params, x0, tol, max_iterations = primals
     out = _fixed_point(params, x0, tol, max_iterations)
     x = out[0]
-    J = _central_jacobian(lambda y: _residuals(*params, y), x, _difference_steps(params[0]))
-    _, F_dot = jax.jvp(lambda p: _residuals(*p, x), (params,), (tangents[0],))
+    zero = lambda t: isinstance(t, SymbolicZero)  # noqa: E731
+    p_leaves, treedef = jax.tree_util.tree_flatten(params)
+    t_leaves = treedef.flatten_up_to(tangents[0])
+    live = [i for i, t in enumerate(t_leaves) if not zero(t)]
+    n_t = sum(int(np.size(p_leaves[i])) for i in live)
+    h_x = 10.0 * _difference_steps(params[0])
+    if n_t > _FD_ELEMENTS:
+        J = _central_jacobian(lambda y: _residuals(*params, y), x, h_x)
+        t_in = [jnp.zeros(t.aval.shape, t.aval.dtype) if zero(t) else t for t in t_leaves]
+        _, F_dot = jax.jvp(lambda p: _residuals(*p, x), (params,), (treedef.unflatten(t_in),))
+    else:
+        p_live = [jnp.asarray(p_leaves[i], float) for i in live]
+        flat = jnp.concatenate([p.reshape(-1) for p in p_live]) if live else jnp.zeros(0)
+        h_p = _param_steps(flat)
+
+        def F(y, d):
+            leaves, k = list(p_leaves), 0
+            for i, p in zip(live, p_live):
+                leaves[i] = p + d[k : k + p.size].reshape(p.shape)
+                k += p.size
+            return _residuals(*treedef.unflatten(leaves), y)
+
+        # F_x and F_p from one batch: x +- 10 h e_i at p, then p +- h_p e_j at x.
+        H_x, H_p = jnp.diag(h_x), jnp.diag(h_p)
+        ys = jnp.concatenate([x + H_x, x - H_x, jnp.broadcast_to(x, (2 * n_t, 4))])
+        ds = jnp.concatenate([jnp.zeros((8, n_t)), H_p, -H_p])
+        vals = jax.vmap(F)(ys, ds)
+        J = (vals[:4] - vals[4:8]).T / (2.0 * h_x)
+        F_p = (vals[8 : 8 + n_t] - vals[8 + n_t :]).T / (2.0 * h_p)
+        t_flat = [t_leaves[i].reshape(-1) for i in live]
+        F_dot = F_p @ jnp.concatenate(t_flat) if live else jnp.zeros(4)
     x_dot = -jnp.linalg.solve(J, F_dot)
     aux_dot = jax.tree_util.tree_map(jnp.zeros_like, out[1])
     return out, (x_dot, aux_dot)
+
+
+_fixed_point.defjvp(_fixed_point_jvp, symbolic_zeros=True)
+
+
+def _central_jacobian(f, x, h):
+    """Jacobian of f at x by central differences of steps h (one batched evaluation)."""
+    H = jnp.diag(h)
+    vals = jax.vmap(f)(jnp.concatenate([x + H, x - H]))
+    n = x.shape[0]
+    return (vals[:n] - vals[n:]).T / (2.0 * h)
 
 
 # The ISO 2631-1 Wk filter x_f' = A_f x_f + b_f a_s, y = c_f x_f + d_f a_s, diagonalised
