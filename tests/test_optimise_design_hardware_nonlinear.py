@@ -226,7 +226,7 @@ def test_infeasible_returns_the_least_violation_design_and_names_load_case_and_l
         (dict(model="secant"), r"model must be one of 'equivalent', 'tangent'"),
         (dict(road_weights=[1.0, 1.0]), r"road_weights must be one finite value >= 0 per road"),
         (dict(road_weights=[-1.0]), r"road_weights must be one finite value >= 0 per road"),
-        (dict(verify_paths=2), r"verify_paths must be an integer >= 3"),
+        (dict(verify_paths=7), r"verify_paths must be an integer >= 8"),
         (dict(verify_duration=-1.0), r"verify_duration must be finite and > 0 s"),
         (dict(verify_burn_in=40.0), r"verify_burn_in must lie in \(0, verify_duration\)"),
         (dict(verify_dt=10.0), r"verify_dt must lie in \(0, verify_burn_in\)"),

@@ -1,7 +1,8 @@
 """`design_hardware` accepts the closed ends of its documented ranges.
 
 ``k_se`` is "a finite number >= 0": 0 (the SDE estimate itself, no margin) is allowed, and
-``verify_paths`` "an integer >= 3": 3 is allowed. Each is given at its edge beside another
+``verify_paths`` "an integer >= 8" (the least that the verification's control variate takes): 8 is
+allowed. Each is given at its edge beside another
 argument that is out of range, so the call stops at that other argument's check (cheaply,
 before any work): the error names the other argument, never the one at its edge.
 """
@@ -26,7 +27,8 @@ ARGS = dict(
     [
         (dict(k_se=0.0), dict(verify_paths=2), "verify_paths"),
         (dict(k_se=0), dict(verify_duration=-1.0), "verify_duration"),
-        (dict(verify_paths=3), dict(verify_duration=-1.0), "verify_duration"),
+        (dict(verify_paths=8), dict(verify_duration=-1.0), "verify_duration"),
+        (dict(k_se=1.0), dict(verify_paths=7), "verify_paths"),
     ],
 )
 def test_the_edge_of_a_range_is_accepted(edge, bad, named):

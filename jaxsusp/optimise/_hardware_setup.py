@@ -109,8 +109,10 @@ def _check_inputs(car, loads, objective, limits, bounds, model, freq, k_se, veri
             and np.isfinite(k_se) and k_se >= 0):  # fmt: skip
         raise ValueError(f"k_se must be a finite number >= 0 (standard errors); got {k_se!r}")
     n_paths, duration, burn_in, dt, rounds = verify_opts
-    if isinstance(n_paths, bool) or not isinstance(n_paths, (int, np.integer)) or n_paths < 3:
-        raise ValueError(f"verify_paths must be an integer >= 3; got {n_paths!r}")
+    if isinstance(n_paths, bool) or not isinstance(n_paths, (int, np.integer)) or n_paths < 8:
+        raise ValueError(
+            f"verify_paths must be an integer >= 8 (the control variate's least); got {n_paths!r}"
+        )
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"verify_duration must be finite and > 0 s; got {duration!r}")
     if not (np.isfinite(burn_in) and 0 < burn_in < duration):
