@@ -229,8 +229,24 @@ _wide_integrals = lazy_jit()(sys.modules["jaxsusp.criteria.rms"]._integrals_wide
 def test_wide_batch_against_quad(r_range):
     """The quad designs inside a wide batch, against quad; every row against the compact
     layout with eigenvalue roots (1e-10: the narrow high range loses a few digits to
-    cancellation in both); and `rms` is the wide layout, bit for bit."""
+    cancellation in both). That `rms` takes the wide layout here is the slow test below."""
     rms_mod = sys.modules["jaxsusp.criteria.rms"]
+    batch = _batch(_WIDE_ROWS)
+    r1, r2 = (jnp.asarray(float(r)) for r in r_range)
+    got = jaxsusp.rms(batch, r_range)
+    for i, d in enumerate(DESIGNS):
+        ref = rms_ref(transfer_polys(*d), *r_range)
+        assert_close([got.U[i], got.Phi[i], got.gamma[i]], ref, rtol=1e-9, what=f"wide {d}")
+    compact = rms_mod._rms(batch, r1, r2, roots="eig")
+    for a, b in zip(got, compact):
+        assert_close(a, b, rtol=1e-10, what="wide against compact layout")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("r_range", RANGES)
+def test_wide_batch_is_the_wide_layout(r_range):
+    """`rms` on a wide batch is the wide layout, bit for bit (slow: the layout's own
+    program compiles again, about 6 CPU s)."""
     batch = _batch(_WIDE_ROWS)
     r1, r2 = (jnp.asarray(float(r)) for r in r_range)
     wide = _wide_integrals(batch, r1, r2)
@@ -238,12 +254,6 @@ def test_wide_batch_against_quad(r_range):
     width = r_range[1] - r_range[0]
     for a, b in zip(got, wide):
         np.testing.assert_array_equal(np.asarray(a), np.sqrt(np.asarray(b) / width))
-    for i, d in enumerate(DESIGNS):
-        ref = rms_ref(transfer_polys(*d), *r_range)
-        assert_close([got.U[i], got.Phi[i], got.gamma[i]], ref, rtol=1e-9, what=f"wide {d}")
-    compact = rms_mod._rms(batch, r1, r2, roots="eig")
-    for a, b in zip(got, compact):
-        assert_close(a, b, rtol=1e-10, what="wide against compact layout")
 
 
 @pytest.mark.slow

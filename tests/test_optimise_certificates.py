@@ -16,6 +16,7 @@ from types import SimpleNamespace
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import Polynomial as Poly
@@ -246,7 +247,18 @@ def test_no_alternative_converges_above_its_tolerance(e2, e4):
 # --------------------------------------------------------------------------- comfort
 
 
+def test_comfort_short_of_an_unreachable_tolerance_reports_max_iterations():
+    """The default grid and Newton steps (the program of the next test) cannot certify a
+    tolerance of 1e-300: not converged, MAX_ITERATIONS, the last iterate returned."""
+    o = jaxsusp.optimise.comfort_optimum(CAR, "C", [20.0], xtol=1e-300)
+    assert not bool(o.converged[0]) and int(o.status[0]) == Status.MAX_ITERATIONS
+    assert np.isfinite(float(o.eps4[0])) and np.isfinite(float(o.value[0]))
+    assert float(o.log_eps4_error[0]) > 1e-300
+
+
+@pytest.mark.slow
 def test_comfort_starved_reports_max_iterations():
+    """A 5-point grid and no Newton step (a program of its own)."""
     o = jaxsusp.optimise.comfort_optimum(CAR, "C", [20.0], n_grid=5, n_newton=0)
     assert not bool(o.converged[0]) and int(o.status[0]) == Status.MAX_ITERATIONS
     assert np.isfinite(float(o.eps4[0])) and np.isfinite(float(o.value[0]))
