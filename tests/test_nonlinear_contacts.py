@@ -35,7 +35,9 @@ def test_wheel_lifts_off_at_10mm_8Hz_and_runs_through():
 
 def test_contacts_off_change_nothing_and_stops_bound_travel():
     o, road = nl.Orifice(80e-9), nl.step(0.08, 0.02)
-    ts = np.linspace(0.0, 1.0, 101)
+    # 61 save times (padded to 64), like the step checks of test_nonlinear_simulate and
+    # test_nonlinear_reuse: both programs here are theirs, compiled once for the suite.
+    ts = np.linspace(0.0, 1.0, 61)
     free = nl.simulate(CAR, o, road, 1.0, ts, rtol=1e-9, atol=1e-9)
     same = nl.simulate(CAR, o, road, 1.0, ts, rtol=1e-9, atol=1e-9, contacts=nl.Contacts())
     assert_close(same.z_s, free.z_s, rtol=0.0, atol=0.0, what="no stops, bilateral tyre")
