@@ -10,11 +10,9 @@ The reference is SciPy's bounded Brent on the same closed form (no jaxsusp code)
 - The Newton path searches the bracket of the edge point and its neighbour: it must
   return the vertex, converged, not on a bound.
 - The optax path keeps a grid minimum on the edge there (`_optax._minimise_1d`), which
-  is allowed (not converged), but it also flags it ``on_bound`` (``cert.on_bound | edge``),
-  contrary to both docstrings: a known bug, reported, not fixed here (package code is
-  another session's). The test states the documented contract and is a strict xfail
-  until the flag is fixed; it then XPASSes and fails, so the marker must go with the fix.
-  (It is also what kills the mutant ``on_bound | edge -> &`` of tools/README.md.)
+  is allowed (not converged), but it must not flag it ``on_bound``: it used to
+  (``cert.on_bound | edge``), contrary to both docstrings; fixed. (This is also what
+  kills the mutant ``on_bound | edge -> &`` of tools/README.md.)
 """
 
 import jax.numpy as jnp
@@ -61,11 +59,7 @@ def test_the_newton_path_finds_the_interior_minimum_next_to_an_edge_grid_point()
     _check_contract(opt.xi, opt.value, opt.on_bound, opt.converged, t_ref, f_ref)
 
 
-_BUG = "optax path flags a non-KKT edge grid minimum on_bound (_optax.py: cert.on_bound | edge)"
-
-
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=_BUG)
 def test_the_optax_path_does_not_call_an_inward_falling_edge_a_bound_minimum():
     t_ref, f_ref = _premise()
     opt = conventional_optimum(E1, E3, lambda d: _parabola(jnp.log(d.xi)), xi_bounds=BOUNDS,
@@ -76,7 +70,6 @@ def test_the_optax_path_does_not_call_an_inward_falling_edge_a_bound_minimum():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=_BUG)
 def test_the_optax_line_of_minima_does_not_call_an_inward_falling_edge_a_kkt_point():
     t_ref, f_ref = _premise()
     line = minima_line(E1, E3, [E2], lambda d: _parabola(jnp.log(d.eps4)), eps4_bounds=BOUNDS,

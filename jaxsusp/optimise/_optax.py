@@ -57,7 +57,8 @@ def _minimise_1d(fun, lo, hi, n_grid):
 
     Returns (t, f, df/dt, d²f/dt², status, on_bound, converged); the convergence test
     is the one of `_secant._secant_1d` (`jaxsusp._optimality.certify_1d`) at t, except
-    that a grid minimum on the edge is kept there and flagged ``on_bound``.
+    that a grid minimum on the edge is kept there; it is ``on_bound`` only where the
+    certificate says so (the gradient points out of the box), else not converged.
     """
     grid = jnp.linspace(lo, hi, n_grid)
     vals = _finite(jax.vmap(fun)(grid))
@@ -81,7 +82,7 @@ def _minimise_1d(fun, lo, hi, n_grid):
     # The last pass only evaluates, so (f, g, h) belong to the returned t.
     t, f, g, h = jax.lax.fori_loop(0, _N_NEWTON + 1, newton, (t, 0.0 * t, 0.0 * t, 0.0 * t))
     cert = certify_1d(t, f, g, h, lo, hi, gtol=GRAD_TOL * jnp.abs(f))
-    return t, f, g, h, cert.status, cert.on_bound | edge, cert.converged
+    return t, f, g, h, cert.status, cert.on_bound, cert.converged
 
 
 # --------------------------------------------------------------------------- 2-D refinement
