@@ -12,21 +12,14 @@ import diffrax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-import scipy.linalg as sl
 from brownian_reference import TabulatedBrownian
+from road_step_reference import foh_quadrature, shark_recurrence, step_bias
 
 import jaxsusp
-from jaxsusp.criteria import road_state_space, wk_state_space
+from jaxsusp.criteria import road_state_space
 from jaxsusp.nonlinear import road_step_bias
 
 CAR = jaxsusp.QuarterCar.paper_table1()
-
-
-def _recurrence(A, g, h):
-    M = np.eye(5) + h * A + 0.5 * h * h * A @ A
-    va = g + 0.5 * h * A @ g
-    vb = h * A @ g + 0.5 * h * h * A @ A @ g
-    return M, va, vb
 
 
 def test_one_shark_step_is_the_recurrence():
@@ -43,38 +36,15 @@ def test_one_shark_step_is_the_recurrence():
     sol = diffrax.diffeqsolve(
         terms, diffrax.ShARK(), 0.0, h, h, jnp.asarray(x0), saveat=diffrax.SaveAt(t1=True)
     )
-    M, va, vb = _recurrence(A, g, h)
+    M, va, vb = shark_recurrence(A, g, h)
     np.testing.assert_allclose(np.asarray(sol.ys[-1]), M @ x0 + va * W + vb * H, rtol=1e-12)
-
-
-def _scipy_bias(R, h):
-    a, b, c = (np.asarray(x) for x in road_state_space(CAR.design(R), CAR))
-    aw, bw, cw, dw = (np.asarray(x) for x in wk_state_space())
-    n = aw.shape[0]
-    Phi = sl.expm(aw * h)
-    # x_w(t + h) for u linear over the step, by quadrature of e^{aw (h - s)} bw u(s)
-    s = np.linspace(0.0, h, 2001)
-    kern = np.stack([sl.expm(aw * (h - si)) @ bw for si in s])
-    G0 = np.trapezoid(kern * (1 - s / h)[:, None], s, axis=0)
-    G1 = np.trapezoid(kern * (s / h)[:, None], s, axis=0)
-    M, va, vb = _recurrence(a[:5, :5], b[:5], h)
-    q = h * np.outer(va, va) + h / 12 * np.outer(vb, vb)
-    cacc = c[0, :5]
-    F = np.block([[M, np.zeros((5, n))], [np.outer(G0, cacc) + np.outer(G1, cacc) @ M, Phi]])
-    B = np.vstack([np.eye(5), np.outer(G1, cacc)])
-    P = sl.solve_discrete_lyapunov(F, B @ q @ B.T)
-    z = np.zeros(n)
-    rows = np.array([np.r_[cacc, z], np.r_[dw * cacc, cw], np.r_[c[2, :5], z], np.r_[c[3, :5], z]])
-    disc = np.einsum("ij,jk,ik->i", rows, P, rows)
-    pc = sl.solve_continuous_lyapunov(a, -np.outer(b, b))
-    return np.sqrt(disc / np.einsum("ij,jk,ik->i", c, pc, c)) - 1
 
 
 @pytest.mark.parametrize("R", [5.3e5, 4e6, 1.6e7])
 def test_step_bias_against_scipy(R):
     h = 2e-3
     got = np.asarray(road_step_bias(CAR, R, h))
-    np.testing.assert_allclose(got, _scipy_bias(R, h), rtol=1e-4, atol=1e-7)
+    np.testing.assert_allclose(got, step_bias(CAR, R, h, foh=foh_quadrature), rtol=1e-4, atol=1e-7)
 
 
 def test_default_step_is_fine_for_ordinary_orifices():
