@@ -162,7 +162,7 @@ class Explorer:
         self.controls = c = Controls(self.design)
         self.figures = Figures()
         self.scale = pn.widgets.RadioButtonGroup(
-            options=list(SCALES), value=SCALES[0], button_type="light", width=160
+            options=list(SCALES), value=SCALES[0], color="light", width=160
         )
         self.scale.param.watch(lambda e: self.figures.set_scale(e.new), "value")
         # HTML panes, not Markdown ones: the Markdown parser costs the first session 0.5 s.

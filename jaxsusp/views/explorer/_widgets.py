@@ -49,7 +49,7 @@ _FORMAT = {
 
 def _slider(name, start, end, value, fmt="plain", step=1e-4):
     return pn.widgets.FloatSlider(
-        name=name,
+        label=name,
         start=start,
         end=end,
         step=step,
@@ -86,10 +86,10 @@ class Controls:
             "ε₄ = ωₛTε₂, orifice (log scale)", -2.0, 2.0, math.log10(e["eps4"]), "eps4"
         )
         self.mode = pn.widgets.RadioButtonGroup(
-            options=["dimensionless", "physical"], value="dimensionless", button_type="primary"
+            options=["dimensionless", "physical"], value="dimensionless", color="primary"
         )
         self.car = {
-            k: pn.widgets.FloatInput(name=label, value=CAR_DEFAULTS[k], width=140)
+            k: pn.widgets.FloatInput(label=label, value=CAR_DEFAULTS[k], width=140)
             for k, label in CAR_FIELDS
         }
         self.V_20 = _slider(
@@ -107,22 +107,22 @@ class Controls:
             "C",
         )
         self.road = pn.widgets.Select(
-            name="ISO 8608 road class", options=list("ABCDEFGH"), value=ROAD_DEFAULTS["road"]
+            label="ISO 8608 road class", options=list("ABCDEFGH"), value=ROAD_DEFAULTS["road"]
         )
         self.speed = _slider("speed", 2.0, 50.0, ROAD_DEFAULTS["speed"], "speed", step=0.5)
         self.upload = pn.widgets.FileInput(accept=".csv", multiple=False)
         self.linear_spring = pn.widgets.Button(
-            name="back to the linear spring laws", visible=False, button_type="light"
+            label="back to the linear spring laws", visible=False, color="light"
         )
         self.spring_label = pn.pane.HTML(
             "Spring: the linear laws (A₀, α, v, V₁₀ below).", sizing_mode="stretch_width"
         )
-        self.to_line = pn.widgets.Button(name="to the line of minima", sizing_mode="stretch_width")
+        self.to_line = pn.widgets.Button(label="to the line of minima", sizing_mode="stretch_width")
         self.to_p2 = pn.widgets.Button(
-            name="to point 2: equal U, least Φ", sizing_mode="stretch_width"
+            label="to point 2: equal U, least Φ", sizing_mode="stretch_width"
         )
         self.to_p3 = pn.widgets.Button(
-            name="to point 3: equal Φ, least U", sizing_mode="stretch_width"
+            label="to point 3: equal Φ, least U", sizing_mode="stretch_width"
         )
         self.physical_box = pn.Column(
             pn.pane.HTML("<b>Car</b> (<code>QuarterCar</code> fields) <b>and hardware</b>"),
