@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import _xarray
 from .._cache import first_call_notice
+from .._status import nan_where_failed
 from .._validate import check_range
 from ..criteria.integrals import RMS
 from ..model.design import Design
@@ -51,7 +52,8 @@ class Alternatives(NamedTuple):
     """(2,): points 2 and 3 satisfy their KKT conditions to tolerance."""
     status: jax.Array = 0
     """(2,): `jaxsusp.Status` codes of points 2 and 3 (OK where converged; otherwise
-    MAX_ITERATIONS, STALLED or INFEASIBLE, as in `pareto_front`)."""
+    MAX_ITERATIONS, STALLED or INFEASIBLE, as in `pareto_front`; FAILED: no meaningful
+    value, and that point's eps2, eps4, RMS, criterion and improvement are NaN)."""
 
     to_xarray = _xarray.to_xarray
 
@@ -141,9 +143,12 @@ def alternatives(
     levels, modes, swaps = np.stack([f1, c1.Phi]), np.full(2, Mode.EQ), np.array([True, False])
     rest = dict(e1=e1, e3=e3, idx=idx, r1=r1, r2=r2, fn=fn, refine=refine, n_steps=_N_KKT_EQ)
     out = _solve(levels, x0, modes, swaps, lo, hi, **rest)
-    rms = jax.tree_util.tree_map(lambda a, b: np.concatenate([a[None], b]), c1, out.rms)
-    val = np.concatenate([f1[None], out.value[:, 0]])
-    e2s, e4s = 1.0 + np.exp(out.x[:, 0]), np.exp(out.x[:, 1])
+    status = np.asarray(out.status)
+    # A failed point 2 or 3 has no meaningful value: NaN in its design, RMS and criterion.
+    rms2, val2, x2 = nan_where_failed(status, (out.rms, out.value[:, 0], out.x))
+    rms = jax.tree_util.tree_map(lambda a, b: np.concatenate([a[None], b]), c1, rms2)
+    val = np.concatenate([f1[None], val2])
+    e2s, e4s = 1.0 + np.exp(x2[:, 0]), np.exp(x2[:, 1])
     pick = lambda i: Design(e1, jnp.asarray(e2s[i]), e3, jnp.asarray(e4s[i]))  # noqa: E731
     return Alternatives(
         design=design,
@@ -155,5 +160,5 @@ def alternatives(
         value_improvement=jnp.asarray(100.0 * (val[0] - val[2]) / val[0]),
         on_bound=jnp.asarray(out.on_bound),
         converged=jnp.asarray(out.converged),
-        status=jnp.asarray(out.status),
+        status=jnp.asarray(status),
     )

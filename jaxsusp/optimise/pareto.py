@@ -170,9 +170,9 @@ def pareto_front(
     x, c, lam = out.x, out.rms, out.multiplier.copy()
     lam[0] = np.inf
     e2, e4 = 1.0 + np.exp(x[:, 0]), np.exp(x[:, 1])
-    front = ParetoFront(
-        levels, e2, e4, *c, out.value[:, 0], lam, out.on_bound, out.converged, line, out.status
-    )
+    # A failed level has no meaningful value: NaN in its design, RMS, criterion and multiplier.
+    values = nan_where_failed(out.status, (e2, e4, *c, out.value[:, 0], lam))
+    front = ParetoFront(levels, *values, out.on_bound, out.converged, line, out.status)
     return _to_jax(front)
 
 
