@@ -239,24 +239,56 @@ def _cmd_figures(args) -> int:
 
     t0 = time.perf_counter()
     try:
-        paths = make_figures(
-            args.out,
-            quick=args.quick,
-            only=args.only,
-            progress=not args.no_progress,
-            dpi=args.dpi,
-            format=args.format,
-            overwrite=args.overwrite,
-        )
-    except ValueError as err:
+        with _signals_interrupt():
+            paths = make_figures(
+                args.out,
+                quick=args.quick,
+                only=args.only,
+                progress=not args.no_progress,
+                dpi=args.dpi,
+                format=args.format,
+                overwrite=args.overwrite,
+            )
+    except (ValueError, OSError) as err:
         print(f"jaxsusp figures: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as err:
+        print(
+            f"jaxsusp figures: interrupted ({err or 'SIGINT'}): no file in {args.out} was "
+            f"changed (the figures are moved into place only once all are drawn); rerun with: "
+            f"{_rerun_command(args)}",
+            file=sys.stderr,
+        )
+        return 130
     print(f"wrote {len(paths) - 1} figures and {paths[-1]} in {time.perf_counter() - t0:.1f} s")
     if args.claims:
         from .views.figures import claims_table
 
         print(claims_table())
     return 0
+
+
+def _rerun_command(args) -> str:
+    """The command line that runs ``args`` again (as the user typed it)."""
+    import shlex
+
+    return shlex.join(["jaxsusp", *getattr(args, "argv", [])])
+
+
+def _one_line_warnings(stream=None):
+    """A `warnings.showwarning` that prints each distinct warning once, as one line
+    ``jaxsusp: warning: MESSAGE``: a user of the command line sees what is wrong and how
+    to fix it, not the package's source line (nor the same warning again when a car is
+    rebuilt from its description)."""
+    seen = set()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = f"jaxsusp: warning: {message}"
+        if text not in seen:
+            seen.add(text)
+            print(text, file=stream or sys.stderr)
+
+    return show
 
 
 def _add_explore_parser(subparsers) -> argparse.ArgumentParser:
@@ -338,11 +370,15 @@ def main(argv=None) -> int:
     int
         0 on success, 2 for a usage or input error, 130 when interrupted.
     """
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
+    args.argv = argv
     from ._cache import enable_compilation_cache
 
     enable_compilation_cache()
-    return args.func(args)
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line_warnings()
+        return args.func(args)
 
 
 if __name__ == "__main__":

@@ -127,9 +127,11 @@ def _check_volume_slope(h, a, v, datasheet=False):
     ratio = float(np.median(slope / (0.5 * (a[1:] + a[:-1]))))
     lo, hi = VOLUME_SLOPE_RANGE
     if not lo <= ratio <= hi:
+        # A datasheet's areas are fitted from its forces and pressures: name what was given.
+        given = "forces (N), gauge pressures (Pa)" if datasheet else "area (m²)"
         warnings.warn(
             f"volume slope dV_1/dh is {ratio:.3g} times the effective area A_e (median over the "
-            f"table; a bellows has about 1, allowed {lo}-{hi}): check the units of area (m²) "
+            f"table; a bellows has about 1, allowed {lo}-{hi}): check the units of {given} "
             f"and volume (m³){_unit_hint(a, v, ratio, datasheet)}",
             ImplausibleSpringWarning,
             stacklevel=3,

@@ -82,7 +82,10 @@ def _check_weights(name, weights, n, what):
 
 def _check_inputs(car, loads, objective, limits, bounds, model, freq, k_se, verify_opts):
     if not isinstance(car, QuarterCar):
-        raise ValueError(f"car must be a QuarterCar; got {type(car).__name__}")
+        raise ValueError(
+            f"car must be a QuarterCar or a car description (a mapping, as parse_car); "
+            f"got {type(car).__name__}"
+        )
     if objective not in _FIELDS:
         raise ValueError(f"objective must be one of {', '.join(_FIELDS)}; got {objective!r}")
     if model not in MODELS:

@@ -56,11 +56,14 @@ Newton-KKT solve (`_hardware_solve`), the SDE check and tightening
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import jax
 import numpy as np
 
 from ..criteria.road import ROAD_CLASSES
 from ..model.car import QuarterCar
+from ..model.car_mapping import car_from_mapping
 from ..model.sizing import MAX_VOLUME_RATIO
 from ._hardware_result import C_CATALOGUE as C_CATALOGUE
 from ._hardware_result import HardwareDesign as HardwareDesign
@@ -83,7 +86,7 @@ __all__ = [
 
 
 def design_hardware(
-    car: QuarterCar,
+    car: QuarterCar | Mapping,
     loads,
     road_class: str | None = None,
     speed=None,
@@ -125,6 +128,9 @@ def design_hardware(
     ----------
     car
         The `QuarterCar` (spring, masses, tyre) trimmed at its own m_s; its V_20 is replaced.
+        Or a car description, as a sweep spec's ``[car]`` table (`jaxsusp.model.parse_car`:
+        `QuarterCar` fields, ``spring_table`` or ``datasheet``, a relative file name taken
+        from the working directory).
     loads
         Sprung masses of the load cases, kg, shape (K,).
     road_class, speed
@@ -191,7 +197,8 @@ def design_hardware(
     Raises
     ------
     ValueError
-        for an unknown objective, model or road class, both or neither of
+        for a car that is neither a `QuarterCar` nor a car description `parse_car`
+        accepts (naming its key), an unknown objective, model or road class, both or neither of
         road_class/speed and roads, bad loads, speeds, limits, bounds, weights,
         body_frequency_bounds, k_se or verify options, or (unlevelled) a load the
         spring cannot carry.
@@ -207,6 +214,8 @@ def design_hardware(
     >>> d.feasible, d.active, round(d.V_20 * 1e3, 2), round(d.C * 1e9, 2)
     (True, ('travel_rms[0]', 'V_20 upper'), 15.0, 21.29)
     """
+    if isinstance(car, Mapping):
+        car = car_from_mapping(car)
     cases, single = _road_cases(road_class, speed, roads)
     if contacts is not None and not isinstance(contacts, _nonlinear().Contacts):
         raise ValueError(f"contacts must be a jaxsusp.nonlinear.Contacts or None; got {contacts!r}")

@@ -64,6 +64,22 @@ def output_kind(out: Path) -> str:
     return suffix[1:]
 
 
+def check_not_dangling(out: Path) -> None:
+    """Refuse an output path that is a symbolic link to nothing: writing there would
+    replace the link, which is not what its owner left it for.
+
+    Raises
+    ------
+    ValueError
+        If ``out`` is a symbolic link whose target does not exist.
+    """
+    if out.is_symlink() and not out.exists():
+        raise ValueError(
+            f"output {out} is a symbolic link to {os.readlink(out)}, which does not exist; "
+            f"nothing was written: remove the link, or give the path it points to"
+        )
+
+
 def check_output(out: Path, store: bool) -> None:
     """Refuse, before any work, an output path that cannot be written.
 
@@ -71,8 +87,10 @@ def check_output(out: Path, store: bool) -> None:
     ------
     ValueError
         If the parent directory is missing or not writable, if an ``.npz`` output
-        is an existing directory, or a ``.zarr`` one an existing file.
+        is an existing directory, or a ``.zarr`` one an existing file, or if the
+        output is a symbolic link to nothing.
     """
+    check_not_dangling(out)
     parent = out.parent
     if not parent.is_dir():
         raise ValueError(f"output directory {parent} does not exist (create it first)")

@@ -19,7 +19,7 @@ import numpy as np
 
 from .._status import Status
 from .._units import UNITS  # the one units table
-from ._io import atomic_write, output_kind
+from ._io import atomic_write, check_not_dangling, output_kind
 from ._kinds import MODELS, SI_NAMES
 from .spec import SweepSpec
 
@@ -96,11 +96,15 @@ class _Grid:
         Raises
         ------
         ValueError
-            If ``path`` does not end in ``.npz``, or exists and ``overwrite`` is false.
+            If ``path`` does not end in ``.npz``, is in a folder that does not exist, exists
+            and ``overwrite`` is false, or is a symbolic link to nothing.
         """
         path = Path(path)
         if output_kind(path) != "npz":
             raise ValueError(f"{path}: a sweep result is saved as .npz; got suffix {path.suffix!r}")
+        check_not_dangling(path)
+        if not path.parent.is_dir():
+            raise ValueError(f"{path}: directory {path.parent} does not exist (create it first)")
         if path.exists() and not overwrite:
             raise ValueError(
                 f"{path} exists: pass overwrite=True to replace it, or choose another path"

@@ -80,7 +80,8 @@ def make_figures(
     ------
     ValueError
         Before any work, if a file to be written exists and ``overwrite`` is false
-        (naming it), or ``out_dir`` is an existing file; for a format not in
+        (naming it), or ``out_dir`` is an existing file; for a prefix of ``only`` that
+        names no figure; for a format not in
         `FORMATS` or a dpi outside [10, 2400].
 
     Examples
@@ -97,6 +98,13 @@ def make_figures(
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"out_dir {out} is an existing file; give a directory")
+    only = [only] if isinstance(only, str) else only
+    unknown = [p for p in only or () if not any(f.name.startswith(p) for f in FIGURES)]
+    if unknown:
+        raise ValueError(
+            f"only: no figure's name starts with {', '.join(map(repr, unknown))}; the figures "
+            f"are {', '.join(Path(f.name).stem for f in FIGURES)}"
+        )
     specs = [f for f in FIGURES if not only or any(f.name.startswith(p) for p in only)]
     names = [Path(f.name).with_suffix("." + format).name for f in specs]
     existing = [n for n in [*names, "index.md"] if (out / n).exists()]
