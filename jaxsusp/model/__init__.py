@@ -6,6 +6,7 @@ from .car import QuarterCar as QuarterCar
 from .car_mapping import CarDescription as CarDescription
 from .car_mapping import car_from_mapping as car_from_mapping
 from .car_mapping import parse_car as parse_car
+from .car_mapping import spring_from_csv as spring_from_csv
 from .design import ConventionalDesign as ConventionalDesign
 from .design import Design as Design
 from .loads import reachable_loads as reachable_loads
@@ -67,6 +68,7 @@ __all__ = [
     "reachable_loads",
     "size_hardware",
     "spring_force",
+    "spring_from_csv",
     "static_height",
     "step_response",
     "transmissibility",

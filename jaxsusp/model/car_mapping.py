@@ -11,11 +11,13 @@ A ``[car]`` table of a sweep spec, the explorer's car inputs and a script's
 - ``datasheet``: force curves at constant gauge pressures and the volume curve,
   fitted by `AirSpring.from_datasheet`: a ``.csv`` file (header ``height,
   volume, F@P1, F@P2, ...``, one force column (N) per gauge pressure P, in Pa
-  unless the cell names ``kPa``, ``MPa`` or ``bar``: ``F@3 bar``), an ``.npz``
+  unless the cell names ``kPa``, ``MPa`` or ``bar``: ``F@3 bar``; ``F at 3e5 Pa``
+  and a bare ``300000`` are read too), an ``.npz``
   file (arrays ``height``, ``gauge_pressures``, ``forces`` of shape (m, n),
   ``volume``), or a mapping of those four arrays.
 
-A spring from a table or datasheet replaces the linear laws, so it excludes
+`spring_from_csv` reads the same ``.csv`` contents without a file (the explorer's
+upload). A spring from a table or datasheet replaces the linear laws, so it excludes
 ``A_0``, ``alpha``, ``v`` and ``V_10``. A relative file name is taken from
 ``base_dir`` (a spec file's folder), else the working directory.
 """
@@ -45,7 +47,11 @@ CAR_KEYS = (*FIELDS, *SPRING_KEYS)
 """Every key of a car description."""
 
 _PRESSURE_UNITS = {"pa": 1.0, "kpa": 1e3, "mpa": 1e6, "bar": 1e5}
-_FORCE = re.compile(r"^\s*(?:f|force)\s*@\s*([0-9.eE+-]+)\s*([a-z]*)\s*$", re.IGNORECASE)
+# A force column's header: F@P, F at P or force@P, or the bare pressure P, with its unit.
+_FORCE = re.compile(
+    r"^\s*(?:f|force)\s*(?:@|\s+at\s+)\s*([0-9.eE+-]+)\s*([a-z]*)\s*$", re.IGNORECASE
+)
+_BARE_PRESSURE = re.compile(r"^\s*([+]?[0-9.]+(?:[eE][-+]?[0-9]+)?)\s*([a-z]*)\s*$", re.IGNORECASE)
 
 
 class CarDescription(NamedTuple):
@@ -82,56 +88,124 @@ def _header_name(cell: str) -> str:
     return cell.strip().split(" ")[0].split("[")[0].split("(")[0].lower()
 
 
-def _read_csv(key: str, path: Path) -> tuple[list[str], np.ndarray]:
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except UnicodeDecodeError:
-        raise ValueError(f"{key}: {path.name} is not a text (CSV) file") from None
+def _csv_rows(where: str, text: str) -> tuple[list[str], np.ndarray]:
+    """The header cells and the rows of numbers of a CSV text; ``where`` names it in errors."""
+    lines = text.splitlines()
     if not lines or not lines[0].strip():
-        raise ValueError(f"{key}: {path.name} is empty (a header line and rows expected)")
+        raise ValueError(f"{where} is empty (a header line and rows expected)")
     header = lines[0].split(",")
     try:
         rows = np.loadtxt(lines[1:], delimiter=",", ndmin=2, dtype=np.float64)
     except ValueError as err:
-        raise ValueError(
-            f"{key}: {path.name}: not a table of numbers below its header ({err})"
-        ) from None
+        raise ValueError(f"{where}: not a table of numbers below its header ({err})") from None
     if rows.size == 0:
-        raise ValueError(f"{key}: {path.name} has a header but no rows")
+        raise ValueError(f"{where} has a header but no rows")
     if rows.shape[1] != len(header):
-        raise ValueError(
-            f"{key}: {path.name}: {rows.shape[1]} columns, but {len(header)} header names"
-        )
+        raise ValueError(f"{where}: {rows.shape[1]} columns, but {len(header)} header names")
     return header, rows
 
 
-def _datasheet_csv(key: str, path: Path) -> dict[str, np.ndarray]:
-    header, rows = _read_csv(key, path)
+def _csv_text(where: str, data: bytes) -> str:
+    try:
+        return data.decode("utf-8-sig")  # a spreadsheet's CSV may start with a byte-order mark
+    except UnicodeDecodeError:
+        raise ValueError(f"{where} is not a text (CSV) file") from None
+
+
+def _table_columns(header: list[str], rows: np.ndarray) -> dict[str, np.ndarray]:
+    return {_header_name(c): rows[:, i] for i, c in enumerate(header)}
+
+
+def _datasheet_columns(where: str, header: list[str], rows: np.ndarray) -> dict[str, np.ndarray]:
     cols, pressures, forces = {}, [], []
     for i, cell in enumerate(header):
-        m = _FORCE.match(cell)
+        m = _FORCE.match(cell) or _BARE_PRESSURE.match(cell)
         if m is None:
             cols[_header_name(cell)] = rows[:, i]
             continue
         unit = m.group(2).lower() or "pa"
         if unit not in _PRESSURE_UNITS:
             raise ValueError(
-                f"{key}: {path.name}: column {cell.strip()!r}: unknown pressure unit {m.group(2)!r}; "
+                f"{where}: column {cell.strip()!r}: unknown pressure unit {m.group(2)!r}; "
                 f"allowed: Pa, kPa, MPa, bar"
             )
         try:
             pressures.append(float(m.group(1)) * _PRESSURE_UNITS[unit])
         except ValueError:
-            raise ValueError(
-                f"{key}: {path.name}: column {cell.strip()!r}: not F@PRESSURE"
-            ) from None
+            raise ValueError(f"{where}: column {cell.strip()!r}: not F@PRESSURE") from None
         forces.append(rows[:, i])
     if not forces:
         raise ValueError(
-            f"{key}: {path.name} has no force column; a datasheet's header is "
+            f"{where} has no force column; a datasheet's header is "
             f"height, volume, F@P1, F@P2, ... (one force column per gauge pressure, Pa)"
         )
     return {**cols, "gauge_pressures": np.array(pressures), "forces": np.array(forces)}
+
+
+def _csv_columns(where: str, kind: str, text: str) -> dict[str, np.ndarray]:
+    header, rows = _csv_rows(where, text)
+    if kind == "datasheet":
+        return _datasheet_columns(where, header, rows)
+    return _table_columns(header, rows)
+
+
+def spring_from_csv(data, name: str = "spring.csv"):
+    """The spring of a CSV file's contents: a spring table or a datasheet, read as `parse_car`
+    reads a ``spring_table`` or ``datasheet`` ``.csv`` file (the one reader of both).
+
+    A header with an ``area`` column is a spring table (``height, area, volume``: m, m²,
+    m³; `AirSpring.from_table`); otherwise a datasheet (``height, volume, F@P1, ...``: one
+    force column (N) per gauge pressure, in Pa unless the cell names ``kPa``, ``MPa`` or
+    ``bar``, e.g. ``F@3 bar``; `AirSpring.from_datasheet`). A unit may follow a name
+    (``height [m]``). This is how the explorer reads an uploaded file.
+
+    Parameters
+    ----------
+    data : bytes or str
+        The file's contents (UTF-8, a byte-order mark allowed).
+    name : str
+        The file's name, for messages.
+
+    Returns
+    -------
+    (str, AirSpring)
+        ``"spring_table"`` or ``"datasheet"``, and the spring.
+
+    Raises
+    ------
+    ValueError
+        Naming the file and what is wrong: not UTF-8 text, no header or rows, a cell that
+        is not a number, missing columns, an unknown pressure unit, or what
+        `AirSpring.from_table` / `AirSpring.from_datasheet` refuse (a unit slip among them).
+
+    Examples
+    --------
+    >>> from jaxsusp.model.car_mapping import spring_from_csv
+    >>> csv = "height [m],area [m^2],volume [m^3]\n" + "\n".join(
+    ...     f"{h},{0.01667 - 0.1138 * (h - 0.165)},{0.00292 + 0.01686 * (h - 0.165)}"
+    ...     for h in (0.12, 0.15, 0.18, 0.21))
+    >>> kind, spring = spring_from_csv(csv, "s.csv")
+    >>> kind, type(spring).__name__
+    ('spring_table', 'TabulatedAirSpring')
+    """
+    text = _csv_text(name, data) if isinstance(data, bytes | bytearray) else data
+    if not isinstance(text, str):
+        raise TypeError(f"{name}: data must be bytes or str; got {type(data).__name__}")
+    header, _ = _csv_rows(name, text)
+    kind = "spring_table" if "area" in map(_header_name, header) else "datasheet"
+    cols = _csv_columns(name, kind, text)
+    missing = [c for c in SPRING_KEYS[kind] if c not in cols]
+    if missing:
+        raise ValueError(
+            f"{name} lacks {', '.join(missing)}: a spring table has the columns height (m), "
+            f"area (m²), volume (m³); a datasheet height (m), volume (m³), F@P1, F@P2, ... "
+            f"(N, one per gauge pressure)"
+        )
+    arrays = {c: np.asarray(cols[c], dtype=np.float64) for c in SPRING_KEYS[kind]}
+    try:
+        return kind, _spring(kind, arrays)
+    except ValueError as err:
+        raise ValueError(f"{name}: {err}") from err
 
 
 def _read_file(key: str, kind: str, value, base_dir) -> dict[str, Any]:
@@ -152,10 +226,8 @@ def _read_file(key: str, kind: str, value, base_dir) -> dict[str, Any]:
     if suffix != ".csv":
         what = "a spring table" if kind == "spring_table" else "a datasheet"
         raise ValueError(f"{key}: {path.name}: {what} is a .csv or .npz file")
-    if kind == "datasheet":
-        return _datasheet_csv(key, path)
-    header, rows = _read_csv(key, path)
-    return {_header_name(c): rows[:, i] for i, c in enumerate(header)}
+    where = f"{key}: {path.name}"
+    return _csv_columns(where, kind, _csv_text(where, path.read_bytes()))
 
 
 def _arrays(key: str, kind: str, value, base_dir) -> tuple[dict[str, np.ndarray], dict]:

@@ -9,6 +9,7 @@ import sys
 import threading
 import time
 import traceback
+import warnings
 from concurrent.futures import Future, ThreadPoolExecutor
 from urllib.parse import urlencode
 
@@ -16,6 +17,7 @@ import numpy as np
 import panel as pn
 from bokeh.models import Div
 
+from ...model import ImplausibleSpringWarning
 from . import _model, _program
 from ._figures import SCALES, Figures
 from ._widgets import Controls
@@ -534,7 +536,16 @@ class Explorer:
             return
         name = self.controls.upload.filename or "upload.csv"
         try:
-            spring = _model.read_spring_csv(event.new, name)
+            # A unit slip the readers warn about is shown on the page, beside the spring.
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                spring = _model.read_spring_csv(event.new, name)
+            slips = []
+            for w in caught:
+                if issubclass(w.category, ImplausibleSpringWarning):
+                    slips.append(str(w.message))
+                else:
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
             h = self.controls.car_fields()["h_0"]
             lo, hi = float(spring.height[0]), float(spring.height[-1])
             if not lo <= h <= hi:
@@ -550,7 +561,7 @@ class Explorer:
             self.spring = None
             self._fail(f"{name}: not a usable spring: {err}")
             return
-        self.controls.set_spring(name)
+        self.controls.set_spring(name, slips)
         self.set_design(p.design, phys=p)
 
     @_reported

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import NamedTuple
@@ -24,6 +23,7 @@ from ...model import (
     orifice_resistance,
     parse_car,
     size_hardware,
+    spring_from_csv,
 )
 from ...model.design import check_design
 from . import _program
@@ -535,17 +535,21 @@ def physical_state(state: PageState, spring_obj=None) -> PhysicalMode:
 def read_spring_csv(data: bytes, name: str = "upload.csv"):
     """An `AirSpring` from an uploaded CSV: a spring table or a datasheet.
 
+    Read by `jaxsusp.model.spring_from_csv`, the reader of a sweep spec's ``spring_table``
+    and ``datasheet`` files, so a file gives the same spring on the page as in a spec.
     A **spring table** has the columns ``height`` (m), ``area`` (m²) and ``volume``
     (m³), read by `AirSpring.from_table`. A **datasheet** has ``height`` (m),
     ``volume`` (m³) and one force column (N) per gauge pressure, its header the
-    pressure in Pa (``F at 3e5 Pa``, or just ``300000``), read by
-    `AirSpring.from_datasheet`. A unit may follow a name (``height [m]``).
+    pressure (``F@3 bar``, ``F@300 kPa``, ``F at 3e5 Pa``, or just ``300000``: Pa unless
+    a unit is named), read by `AirSpring.from_datasheet`. A unit may follow a name
+    (``height [m]``).
 
     Raises
     ------
     ValueError
         Naming the file and what is wrong (not UTF-8, no header, a cell that is not a
-        number, missing columns), or from the readers (the first offending row).
+        number, missing columns, an unknown pressure unit), or from the readers (the
+        first offending row, a unit slip).
 
     Examples
     --------
@@ -555,44 +559,4 @@ def read_spring_csv(data: bytes, name: str = "upload.csv"):
     >>> type(read_spring_csv(csv.encode(), "s.csv")).__name__
     'TabulatedAirSpring'
     """
-    from ...model import AirSpring
-
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ValueError(f"{name}: not a text (UTF-8) CSV file") from None
-    lines = [ln for ln in text.splitlines() if ln.strip()]
-    if len(lines) < 2:
-        raise ValueError(f"{name}: needs a header line and at least 4 rows of numbers")
-    header = [c.strip() for c in lines[0].split(",")]
-    try:
-        rows = np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]], dtype=float)
-    except ValueError as err:
-        raise ValueError(f"{name}: not a table of numbers below its header ({err})") from None
-    if rows.ndim != 2 or rows.shape[1] != len(header):
-        raise ValueError(f"{name}: every row needs {len(header)} cells, as the header")
-    key = [c.split(" ")[0].split("[")[0].split("(")[0].lower() for c in header]
-    cols = {k: rows[:, i] for i, k in enumerate(key)}
-    if "height" not in cols or "volume" not in cols:
-        raise ValueError(f"{name}: needs the columns height (m) and volume (m³)")
-    if "area" in cols:
-        return AirSpring.from_table(cols["height"], cols["area"], cols["volume"])
-    pressures, forces = [], []
-    for i, h in enumerate(header):
-        if key[i] in ("height", "volume"):
-            continue
-        found = re.findall(r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?", h)
-        if not found:
-            raise ValueError(
-                f"{name}: column {h!r} is neither area nor a force column named by its "
-                "gauge pressure in Pa (e.g. 'F at 3e5 Pa')"
-            )
-        pressures.append(float(found[-1]))
-        forces.append(rows[:, i])
-    if not pressures:
-        raise ValueError(
-            f"{name}: needs an area column (spring table) or force columns (datasheet)"
-        )
-    return AirSpring.from_datasheet(
-        cols["height"], np.array(pressures), np.array(forces), cols["volume"]
-    )
+    return spring_from_csv(data, name)[1]

@@ -133,7 +133,8 @@ class Controls:
             pn.pane.HTML(
                 "<small>Upload a spring as CSV: a table (height m, area m², volume m³) "
                 "or a datasheet (height, volume, and one force column in N per gauge "
-                "pressure, headed by the pressure in Pa).</small>"
+                "pressure, headed by the pressure: F@3 bar, F@300 kPa; Pa unless a unit "
+                "is named), as a sweep spec's spring_table or datasheet file.</small>"
             ),
             self.upload,
             self.linear_spring,
@@ -178,8 +179,9 @@ class Controls:
         for w in (self.eps1, self.eps2, self.eps3, self.eps4):
             set_disabled(w, disabled)
 
-    def set_spring(self, name: str | None):
-        """Show which spring the car has: the linear laws, or the uploaded file ``name``."""
+    def set_spring(self, name: str | None, slips=()):
+        """Show which spring the car has: the linear laws, or the uploaded file ``name``
+        with the unit slips its reader warned about (``slips``, messages)."""
         for k in SPRING_LAW:
             set_disabled(self.car[k], name is not None)
         self.linear_spring.visible = name is not None
@@ -188,6 +190,7 @@ class Controls:
             if name is None
             else f"Spring: <b>uploaded, {_escape(name)}</b> (the URL marks it custom; "
             "upload it again to reopen this link)."
+            + "".join(f'<br><b style="color:#b35900">Check: {_escape(m)}</b>' for m in slips)
         )
 
     def car_fields(self) -> dict[str, float]:
