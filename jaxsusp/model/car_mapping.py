@@ -181,7 +181,7 @@ def spring_from_csv(data, name: str = "spring.csv"):
     Examples
     --------
     >>> from jaxsusp.model.car_mapping import spring_from_csv
-    >>> csv = "height [m],area [m^2],volume [m^3]\n" + "\n".join(
+    >>> csv = "height [m],area [m^2],volume [m^3]\\n" + "\\n".join(
     ...     f"{h},{0.01667 - 0.1138 * (h - 0.165)},{0.00292 + 0.01686 * (h - 0.165)}"
     ...     for h in (0.12, 0.15, 0.18, 0.21))
     >>> kind, spring = spring_from_csv(csv, "s.csv")
