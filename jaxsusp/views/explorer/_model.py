@@ -283,7 +283,8 @@ def physical_mode(
     Raises
     ------
     ValueError
-        From `jaxsusp.model.parse_car` or `orifice_resistance`, naming the field out of range.
+        From `jaxsusp.model.parse_car` or `orifice_resistance`, naming the field out of range,
+        or for a car whose spring has no positive stiffness (an area slope alpha too large).
 
     Examples
     --------
@@ -298,6 +299,13 @@ def physical_mode(
         checked = parse_car({k: v for k, v in fields.items() if k not in SPRING_LAW}).fields
         car = QuarterCar(**checked, spring=spring)
     R_F = float(orifice_resistance(float(C)))
+    k_s, k_sv, k_a = (float(np.real(np.asarray(x))) for x in (car.k_s, car.k_sv, car.k_a))
+    if not (k_s > 0.0 and k_sv > 0.0):
+        raise ValueError(
+            f"this car's air spring has no positive stiffness: k_s = {k_s:.4g} N/m, "
+            f"k_sv = {k_sv:.4g} N/m, of which the area stiffness -alpha (P_0 - P_A) is "
+            f"{k_a:.4g} N/m; check alpha (m, the Table 1 spring's is -0.1138) and A_0"
+        )
     d = car.design(R_F)
     return PhysicalMode(car, float(V_20), float(C), R_F, as_design(**fields_of(d)))
 
