@@ -5,16 +5,11 @@ exception, and a state it gives round-trips through its own URL."""
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from jaxsusp.views.explorer._model import (
-    CAR_DEFAULTS,
-    DEFAULT_STATE,
-    PageState,
-    parse_state,
-    state_query,
-)
+from jaxsusp.model.car import FIELDS
+from jaxsusp.views.explorer import PageState, parse_state, state_query
 
 NAMES = ["mode", "eps1", "eps2", "eps3", "eps4", "V_20", "C", "road", "speed", "spring"]
-NAMES += ["spring_name", *CAR_DEFAULTS, "x"]
+NAMES += ["spring_name", *FIELDS, "x"]
 VALUES = (
     st.sampled_from(["physical", "dimensionless", "custom", "linear", "B", "h", "", "nan"])
     | st.floats(allow_nan=True, allow_infinity=True).map(repr)
@@ -49,7 +44,7 @@ def test_every_query_gives_a_state_or_a_message(query):
     state, message = parse_state(query)
     assert isinstance(state, PageState)
     if message is not None:
-        assert state is DEFAULT_STATE and isinstance(message, str) and message
+        assert state == parse_state({})[0] and isinstance(message, str) and message
         return
     again, message = parse_state(state_query(state))
     assert message is None and again.mode == state.mode, (state, message)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import sys
 import time
 
@@ -21,6 +22,40 @@ def warm_up():
     >>> warm_up()
     """
     _program.start()
+
+
+_ROUTINE = (
+    "Failed sending message as connection was closed",
+    "was scheduled to discard but came back to life",
+)
+"""Log messages of Bokeh and Panel about a browser tab closed or reloaded: routine, not
+something for the user to act on."""
+
+
+class _QuietRoutine(logging.Filter):
+    """Drop `_ROUTINE` session messages; every other record (errors, a refused origin) passes."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        message = record.getMessage()
+        return not any(text in message for text in _ROUTINE)
+
+
+def quiet_routine_logs():
+    """Keep the routine session messages of Bokeh and Panel out of the terminal.
+
+    Examples
+    --------
+    >>> import logging
+    >>> quiet_routine_logs()
+    >>> log = logging.getLogger("panel.io.document")
+    >>> any(not f.filter(logging.makeLogRecord({"msg": "Failed sending message as connection "
+    ...     "was closed"})) for f in log.filters)
+    True
+    """
+    for name in ("bokeh.server.contexts", "bokeh.server.views.ws", "panel.io.document"):
+        log = logging.getLogger(name)
+        if not any(isinstance(f, _QuietRoutine) for f in log.filters):
+            log.addFilter(_QuietRoutine())
 
 
 def serve(port: int = 5006, open_browser: bool = True, *, address: str = "localhost"):
@@ -46,6 +81,7 @@ def serve(port: int = 5006, open_browser: bool = True, *, address: str = "localh
     from ... import enable_compilation_cache
 
     enable_compilation_cache()
+    quiet_routine_logs()
     t0 = time.perf_counter()
     warm_up()  # at once if `jaxsusp explore` started it before Panel loaded
     how = "loaded" if _program.ready() else "compiling in the background"
