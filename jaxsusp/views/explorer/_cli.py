@@ -28,7 +28,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description=(
             "Serve the interactive explorer: eps1-eps4 (or a car, reservoir and orifice) on "
             "sliders, live transmissibilities, step response and the (Phi, U) plane. The URL "
-            "query ?eps1=..&eps2=..&eps3=..&eps4=.. sets and follows the design."
+            "carries the page's state and follows it: ?eps1=..&eps2=..&eps3=..&eps4=.. in the "
+            "dimensionless mode; ?mode=physical&V_20=..&C=.. and any QuarterCar field that "
+            "differs from the paper's car (m_s=.., A_0=..), road=B&speed=20 in the physical one."
         ),
     )
     p.add_argument("--port", type=int, default=5006, metavar="N", help="TCP port (default 5006)")
@@ -47,7 +49,15 @@ def _cmd_explore(args) -> int:
     _program.start()
     from ._serve import serve
 
-    serve(args.port, open_browser=not args.no_browser)
+    try:
+        serve(args.port, open_browser=not args.no_browser)
+    except OSError as err:  # the port is taken, or not ours to bind
+        print(
+            f"jaxsusp explore: error: cannot listen on port {args.port} "
+            f"({err.strerror or err}); pass --port N to use another",
+            file=sys.stderr,
+        )
+        return 2
     return 0
 
 
