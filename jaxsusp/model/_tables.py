@@ -58,8 +58,43 @@ def _check_height_unit(h):
     )
 
 
-def _check_absolute_pressures(p, f, rel_residual):
-    """Warn if the forces fit far better once the atmosphere is taken off the pressures."""
+def _check_absolute_pressure(h, p, f, v):
+    """One pressure: warn if the volume slope fits the area of p - P_A, not that of p.
+
+    With one pressure the forces fit F = p A_e exactly whatever P_A, so the fit cannot
+    tell gauge from absolute; the bellows' dV_1/dh = A_e can: absolute pressures give
+    areas short of the volume slope by the factor (p - P_A) / p.
+    """
+    slope = np.diff(v) / np.diff(h)
+
+    def ratio(q):
+        a = f[0] / q
+        return float(np.median(slope / (0.5 * (a[1:] + a[:-1]))))
+
+    given = ratio(p[0])
+    for p_a in P_ATMOSPHERE:
+        q = p[0] - p_a
+        if q <= 0.0:
+            continue
+        shifted = ratio(q)
+        if given > 1.1 and abs(shifted - 1.0) < min(0.1, 0.5 * abs(given - 1.0)):
+            warnings.warn(
+                f"gauge_pressures may be absolute: the volume slope dV_1/dh is {given:.3g} "
+                f"times the area F / p as given (a bellows has about 1), but {shifted:.3g} "
+                f"times with P_A = {p_a:g} Pa subtracted; one pressure cannot tell them apart "
+                f"from the forces: if it is absolute, give the gauge pressure p - P_A, Pa",
+                ImplausibleSpringWarning,
+                stacklevel=3,
+            )
+            return
+
+
+def _check_absolute_pressures(p, f, rel_residual, h=None, v=None):
+    """Warn if the forces fit far better once the atmosphere is taken off the pressures
+    (with one pressure, if the volume slope does: `_check_absolute_pressure`)."""
+    if p.size == 1 and h is not None:
+        _check_absolute_pressure(h, p, f, v)
+        return
     for p_a in P_ATMOSPHERE:
         q = p - p_a
         if np.min(q) <= 0.0:
@@ -128,11 +163,11 @@ def _check_volume_slope(h, a, v, datasheet=False):
     lo, hi = VOLUME_SLOPE_RANGE
     if not lo <= ratio <= hi:
         # A datasheet's areas are fitted from its forces and pressures: name what was given.
-        given = "forces (N), gauge pressures (Pa)" if datasheet else "area (m²)"
+        fitted = " (fitted from the forces, N, and gauge pressures, Pa)" if datasheet else ""
         warnings.warn(
             f"volume slope dV_1/dh is {ratio:.3g} times the effective area A_e (median over the "
-            f"table; a bellows has about 1, allowed {lo}-{hi}): check the units of {given} "
-            f"and volume (m³){_unit_hint(a, v, ratio, datasheet)}",
+            f"table; a bellows has about 1, allowed {lo}-{hi}): check the units of area (m²) "
+            f"and volume (m³){fitted}{_unit_hint(a, v, ratio, datasheet)}",
             ImplausibleSpringWarning,
             stacklevel=3,
         )

@@ -236,7 +236,7 @@ class AirSpring(eqx.Module):
         r = f - p[:, None] * a[None, :]
         rms = float(np.sqrt(np.mean(r**2)))
         fit = DatasheetFit(rms, float(np.max(np.abs(r))), rms / float(np.sqrt(np.mean(f**2))))
-        _check_absolute_pressures(p, f, fit.relative_residual)
+        _check_absolute_pressures(p, f, fit.relative_residual, h, v)
         _check_volume_slope(h, a, v, datasheet=True)
         return TabulatedAirSpring._build(h, a, v, fit=fit)
 
