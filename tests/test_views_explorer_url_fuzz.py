@@ -54,3 +54,10 @@ def test_every_query_gives_a_state_or_a_message(query):
         assert float(getattr(again.design, k)) == float(getattr(state.design, k)), k
     if state.mode == "physical":  # the dimensionless mode's hardware follows its design
         assert (again.V_20, again.C) == (state.V_20, state.C)
+
+
+def test_a_misspelt_parameter_is_named_not_ignored():
+    state, message = parse_state({"mode": "physical", "m_ss": "400.0"})
+    assert state == parse_state({})[0]
+    assert message.startswith("m_ss in the URL is not a parameter of the page"), message
+    assert "m_s" in message and "V_20" in message

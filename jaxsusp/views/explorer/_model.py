@@ -385,7 +385,8 @@ def parse_state(args: Mapping[str, object], current: PageState = DEFAULT_STATE):
         ``mode`` (dimensionless or physical); ``eps1..eps4`` (dimensionless mode);
         any `CAR_DEFAULTS` field, ``V_20`` (m³) and ``C`` (m³/(s Pa)); ``road`` (A-H)
         and ``speed`` (m/s); ``spring=custom`` (an uploaded spring, which the URL
-        cannot carry) with ``spring_name``. Missing ones keep ``current``'s value.
+        cannot carry) with ``spring_name``. Missing ones keep ``current``'s value; any
+        other name (a misspelt one) is refused with a message naming it.
 
     Returns
     -------
@@ -401,6 +402,13 @@ def parse_state(args: Mapping[str, object], current: PageState = DEFAULT_STATE):
     >>> parse_state({"mode": "sideways"})[1]
     "mode = 'sideways' in the URL is not one of dimensionless, physical"
     """
+    known = ("mode", *FIELDS, *CAR_DEFAULTS, "V_20", "C", "road", "speed", "spring", "spring_name")
+    unknown = [str(k) for k in args if k not in known and not str(k).startswith("bokeh-")]
+    if unknown:
+        return current, (
+            f"{unknown[0]} in the URL is not a parameter of the page; it takes "
+            f"{', '.join(dict.fromkeys(known))}"
+        )
     mode = _arg(args, "mode") if "mode" in args else current.mode
     if mode not in MODES:
         return current, f"mode = {mode!r} in the URL is not one of {', '.join(MODES)}"
