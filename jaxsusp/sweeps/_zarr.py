@@ -231,8 +231,9 @@ def swap_in(new: Path, out: Path) -> None:
     """Put the finished store ``new`` at ``out``, replacing what is there.
 
     A directory cannot be renamed onto a non-empty one, so the old store is first
-    renamed aside and removed only once ``new`` is in place: at every moment
-    ``out`` is either the old store or the new one, never a mixture.
+    renamed aside and removed only once ``new`` is in place: ``out`` is the old store or
+    the new one, never a mixture, and is missing only between the two renames (a process
+    killed there leaves the old store whole at ``.OUT.old-PID`` beside it).
     """
     old = out.with_name(f".{out.name}.old-{os.getpid()}")
     if out.exists():
