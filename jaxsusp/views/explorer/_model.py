@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import NamedTuple
@@ -24,6 +23,7 @@ from ...model import (
     orifice_resistance,
     parse_car,
     size_hardware,
+    spring_from_csv,
 )
 from ...model.design import check_design
 from . import _program
@@ -283,7 +283,8 @@ def physical_mode(
     Raises
     ------
     ValueError
-        From `jaxsusp.model.parse_car` or `orifice_resistance`, naming the field out of range.
+        From `jaxsusp.model.parse_car` or `orifice_resistance`, naming the field out of range,
+        or for a car whose spring has no positive stiffness (an area slope alpha too large).
 
     Examples
     --------
@@ -298,6 +299,13 @@ def physical_mode(
         checked = parse_car({k: v for k, v in fields.items() if k not in SPRING_LAW}).fields
         car = QuarterCar(**checked, spring=spring)
     R_F = float(orifice_resistance(float(C)))
+    k_s, k_sv, k_a = (float(np.real(np.asarray(x))) for x in (car.k_s, car.k_sv, car.k_a))
+    if not (k_s > 0.0 and k_sv > 0.0):
+        raise ValueError(
+            f"this car's air spring has no positive stiffness: k_s = {k_s:.4g} N/m, "
+            f"k_sv = {k_sv:.4g} N/m, of which the area stiffness -alpha (P_0 - P_A) is "
+            f"{k_a:.4g} N/m; check alpha (m, the Table 1 spring's is -0.1138) and A_0"
+        )
     d = car.design(R_F)
     return PhysicalMode(car, float(V_20), float(C), R_F, as_design(**fields_of(d)))
 
@@ -377,7 +385,8 @@ def parse_state(args: Mapping[str, object], current: PageState = DEFAULT_STATE):
         ``mode`` (dimensionless or physical); ``eps1..eps4`` (dimensionless mode);
         any `CAR_DEFAULTS` field, ``V_20`` (m³) and ``C`` (m³/(s Pa)); ``road`` (A-H)
         and ``speed`` (m/s); ``spring=custom`` (an uploaded spring, which the URL
-        cannot carry) with ``spring_name``. Missing ones keep ``current``'s value.
+        cannot carry) with ``spring_name``. Missing ones keep ``current``'s value; any
+        other name (a misspelt one) is refused with a message naming it.
 
     Returns
     -------
@@ -393,6 +402,13 @@ def parse_state(args: Mapping[str, object], current: PageState = DEFAULT_STATE):
     >>> parse_state({"mode": "sideways"})[1]
     "mode = 'sideways' in the URL is not one of dimensionless, physical"
     """
+    known = ("mode", *FIELDS, *CAR_DEFAULTS, "V_20", "C", "road", "speed", "spring", "spring_name")
+    unknown = [str(k) for k in args if k not in known and not str(k).startswith("bokeh-")]
+    if unknown:
+        return current, (
+            f"{unknown[0]} in the URL is not a parameter of the page; it takes "
+            f"{', '.join(dict.fromkeys(known))}"
+        )
     mode = _arg(args, "mode") if "mode" in args else current.mode
     if mode not in MODES:
         return current, f"mode = {mode!r} in the URL is not one of {', '.join(MODES)}"
@@ -535,17 +551,21 @@ def physical_state(state: PageState, spring_obj=None) -> PhysicalMode:
 def read_spring_csv(data: bytes, name: str = "upload.csv"):
     """An `AirSpring` from an uploaded CSV: a spring table or a datasheet.
 
+    Read by `jaxsusp.model.spring_from_csv`, the reader of a sweep spec's ``spring_table``
+    and ``datasheet`` files, so a file gives the same spring on the page as in a spec.
     A **spring table** has the columns ``height`` (m), ``area`` (m²) and ``volume``
     (m³), read by `AirSpring.from_table`. A **datasheet** has ``height`` (m),
     ``volume`` (m³) and one force column (N) per gauge pressure, its header the
-    pressure in Pa (``F at 3e5 Pa``, or just ``300000``), read by
-    `AirSpring.from_datasheet`. A unit may follow a name (``height [m]``).
+    pressure (``F@3 bar``, ``F@300 kPa``, ``F at 3e5 Pa``, or just ``300000``: Pa unless
+    a unit is named), read by `AirSpring.from_datasheet`. A unit may follow a name
+    (``height [m]``).
 
     Raises
     ------
     ValueError
         Naming the file and what is wrong (not UTF-8, no header, a cell that is not a
-        number, missing columns), or from the readers (the first offending row).
+        number, missing columns, an unknown pressure unit), or from the readers (the
+        first offending row, a unit slip).
 
     Examples
     --------
@@ -555,44 +575,4 @@ def read_spring_csv(data: bytes, name: str = "upload.csv"):
     >>> type(read_spring_csv(csv.encode(), "s.csv")).__name__
     'TabulatedAirSpring'
     """
-    from ...model import AirSpring
-
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ValueError(f"{name}: not a text (UTF-8) CSV file") from None
-    lines = [ln for ln in text.splitlines() if ln.strip()]
-    if len(lines) < 2:
-        raise ValueError(f"{name}: needs a header line and at least 4 rows of numbers")
-    header = [c.strip() for c in lines[0].split(",")]
-    try:
-        rows = np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]], dtype=float)
-    except ValueError as err:
-        raise ValueError(f"{name}: not a table of numbers below its header ({err})") from None
-    if rows.ndim != 2 or rows.shape[1] != len(header):
-        raise ValueError(f"{name}: every row needs {len(header)} cells, as the header")
-    key = [c.split(" ")[0].split("[")[0].split("(")[0].lower() for c in header]
-    cols = {k: rows[:, i] for i, k in enumerate(key)}
-    if "height" not in cols or "volume" not in cols:
-        raise ValueError(f"{name}: needs the columns height (m) and volume (m³)")
-    if "area" in cols:
-        return AirSpring.from_table(cols["height"], cols["area"], cols["volume"])
-    pressures, forces = [], []
-    for i, h in enumerate(header):
-        if key[i] in ("height", "volume"):
-            continue
-        found = re.findall(r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?", h)
-        if not found:
-            raise ValueError(
-                f"{name}: column {h!r} is neither area nor a force column named by its "
-                "gauge pressure in Pa (e.g. 'F at 3e5 Pa')"
-            )
-        pressures.append(float(found[-1]))
-        forces.append(rows[:, i])
-    if not pressures:
-        raise ValueError(
-            f"{name}: needs an area column (spring table) or force columns (datasheet)"
-        )
-    return AirSpring.from_datasheet(
-        cols["height"], np.array(pressures), np.array(forces), cols["volume"]
-    )
+    return spring_from_csv(data, name)[1]
