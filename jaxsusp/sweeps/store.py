@@ -152,22 +152,41 @@ class _Grid:
         return (name,) if name in self.axes else ()
 
 
+class _ClosedForm(_Grid):
+    """A sweep of the closed-form (linear) criteria: a case fails only where its design is
+    invalid, and is then NaN in every value (U, Phi, gamma)."""
+
+    @property
+    def status(self) -> np.ndarray:
+        """`jaxsusp.Status` code of each case (grid shape, `STATUS_DTYPE`): OK where U, Phi
+        and gamma are finite, FAILED where they are NaN (an invalid design: outside the
+        ranges of docs/model.md §3, or an unstable car). Derived from the values, so
+        files written before it existed carry it too."""
+        values = np.stack(
+            [np.asarray(getattr(self, n), dtype=np.float64) for n in ("U", "Phi", "gamma")]
+        )
+        finite = np.all(np.isfinite(values), axis=0)
+        return np.where(finite, Status.OK, Status.FAILED).astype(STATUS_DTYPE)
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
-class SweepResult(_Grid):
+class SweepResult(_ClosedForm):
     """U, Phi and gamma on a grid (dimensionless, docs/model.md §6), with coordinates and provenance.
 
-    ``coords`` maps each of eps1..eps4 to an array: 1-D for an axis, 0-d for a
-    fixed value. ``U``, ``Phi`` and ``gamma`` have shape
-    ``tuple(coords[a].size for a in axes)``: ``U[i, j]`` belongs to
-    ``coords[axes[0]][i], coords[axes[1]][j]``. An invalid design gives NaN.
+        ``coords`` maps each of eps1..eps4 to an array: 1-D for an axis, 0-d for a
+        fixed value. ``U``, ``Phi`` and ``gamma`` have shape
+        ``tuple(coords[a].size for a in axes)``: ``U[i, j]`` belongs to
+        ``coords[axes[0]][i], coords[axes[1]][j]``. An invalid design gives NaN, and its
+    ``status`` (a property, `jaxsusp.Status` codes of the grid's shape) is FAILED; every
+    other case is OK.
 
-    Examples
-    --------
-    >>> from jaxsusp.sweeps import sweep
-    >>> r = sweep({"eps4": [0.5, 1.0]}, {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2},
-    ...           progress=False)
-    >>> r.shape, r.axes
-    ((2,), ('eps4',))
+        Examples
+        --------
+        >>> from jaxsusp.sweeps import sweep
+        >>> r = sweep({"eps4": [0.5, 1.0]}, {"eps1": 0.15, "eps2": 3.0, "eps3": 0.2},
+        ...           progress=False)
+        >>> r.shape, r.axes
+        ((2,), ('eps4',))
     """
 
     OUTPUTS = MODELS["linear"].outputs
@@ -208,7 +227,7 @@ class ResponseSweepResult(_Grid):
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class PhysicalSweepResult(_Grid):
+class PhysicalSweepResult(_ClosedForm):
     """U, Phi, gamma over the hardware of a car (SI units), with each point's design.
 
     ``coords`` maps V_20 (m³), C (m³/(s Pa)), R_F (Pa/(kg/s)) and m_s (kg) to
@@ -216,7 +235,9 @@ class PhysicalSweepResult(_Grid):
     was not given is derived (eq. 21) and lies along the other's axis. ``U``,
     ``Phi``, ``gamma`` (docs/model.md §6), ``eps1``-``eps4`` (the design of each
     point, docs/model.md §3), ``h_0`` (trim height at the load, m) and
-    ``volume_ratio`` (V_20 / V_1(h_0)) have the grid shape.
+    ``volume_ratio`` (V_20 / V_1(h_0)) have the grid shape, as has the property
+    ``status`` (`jaxsusp.Status` codes: FAILED where the point's design is invalid and
+    U, Phi, gamma are NaN, else OK).
 
     Examples
     --------
