@@ -43,7 +43,9 @@ class Harmonic(eqx.Module):
 class Step(eqx.Module):
     """Road step of ``height`` (m) at t = 0, or a C² smooth ramp over ``rise_time`` s.
 
-    The ramp is ``height (10 s³ - 15 s⁴ + 6 s⁵)``, ``s = t / rise_time`` in [0, 1].
+    The ramp is ``height (10 s³ - 15 s⁴ + 6 s⁵)``, ``s = t / rise_time`` in [0, 1];
+    z = 0 for t < 0. A jump (``rise_time`` 0) is ``height`` from t = 0 on (z(0) = height),
+    so a simulation from t = 0 sees a constant road.
 
     Parameters
     ----------
