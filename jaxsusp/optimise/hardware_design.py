@@ -162,7 +162,8 @@ def design_hardware(
         SDE paths per load and case (>= 8, the control variate's least), path length (s),
         discarded start (s, in (0, verify_duration)) and step (s, in (0, verify_burn_in)).
         None: the step the 1 % SE target needs, 1 ms (its bias for the linear control car is
-        0.09 % of the RMS values on the datasheet car, 0.94 % at 2 ms), kept when every case
+        0.09 % of the RMS values on the datasheet car, 0.94 % at 2 ms; half of
+        ``verify_burn_in`` when that is shorter than 2 ms), kept when every case
         is ok, the step's bias is below 0.25 % and every stop impact is resolved (omega h <=
         0.25 at the peak stop force); otherwise run again at 0.5 ms (shorter with stops
         stiffer than 2e5 N/m). ``nonlinear.dt`` is the step used.
