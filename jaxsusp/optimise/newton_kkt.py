@@ -180,6 +180,12 @@ def _second_order(f, g, H, lam, piece, use, tol, curvature):
     least eigenvalue of sum_r lam_r H_r on that space, against ``curvature`` times
     sum_r |lam_r| max |H_r| (a relative margin: the error of a difference Hessian, say).
     A lane with no free direction passes.
+
+    A *weakly* active row (lam <= tol) bounds the free directions on one side only, so
+    that null space alone is not enough: the curvature must also exceed the margin on the
+    critical cone, the directions d that keep every strongly active row (lam > tol) at
+    equality and every weakly active one at <= 0 (`_cone_ok`). Without that a saddle held
+    by a weakly active piece would pass.
     """
     n, m, d = g.shape
     lam = np.where(use, lam, 0.0)
@@ -201,7 +207,66 @@ def _second_order(f, g, H, lam, piece, use, tol, curvature):
     big = 1e6 * (1.0 + np.max(np.abs(B), axis=(-1, -2)))
     low = np.linalg.eigvalsh(proj @ B @ proj + big[:, None, None] * (np.eye(d) - proj))[:, 0]
     ok = np.where(rank >= d, True, low > curvature * scale)
-    return ok & np.all(np.isfinite(B), axis=(-1, -2))
+    ok &= np.all(np.isfinite(B), axis=(-1, -2))
+    weak = active & (lam <= tol)
+    for k in np.flatnonzero(ok & np.any(weak, axis=-1)):
+        ok[k] = _cone_ok(g[k], B[k], lam[k], piece, active[k], weak[k], curvature * scale[k])
+    return ok
+
+
+_MAX_WEAK = 8
+
+
+def _cone_ok(g, B, lam, piece, active, weak, margin):
+    """True where d' B d > margin |d|^2 for every d != 0 of the critical cone of one lane.
+
+    The cone: the strongly active rows at equality (constraint gradients, and differences
+    of the active pieces' gradients from the piece of largest multiplier, along which t
+    moves), the weakly active ones at <= 0. Its least value over the unit sphere lies in
+    the relative interior of one face (a subset S of the weak rows at equality), where it
+    is a stationary value of d' B d on the null space of the strong rows and S, an
+    eigenvalue there with an eigenvector that keeps the other weak rows < 0. So every face
+    is searched for an eigenvalue <= margin with such an eigenvector (either sign). A
+    repeated eigenvalue <= margin, whose eigenspace the eigenvectors do not cover, and more
+    than `_MAX_WEAK` weak rows are refused (not certified).
+    """
+    d = g.shape[-1]
+    ref = int(np.argmax(np.where(active & piece, lam, -np.inf)))
+    row = np.where(piece[:, None], g - g[ref], g)
+    strong = active & ~weak
+    strong[ref] = False  # the reference piece's own difference is zero
+    weak = weak.copy()
+    weak[ref] = False
+    w = np.flatnonzero(weak)
+    if len(w) > _MAX_WEAK:
+        return False
+    A = row[strong]
+    norm = max(1.0, float(np.max(np.abs(row[active]), initial=0.0)))
+    for size in range(len(w) + 1):
+        for S in itertools.combinations(w, size):
+            eq = np.concatenate([A, row[list(S)]]) if S else A
+            if len(eq):
+                _, sv, vh = np.linalg.svd(eq, full_matrices=True)
+                rank = int(np.sum(sv > 1e-9 * max(1.0, sv[0])))
+                Z = vh[rank:].T
+            else:
+                Z = np.eye(d)
+            if Z.shape[1] == 0:
+                continue
+            values, vectors = np.linalg.eigh(Z.T @ B @ Z)
+            low = values <= margin
+            if not np.any(low):
+                continue
+            if np.sum(low) > 1 and np.min(np.diff(values[: np.sum(low) + 1])) <= 1e-9 * (
+                1.0 + np.max(np.abs(values))
+            ):
+                return False
+            rest = row[[r for r in w if r not in S]]
+            for v in (Z @ vectors[:, low]).T:
+                along = rest @ v
+                if np.all(along <= 1e-12 * norm) or np.all(-along <= 1e-12 * norm):
+                    return False
+    return True
 
 
 @functools.cache
