@@ -10,12 +10,18 @@ compiled again; it is never run half-read.
 
 Work units are derived from the layout, never from a list of file names (`_unit`):
 
-- a test file is one unit, so its module fixtures and the programs its tests trace stay
-  in one process; a file whose name extends another's (``test_optimise_hardware_design_
-  restarts.py`` extends ``test_optimise_hardware_design.py``) joins that file's unit, as it
-  calls the same programs;
-- the doctests of ``jaxsusp/<sub>/<mod>.py`` join ``tests/test_<sub>_<mod>.py`` where it
-  exists (the same programs; those holding host callbacks cannot be shared on disk);
+- the test files of a concept whose tests call one another's compiled programs in
+  process (``_SHARED``: model, criteria, nonlinear, optimise; ``tests/test_<concept>_*.py``)
+  are one unit, with the doctests of ``jaxsusp/<concept>/``: a program is traced once per
+  process even when the on-disk cache holds its compiled form (tracing, lowering and
+  loading are about 40 % of a cold compile here), so each of them is traced once in the
+  suite instead of once on each worker. These units come early in collection order, so
+  the workers even out behind them;
+- any other test file is one unit, so its module fixtures and the programs its tests trace
+  stay in one process; a file whose name extends another's (``test_views_figures_output.py``
+  extends ``test_views_figures.py``) joins that file's unit, as it calls the same programs;
+- the doctests of any other ``jaxsusp/<sub>/<mod>.py`` join ``tests/test_<sub>_<mod>.py``
+  where it exists (the same programs; those holding host callbacks cannot be shared on disk);
 - a test marked ``alone`` (its work runs in subprocesses or notebook kernels of its own)
   is a unit of its own, and an explicit ``xdist_group`` mark names its unit.
 
@@ -38,12 +44,21 @@ jaxsusp.enable_compilation_cache()
 
 _TESTS = pathlib.Path(__file__).resolve().parent
 _STEMS = sorted((p.stem for p in _TESTS.glob("test_*.py")), key=len)
+# Concepts (tests/test_<concept>_*.py, jaxsusp/<concept>/) that are one work unit each. The
+# package, sweeps and views files (subprocesses, servers, browsers, stores) are not: they
+# share few programs, and units of their own keep the end of the run even.
+_SHARED = ("model", "criteria", "nonlinear", "optimise")
 _DURATIONS = "jaxsusp/test_seconds"  # pytest cache key: seconds per test in the last run
 
 
 def _file_unit(path: str) -> str:
     """The unit of a test file or doctest module, from its path (see the module doc)."""
     p = pathlib.PurePosixPath(path)
+    concept = p.parts[1] if p.parts[:1] == ("jaxsusp",) and len(p.parts) >= 3 else None
+    if p.parts[:1] == ("tests",) and p.stem.startswith("test_"):
+        concept = p.stem.split("_")[1]
+    if concept in _SHARED:
+        return f"tests/test_{concept}_*.py"
     if p.parts[:1] == ("jaxsusp",) and len(p.parts) == 3:  # jaxsusp/<sub>/<mod>.py
         stem = f"test_{p.parts[1]}_{p.stem}"
         if stem not in _STEMS:
