@@ -4,9 +4,12 @@ import numpy as np
 
 
 def assert_close(actual, expected, *, rtol: float, atol: float = 0.0, what: str = ""):
-    """Assert |actual - expected| <= atol + rtol |expected| elementwise, with a useful message."""
-    a = np.asarray(actual, dtype=np.float64)
-    e = np.asarray(expected, dtype=np.float64)
+    """Assert |actual - expected| <= atol + rtol |expected| elementwise, with a useful message
+    (complex values as complex numbers: |.| is the modulus)."""
+    a, e = np.asarray(actual), np.asarray(expected)
+    # complex values (roots, poles) are compared as complex numbers, never cast to real
+    kind = np.complex128 if np.iscomplexobj(a) or np.iscomplexobj(e) else np.float64
+    a, e = a.astype(kind), e.astype(kind)
     a, e = np.broadcast_arrays(a, e)
     err = np.abs(a - e)
     bound = atol + rtol * np.abs(e)
