@@ -58,6 +58,12 @@ def _check_height_unit(h):
     )
 
 
+def _slope_ratio(slope, a):
+    """Median over the intervals of the volume slope dV_1/dh (m², per interval) over the
+    interval's mean effective area A_e (m²): about 1 for a bellows."""
+    return float(np.median(slope / (0.5 * (a[1:] + a[:-1]))))
+
+
 def _check_absolute_pressure(h, p, f, v):
     """One pressure: warn if the volume slope fits the area of p - P_A, not that of p.
 
@@ -68,8 +74,7 @@ def _check_absolute_pressure(h, p, f, v):
     slope = np.diff(v) / np.diff(h)
 
     def ratio(q):
-        a = f[0] / q
-        return float(np.median(slope / (0.5 * (a[1:] + a[:-1]))))
+        return _slope_ratio(slope, f[0] / q)
 
     given = ratio(p[0])
     for p_a in P_ATMOSPHERE:
@@ -159,7 +164,7 @@ def _check_volume_slope(h, a, v, datasheet=False):
             stacklevel=3,
         )
         return
-    ratio = float(np.median(slope / (0.5 * (a[1:] + a[:-1]))))
+    ratio = _slope_ratio(slope, a)
     lo, hi = VOLUME_SLOPE_RANGE
     if not lo <= ratio <= hi:
         # A datasheet's areas are fitted from its forces and pressures: name what was given.
